@@ -1,0 +1,32 @@
+//! The one error type of the core. Every fallible public function returns [`Result`]; the Python
+//! bindings map each variant onto one exception class of the package (`InputError`, `MeshError`,
+//! `FitError`, `HandError`, `PlanError`, all subclasses of `SqgraspError`).
+
+/// What went wrong, with a message that says what to do about it.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum Error {
+    /// An argument is malformed: wrong shape, NaN, out of its documented range.
+    #[error("{0}")]
+    Input(String),
+    /// A point cloud or mesh cannot be used (too few points, degenerate, zero area).
+    #[error("{0}")]
+    Mesh(String),
+    /// Superquadric fitting or decomposition failed or was given points it cannot fit.
+    #[error("{0}")]
+    Fit(String),
+    /// A hand description is invalid.
+    #[error("{0}")]
+    Hand(String),
+    /// Grasp planning or simulation failed.
+    #[error("{0}")]
+    Plan(String),
+}
+
+/// Shorthand used across the crate.
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// Builds an [`Error::Input`] from a format string.
+macro_rules! input_err {
+    ($($arg:tt)*) => { $crate::error::Error::Input(format!($($arg)*)) };
+}
+pub(crate) use input_err;

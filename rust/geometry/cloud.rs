@@ -1,0 +1,110 @@
+use nalgebra::{Matrix3, Point3, SymmetricEigen, Vector3};
+
+use crate::error::{Error, Result};
+
+/// Centroid, bounding box and spread of a point cloud, as checked by [`validate_cloud`].
+#[derive(Debug, Clone, Copy)]
+pub struct CloudStats {
+    pub centroid: Point3<f64>,
+    pub min: Point3<f64>,
+    pub max: Point3<f64>,
+    /// Length of the bounding-box diagonal: the scale every relative tolerance refers to.
+    pub diagonal: f64,
+}
+
+/// Principal axes of a cloud: unit eigenvectors of its covariance, largest variance first.
+#[derive(Debug, Clone, Copy)]
+pub struct PrincipalAxes {
+    pub centroid: Point3<f64>,
+    pub axes: [Vector3<f64>; 3],
+    pub variances: [f64; 3],
+}
+
+/// Relative spread below which a cloud counts as flat (coplanar) or thin (collinear).
+const DEGENERATE_RATIO: f64 = 1e-6;
+
+/// Checks that a cloud can carry a 3-D shape: at least `min_points` points, all finite, not all
+/// identical, not collinear, not coplanar. `make_err` chooses the error variant for the caller's
+/// stage (a fit reports `Error::Fit`, a mesh `Error::Mesh`).
+pub fn validate_cloud(
+    points: &[Point3<f64>],
+    min_points: usize,
+    make_err: fn(String) -> Error,
+) -> Result<CloudStats> {
+    if points.len() < min_points {
+        return Err(make_err(format!(
+            "got {} points, need at least {min_points}",
+            points.len()
+        )));
+    }
+    if let Some(i) = points
+        .iter()
+        .position(|p| !p.coords.iter().all(|c| c.is_finite()))
+    {
+        return Err(make_err(format!(
+            "point {i} has a NaN or infinite coordinate; clean the input first"
+        )));
+    }
+    let mut min = points[0];
+    let mut max = points[0];
+    for p in points {
+        min = min.inf(p);
+        max = max.sup(p);
+    }
+    let diagonal = (max - min).norm();
+    if diagonal == 0.0 {
+        return Err(make_err("all points are identical".into()));
+    }
+    let pa = principal_axes(points);
+    let spread = pa.variances[0].sqrt();
+    if pa.variances[1].sqrt() <= DEGENERATE_RATIO * spread {
+        return Err(make_err(
+            "the points are collinear: a 3-D shape needs spread in three directions".into(),
+        ));
+    }
+    if pa.variances[2].sqrt() <= DEGENERATE_RATIO * spread {
+        return Err(make_err(
+            "the points are coplanar: a 3-D shape needs spread in three directions".into(),
+        ));
+    }
+    Ok(CloudStats {
+        centroid: pa.centroid,
+        min,
+        max,
+        diagonal,
+    })
+}
+
+/// Principal axes of `points` (which must not be empty). Eigenvector signs are fixed so that the
+/// largest-magnitude component is positive, which makes the result a function of the cloud alone.
+pub fn principal_axes(points: &[Point3<f64>]) -> PrincipalAxes {
+    let n = points.len().max(1) as f64;
+    let centroid = Point3::from(points.iter().map(|p| p.coords).sum::<Vector3<f64>>() / n);
+    let mut cov = Matrix3::zeros();
+    for p in points {
+        let d = p - centroid;
+        cov += d * d.transpose();
+    }
+    cov /= n;
+    let eig = SymmetricEigen::new(cov);
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+    let mut axes = [Vector3::zeros(); 3];
+    let mut variances = [0.0; 3];
+    for (k, &i) in order.iter().enumerate() {
+        let mut v: Vector3<f64> = eig.eigenvectors.column(i).into_owned();
+        let imax = v.iamax();
+        if v[imax] < 0.0 {
+            v = -v;
+        }
+        axes[k] = v.normalize();
+        variances[k] = eig.eigenvalues[i].max(0.0);
+    }
+    // Right-handed frame: the smallest axis follows from the other two.
+    axes[2] = axes[0].cross(&axes[1]).normalize();
+    PrincipalAxes {
+        centroid,
+        axes,
+        variances,
+    }
+}

@@ -1,0 +1,15 @@
+//! sqgrasp_rs core: superquadric fitting, decomposition trees, hand closing and grasp quality.
+//!
+//! Everything here is plain Rust over nalgebra types and slices; the PyO3 bindings live in the
+//! `python` module behind the `python` cargo feature, so `cargo test` and `cargo bench` need no
+//! Python. Units are SI (metres, radians); poses are rigid transforms in the object frame.
+
+pub mod error;
+pub mod geometry;
+pub mod superquadric;
+
+#[cfg(feature = "python")]
+mod python;
+
+pub use error::{Error, Result};
+pub use superquadric::Superquadric;

@@ -1,0 +1,104 @@
+//! The package's exception hierarchy, defined here so Rust can raise it directly:
+//! `SqgraspError` → `InputError` (also a `ValueError`), `MeshError`, `FitError`, `HandError`,
+//! `PlanError`.
+
+use pyo3::create_exception;
+use pyo3::exceptions::{PyException, PyValueError};
+use pyo3::prelude::*;
+
+use crate::error::Error;
+
+create_exception!(
+    sqgrasp_rs,
+    SqgraspError,
+    PyException,
+    "Base class of every error raised by sqgrasp_rs."
+);
+create_exception!(
+    sqgrasp_rs,
+    MeshError,
+    SqgraspError,
+    "A mesh or point cloud cannot be used: missing, empty, corrupt, degenerate or mis-scaled."
+);
+create_exception!(
+    sqgrasp_rs,
+    FitError,
+    SqgraspError,
+    "Superquadric fitting or decomposition was given points it cannot fit, or failed."
+);
+create_exception!(
+    sqgrasp_rs,
+    HandError,
+    SqgraspError,
+    "A hand description (URDF or grasp spec) is invalid."
+);
+create_exception!(
+    sqgrasp_rs,
+    PlanError,
+    SqgraspError,
+    "Grasp planning or simulation was given impossible parameters, or failed."
+);
+
+/// `InputError` derives from both `SqgraspError` and `ValueError`, so callers that catch the
+/// standard exception for a bad argument keep working.
+fn input_error_type(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+    static TYPE: pyo3::sync::PyOnceLock<Py<PyAny>> = pyo3::sync::PyOnceLock::new();
+    TYPE.get_or_try_init(py, || -> PyResult<Py<PyAny>> {
+        let builtins = py.import("builtins")?;
+        let bases = (py.get_type::<SqgraspError>(), py.get_type::<PyValueError>());
+        let dict = pyo3::types::PyDict::new(py);
+        dict.set_item("__module__", "sqgrasp_rs")?;
+        dict.set_item(
+            "__doc__",
+            "An argument is malformed: wrong shape or dtype, NaN, or outside its documented range.",
+        )?;
+        let ty = builtins
+            .getattr("type")?
+            .call1(("InputError", bases, dict))?;
+        Ok(ty.unbind())
+    })
+    .map(|t| t.bind(py).clone())
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("SqgraspError", py.get_type::<SqgraspError>())?;
+    m.add("InputError", input_error_type(py)?)?;
+    m.add("MeshError", py.get_type::<MeshError>())?;
+    m.add("FitError", py.get_type::<FitError>())?;
+    m.add("HandError", py.get_type::<HandError>())?;
+    m.add("PlanError", py.get_type::<PlanError>())?;
+    Ok(())
+}
+
+/// Maps a core error onto its exception class.
+pub(crate) fn to_py_err(err: Error) -> PyErr {
+    match err {
+        Error::Input(msg) => Python::attach(|py| match input_error_type(py) {
+            Ok(ty) => PyErr::from_type(ty.cast_into().expect("InputError is a type"), msg),
+            Err(e) => e,
+        }),
+        Error::Mesh(msg) => MeshError::new_err(msg),
+        Error::Fit(msg) => FitError::new_err(msg),
+        Error::Hand(msg) => HandError::new_err(msg),
+        Error::Plan(msg) => PlanError::new_err(msg),
+    }
+}
+
+/// Runs core work so that a bug surfaces as `SqgraspError`, never as a panic through Python.
+pub(crate) fn guarded<T>(work: impl FnOnce() -> crate::Result<T>) -> PyResult<T> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)) {
+        Ok(Ok(v)) => Ok(v),
+        Ok(Err(e)) => Err(to_py_err(e)),
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown".into());
+            Err(SqgraspError::new_err(format!(
+                "internal error in the sqgrasp_rs core ({what}); please report it with the input"
+            )))
+        }
+    }
+}

@@ -1,0 +1,21 @@
+//! PyO3 bindings: convert numpy arrays, call the pure-Rust core, map errors. No algorithm here.
+
+mod convert;
+mod errors;
+mod superquadric;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+mod _core {
+    use super::*;
+
+    #[pymodule_export]
+    use super::superquadric::{farthest_point_sample, fit_superquadric, PySuperquadric};
+
+    #[pymodule_init]
+    fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
+        m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+        errors::register(m)
+    }
+}

@@ -1,0 +1,426 @@
+//! Multi-start bounded Levenberg–Marquardt fit of one superquadric to a point cloud, on the
+//! radial Euclidean distance (paper §II; reference/superquadrics.md §2–3).
+//!
+//! Parameters: ε1, ε2 (boxed in [0.1, 1.9]), log-sizes (boxed relative to the cloud), a unit
+//! quaternion updated by right increments R ← R·Exp(δ), and the translation. The wrong local z
+//! axis is a basin LM cannot leave, so every principal axis is tried as z; clouds cut by a plane
+//! (the split of a decomposition) add starts centred on the cut.
+
+use nalgebra::{
+    Isometry3, Matrix3, Point3, SMatrix, SVector, Translation3, UnitQuaternion, Vector3,
+};
+use rayon::prelude::*;
+
+use super::kernel::{radial_residual_jacobian, terms};
+use super::Superquadric;
+use crate::error::{Error, Result};
+use crate::geometry::{farthest_point_sampling, principal_axes, validate_cloud, StopRule};
+
+/// Shape exponents are kept in this box while fitting: at 2 the gradient of F jumps at the origin
+/// and below 0.1 the powers overflow in plain floating point (reference §1).
+pub const FIT_SHAPE_MIN: f64 = 0.1;
+pub const FIT_SHAPE_MAX: f64 = 1.9;
+/// A superquadric has 11 parameters; fewer points cannot determine it.
+pub const MIN_FIT_POINTS: usize = 11;
+/// Sizes are floored at this fraction of the cloud's bounding-box diagonal (reference §2).
+const SIZE_FLOOR: f64 = 1e-3;
+/// ... and capped at this multiple of it (a half-cloud must not run off to a huge flat fit).
+const SIZE_CAP: f64 = 10.0;
+/// Stop when an accepted step lowers the cost by less than this fraction.
+const COST_TOLERANCE: f64 = 1e-10;
+/// Consecutive rejected damping increases before LM gives up on a start.
+const MAX_REJECTS: usize = 12;
+/// Iterations each start gets on the screening subsample.
+const SCREEN_ITERATIONS: usize = 40;
+/// How many of the best screened starts are refined on the full fitting set.
+const REFINED_STARTS: usize = 2;
+
+type Mat11 = SMatrix<f64, 11, 11>;
+type Vec11 = SVector<f64, 11>;
+
+/// A cutting plane the cloud was split by (point on the plane and its normal).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CutPlane {
+    pub point: Point3<f64>,
+    pub normal: Vector3<f64>,
+}
+
+/// Where an LM run started from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StartKind {
+    /// Centred at the centroid with principal axis `k` (0 = largest) as the local z axis.
+    PrincipalAxis(usize),
+    /// As `PrincipalAxis(k)` but centred on the cut plane, for half-clouds.
+    CutPlane(usize),
+    /// The caller's warm start (e.g. a child's superquadric when merging).
+    Warm,
+}
+
+impl std::fmt::Display for StartKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StartKind::PrincipalAxis(k) => write!(f, "principal_axis_{k}"),
+            StartKind::CutPlane(k) => write!(f, "cut_plane_{k}"),
+            StartKind::Warm => write!(f, "warm"),
+        }
+    }
+}
+
+/// Options of [`fit_superquadric`].
+#[derive(Debug, Clone)]
+pub struct FitOptions {
+    /// Multiply residuals by (a1·a2·a3)^(1/4) (the paper's volume factor): stops huge flat fits
+    /// on partial clouds, harmless on full ones.
+    pub volume_factor: bool,
+    /// Clouds larger than this are reduced to an even farthest-point subsample before fitting.
+    pub max_points: usize,
+    /// Points every start is screened on before the best ones are refined.
+    pub screen_points: usize,
+    /// Iteration cap of the refinement.
+    pub max_iterations: usize,
+    /// Add starts centred on this plane (the cloud is one side of a cut).
+    pub cut_plane: Option<CutPlane>,
+    /// Add a start from this superquadric.
+    pub warm_start: Option<Superquadric>,
+    /// Picks the first point of the subsampling; the same seed gives the same fit.
+    pub seed: u64,
+    /// Run the starts on rayon's pool (results do not depend on it).
+    pub parallel: bool,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        FitOptions {
+            volume_factor: true,
+            max_points: 1000,
+            screen_points: 200,
+            max_iterations: 100,
+            cut_plane: None,
+            warm_start: None,
+            seed: 0,
+            parallel: true,
+        }
+    }
+}
+
+/// A fitted superquadric and how it was found.
+#[derive(Debug, Clone)]
+pub struct FitReport {
+    pub superquadric: Superquadric,
+    /// Mean |radial distance| over all input points, in metres.
+    pub mean_radial_error: f64,
+    /// Final LM cost (sum of squared residuals over the fitting set).
+    pub cost: f64,
+    /// LM iterations of the winning start (screening plus refinement).
+    pub iterations: usize,
+    /// The start that won.
+    pub start: StartKind,
+    /// Every start with its screening cost, in the order tried.
+    pub start_costs: Vec<(StartKind, f64)>,
+    /// Points the fit ran on after subsampling.
+    pub points_used: usize,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Params {
+    shape: [f64; 2],
+    ln_a: [f64; 3],
+    rotation: UnitQuaternion<f64>,
+    translation: Vector3<f64>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Bounds {
+    ln_a_min: f64,
+    ln_a_max: f64,
+}
+
+impl Params {
+    fn stepped(&self, step: &Vec11, b: &Bounds) -> Params {
+        let clamp_e = |e: f64| e.clamp(FIT_SHAPE_MIN, FIT_SHAPE_MAX);
+        let clamp_a = |a: f64| a.clamp(b.ln_a_min, b.ln_a_max);
+        Params {
+            shape: [
+                clamp_e(self.shape[0] + step[0]),
+                clamp_e(self.shape[1] + step[1]),
+            ],
+            ln_a: [
+                clamp_a(self.ln_a[0] + step[2]),
+                clamp_a(self.ln_a[1] + step[3]),
+                clamp_a(self.ln_a[2] + step[4]),
+            ],
+            rotation: self.rotation
+                * UnitQuaternion::from_scaled_axis(Vector3::new(step[5], step[6], step[7])),
+            translation: self.translation + Vector3::new(step[8], step[9], step[10]),
+        }
+    }
+
+    fn from_superquadric(sq: &Superquadric, b: &Bounds) -> Params {
+        let a = sq.ln_scale();
+        let clamp_a = |x: f64| x.clamp(b.ln_a_min, b.ln_a_max);
+        Params {
+            shape: sq.shape().map(|e| e.clamp(FIT_SHAPE_MIN, FIT_SHAPE_MAX)),
+            ln_a: [clamp_a(a[0]), clamp_a(a[1]), clamp_a(a[2])],
+            rotation: sq.pose().rotation,
+            translation: sq.pose().translation.vector,
+        }
+    }
+
+    fn to_superquadric(self) -> Result<Superquadric> {
+        Superquadric::new(
+            self.ln_a.map(f64::exp),
+            self.shape,
+            Isometry3::from_parts(Translation3::from(self.translation), self.rotation),
+        )
+        .map_err(|e| Error::Fit(format!("fit produced an invalid superquadric: {e}")))
+    }
+}
+
+/// Cost Σ e² and the normal equations JᵀJ, Jᵀe over `points` at `p`.
+fn normal_equations(
+    points: &[Point3<f64>],
+    p: &Params,
+    volume_factor: bool,
+) -> (f64, Mat11, Vec11) {
+    let rot: Matrix3<f64> = p.rotation.to_rotation_matrix().into_inner();
+    let rt = rot.transpose();
+    let mut jtj = Mat11::zeros();
+    let mut jte = Vec11::zeros();
+    let mut cost = 0.0;
+    for pt in points {
+        let q = rt * (pt.coords - p.translation);
+        let (e, j) =
+            radial_residual_jacobian(&q, &p.ln_a, p.shape[0], p.shape[1], &rot, volume_factor);
+        cost += e * e;
+        for r in 0..11 {
+            let jr = j[r];
+            jte[r] += jr * e;
+            for c in r..11 {
+                jtj[(r, c)] += jr * j[c];
+            }
+        }
+    }
+    for r in 0..11 {
+        for c in 0..r {
+            jtj[(r, c)] = jtj[(c, r)];
+        }
+    }
+    (cost, jtj, jte)
+}
+
+/// Bounded LM from `start`. Returns the end point, its cost and the iterations used.
+fn levenberg_marquardt(
+    points: &[Point3<f64>],
+    start: Params,
+    bounds: &Bounds,
+    volume_factor: bool,
+    max_iterations: usize,
+) -> (Params, f64, usize) {
+    let mut p = start;
+    let (mut cost, mut jtj, mut jte) = normal_equations(points, &p, volume_factor);
+    if !cost.is_finite() {
+        return (p, f64::INFINITY, 0);
+    }
+    let mut lambda = 1e-3;
+    let mut iterations = 0;
+    while iterations < max_iterations {
+        iterations += 1;
+        let max_diag = (0..11).map(|i| jtj[(i, i)]).fold(0.0, f64::max);
+        let floor = 1e-12 * max_diag + 1e-300;
+        let mut accepted = None;
+        for _ in 0..MAX_REJECTS {
+            let mut m = jtj;
+            for i in 0..11 {
+                m[(i, i)] += lambda * jtj[(i, i)].max(floor);
+            }
+            let Some(chol) = m.cholesky() else {
+                lambda *= 10.0;
+                continue;
+            };
+            let step = chol.solve(&(-jte));
+            let trial = p.stepped(&step, bounds);
+            let (c, a, g) = normal_equations(points, &trial, volume_factor);
+            if c.is_finite() && c < cost {
+                accepted = Some((trial, c, a, g));
+                lambda = (lambda * 0.3).max(1e-12);
+                break;
+            }
+            lambda *= 10.0;
+        }
+        let Some((trial, c, a, g)) = accepted else {
+            break;
+        };
+        let gain = (cost - c) / cost.max(f64::MIN_POSITIVE);
+        p = trial;
+        cost = c;
+        jtj = a;
+        jte = g;
+        if gain < COST_TOLERANCE {
+            break;
+        }
+    }
+    (p, cost, iterations)
+}
+
+/// Initial guesses: each principal axis as local z at the centroid, and (for half-clouds) the
+/// same frames centred on the cut plane, plus the warm start.
+fn starts(points: &[Point3<f64>], opts: &FitOptions, bounds: &Bounds) -> Vec<(StartKind, Params)> {
+    let pa = principal_axes(points);
+    let clamp_a = |a: f64| a.max(1e-300).ln().clamp(bounds.ln_a_min, bounds.ln_a_max);
+    let mut out = Vec::new();
+    for k in 0..3 {
+        let z = pa.axes[k];
+        let x = pa.axes[(k + 1) % 3];
+        let y = z.cross(&x);
+        let frame = Matrix3::from_columns(&[x, y, z]);
+        let rotation = UnitQuaternion::from_matrix(&frame);
+        let extents = |centre: &Point3<f64>| {
+            let mut lo = Vector3::repeat(f64::INFINITY);
+            let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+            for p in points {
+                let l = frame.transpose() * (p - centre);
+                lo = lo.inf(&l);
+                hi = hi.sup(&l);
+            }
+            (lo, hi)
+        };
+        let (lo, hi) = extents(&pa.centroid);
+        let half = (hi - lo) * 0.5;
+        out.push((
+            StartKind::PrincipalAxis(k),
+            Params {
+                shape: [1.0, 1.0],
+                ln_a: [clamp_a(half.x), clamp_a(half.y), clamp_a(half.z)],
+                rotation,
+                translation: pa.centroid.coords,
+            },
+        ));
+        if let Some(cut) = &opts.cut_plane {
+            let n = cut.normal.normalize();
+            let centre = pa.centroid - n * (pa.centroid - cut.point).dot(&n);
+            let (lo, hi) = extents(&centre);
+            let mut size = (hi - lo) * 0.5;
+            // Along the axis closest to the cut normal the cloud reaches from the plane to its
+            // far side, so the full size is that reach.
+            let align = (frame.transpose() * n).abs();
+            let i = align.imax();
+            size[i] = lo[i].abs().max(hi[i].abs());
+            out.push((
+                StartKind::CutPlane(k),
+                Params {
+                    shape: [1.0, 1.0],
+                    ln_a: [clamp_a(size.x), clamp_a(size.y), clamp_a(size.z)],
+                    rotation,
+                    translation: centre.coords,
+                },
+            ));
+        }
+    }
+    if let Some(warm) = &opts.warm_start {
+        out.push((StartKind::Warm, Params::from_superquadric(warm, bounds)));
+    }
+    out
+}
+
+/// splitmix64: turns a seed into a well-mixed index without a random-number crate.
+fn mix_seed(seed: u64) -> u64 {
+    let mut z = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Fits one superquadric to `points` (object frame, metres). See [`FitOptions`] for the knobs.
+pub fn fit_superquadric(points: &[Point3<f64>], opts: &FitOptions) -> Result<FitReport> {
+    let stats = validate_cloud(points, MIN_FIT_POINTS, Error::Fit)?;
+    if let Some(cut) = &opts.cut_plane {
+        let finite = cut
+            .point
+            .coords
+            .iter()
+            .chain(cut.normal.iter())
+            .all(|c| c.is_finite());
+        if !finite || cut.normal.norm() == 0.0 {
+            return Err(Error::Fit(
+                "cut plane needs a finite point and a non-zero normal".into(),
+            ));
+        }
+    }
+    if opts.max_points < MIN_FIT_POINTS || opts.screen_points < MIN_FIT_POINTS {
+        return Err(Error::Fit(format!(
+            "max_points and screen_points must be at least {MIN_FIT_POINTS}"
+        )));
+    }
+    let bounds = Bounds {
+        ln_a_min: (SIZE_FLOOR * stats.diagonal).ln(),
+        ln_a_max: (SIZE_CAP * stats.diagonal).ln(),
+    };
+    let first = (mix_seed(opts.seed) % points.len() as u64) as usize;
+    let keep = opts.max_points.min(points.len());
+    let order = farthest_point_sampling(points, StopRule::Count(keep), first);
+    let fit_set: Vec<Point3<f64>> = order.iter().map(|&i| points[i]).collect();
+    if fit_set.len() < MIN_FIT_POINTS {
+        return Err(Error::Fit(format!(
+            "only {} distinct points; a superquadric needs at least {MIN_FIT_POINTS}",
+            fit_set.len()
+        )));
+    }
+    // A farthest-point order is even at every prefix, so its head is the screening subsample.
+    let screen = &fit_set[..opts.screen_points.min(fit_set.len())];
+    let starts = starts(&fit_set, opts, &bounds);
+    let vf = opts.volume_factor;
+    let run_screen = |(kind, start): &(StartKind, Params)| {
+        let (p, cost, it) = levenberg_marquardt(screen, *start, &bounds, vf, SCREEN_ITERATIONS);
+        (*kind, p, cost, it)
+    };
+    let screened: Vec<_> = if opts.parallel {
+        starts.par_iter().map(run_screen).collect()
+    } else {
+        starts.iter().map(run_screen).collect()
+    };
+    let start_costs = screened.iter().map(|s| (s.0, s.2)).collect();
+    let mut ranked: Vec<usize> = (0..screened.len()).collect();
+    ranked.sort_by(|&a, &b| screened[a].2.total_cmp(&screened[b].2).then(a.cmp(&b)));
+    let needs_refine = screen.len() < fit_set.len() || SCREEN_ITERATIONS < opts.max_iterations;
+    let refine = |&i: &usize| {
+        let (kind, p, _, it) = screened[i];
+        if needs_refine {
+            let (p, cost, it2) = levenberg_marquardt(&fit_set, p, &bounds, vf, opts.max_iterations);
+            (kind, p, cost, it + it2)
+        } else {
+            (kind, p, screened[i].2, it)
+        }
+    };
+    let best_few = &ranked[..REFINED_STARTS.min(ranked.len())];
+    let refined: Vec<_> = if opts.parallel {
+        best_few.par_iter().map(refine).collect()
+    } else {
+        best_few.iter().map(refine).collect()
+    };
+    let (kind, params, cost, iterations) = refined
+        .into_iter()
+        .filter(|r| r.2.is_finite())
+        .min_by(|a, b| a.2.total_cmp(&b.2))
+        .ok_or_else(|| Error::Fit("every start diverged; check the input points".into()))?;
+    let superquadric = params.to_superquadric()?;
+    let ln_a = superquadric.ln_scale();
+    let [e1, e2] = superquadric.shape();
+    let mean_radial_error = points
+        .iter()
+        .map(|p| {
+            terms(&superquadric.to_local(p), &ln_a, e1, e2)
+                .signed_distance()
+                .abs()
+        })
+        .sum::<f64>()
+        / points.len() as f64;
+    Ok(FitReport {
+        superquadric,
+        mean_radial_error,
+        cost,
+        iterations,
+        start: kind,
+        start_costs,
+        points_used: fit_set.len(),
+    })
+}

@@ -1,0 +1,158 @@
+//! The per-point maths of the radial Euclidean distance, in log space.
+//!
+//! Every quantity is built from ln|x|, ln|y|, ln|z| and two log-add-exps, so no power overflows
+//! for ε down to 0.1 and far points. The ratios u/G, H/F come out of the log-add-exps for free,
+//! and the Jacobian is written in them (derivation in `reference/superquadrics.md` §2).
+
+use nalgebra::Vector3;
+
+/// Smallest |coordinate| used, relative to the mean size: keeps ln and 1/x finite on the axes.
+const COORD_FLOOR: f64 = 1e-12;
+
+/// Log-space terms of F at one local point.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Terms {
+    /// Local point with each coordinate clamped away from zero (sign kept).
+    pub q: Vector3<f64>,
+    /// |q|.
+    pub r: f64,
+    /// ln|x|/a1, ln|y|/a2, ln|z|/a3.
+    pub lx: f64,
+    pub ly: f64,
+    pub lz: f64,
+    /// ln G, G = u + v.
+    pub ln_g: f64,
+    /// ln F.
+    pub ln_f: f64,
+    /// u/G and v/G.
+    pub pu: f64,
+    pub pv: f64,
+    /// H/F and w/F.
+    pub ph: f64,
+    pub pw: f64,
+    /// s = F^(−ε1/2): the surface point on the ray through q is s·q.
+    pub s: f64,
+}
+
+/// ln(e^a + e^b) and the two shares e^a/(e^a + e^b), e^b/(e^a + e^b), without overflow.
+#[inline]
+fn log_add_exp(a: f64, b: f64) -> (f64, f64, f64) {
+    if a >= b {
+        let t = (b - a).exp();
+        let inv = 1.0 / (1.0 + t);
+        (a + t.ln_1p(), inv, t * inv)
+    } else {
+        let t = (a - b).exp();
+        let inv = 1.0 / (1.0 + t);
+        (b + t.ln_1p(), t * inv, inv)
+    }
+}
+
+#[inline]
+fn clamp_coord(c: f64, floor: f64) -> f64 {
+    if c.abs() >= floor {
+        c
+    } else if c < 0.0 {
+        -floor
+    } else {
+        floor
+    }
+}
+
+/// Evaluates the terms of F at local point `q` for log-sizes `ln_a` and shape `(e1, e2)`.
+#[inline]
+pub(crate) fn terms(q: &Vector3<f64>, ln_a: &[f64; 3], e1: f64, e2: f64) -> Terms {
+    let mean_size = ((ln_a[0] + ln_a[1] + ln_a[2]) / 3.0).exp();
+    let floor = COORD_FLOOR * mean_size;
+    let q = Vector3::new(
+        clamp_coord(q.x, floor),
+        clamp_coord(q.y, floor),
+        clamp_coord(q.z, floor),
+    );
+    let lx = q.x.abs().ln() - ln_a[0];
+    let ly = q.y.abs().ln() - ln_a[1];
+    let lz = q.z.abs().ln() - ln_a[2];
+    let ln_u = 2.0 / e2 * lx;
+    let ln_v = 2.0 / e2 * ly;
+    let ln_w = 2.0 / e1 * lz;
+    let (ln_g, pu, pv) = log_add_exp(ln_u, ln_v);
+    let ln_h = e2 / e1 * ln_g;
+    let (ln_f, ph, pw) = log_add_exp(ln_h, ln_w);
+    let s = (-0.5 * e1 * ln_f).exp();
+    Terms {
+        q,
+        r: q.norm(),
+        lx,
+        ly,
+        lz,
+        ln_g,
+        ln_f,
+        pu,
+        pv,
+        ph,
+        pw,
+        s,
+    }
+}
+
+impl Terms {
+    /// Signed radial distance d = |q|(1 − F^(−ε1/2)), positive outside.
+    #[inline]
+    pub fn signed_distance(&self) -> f64 {
+        self.r * (1.0 - self.s)
+    }
+
+    /// ∇F / F · (ε1/2) at q (the direction of the outward normal, any length).
+    #[inline]
+    pub fn scaled_gradient(&self) -> Vector3<f64> {
+        Vector3::new(
+            self.ph * self.pu / self.q.x,
+            self.ph * self.pv / self.q.y,
+            self.pw / self.q.z,
+        )
+    }
+}
+
+/// Derivatives of the signed radial distance with respect to the 11 fit parameters, in the
+/// order `[ε1, ε2, ln a1, ln a2, ln a3, δ1, δ2, δ3, t1, t2, t3]` where δ is a right rotation
+/// increment (R ← R·Exp(δ)) and t the world translation.
+pub type ParamJacobian = [f64; 11];
+
+/// Residual and Jacobian row for one point. `q` is the local point, `rotation` the world-from-local
+/// rotation matrix, `volume_factor` multiplies the residual by k = (a1·a2·a3)^(1/4).
+#[inline]
+pub fn radial_residual_jacobian(
+    q: &Vector3<f64>,
+    ln_a: &[f64; 3],
+    e1: f64,
+    e2: f64,
+    rotation: &nalgebra::Matrix3<f64>,
+    volume_factor: bool,
+) -> (f64, ParamJacobian) {
+    let t = terms(q, ln_a, e1, e2);
+    let d = t.signed_distance();
+    let rs = t.r * t.s;
+    let mut j = [0.0; 11];
+    j[0] = rs * (0.5 * t.ln_f - 0.5 * e2 / e1 * t.ph * t.ln_g - t.pw * t.lz / e1);
+    j[1] = rs * t.ph * (0.5 * t.ln_g - (t.pu * t.lx + t.pv * t.ly) / e2);
+    j[2] = -rs * t.ph * t.pu;
+    j[3] = -rs * t.ph * t.pv;
+    j[4] = -rs * t.pw;
+    let g = t.q * ((1.0 - t.s) / t.r) + t.scaled_gradient() * rs;
+    let rot = g.cross(&t.q);
+    let trans = -(rotation * g);
+    j[5..8].copy_from_slice(rot.as_slice());
+    j[8..11].copy_from_slice(trans.as_slice());
+    if volume_factor {
+        let k = (0.25 * (ln_a[0] + ln_a[1] + ln_a[2])).exp();
+        for v in j.iter_mut() {
+            *v *= k;
+        }
+        for v in &mut j[2..5] {
+            *v += 0.25 * k * d;
+        }
+        (k * d, j)
+    } else {
+        (d, j)
+    }
+}

@@ -1,0 +1,17 @@
+//! Superquadrics (convex superellipsoids): the model, its radial Euclidean distance and analytic
+//! Jacobian, even surface sampling, tessellation, and the multi-start Levenberg–Marquardt fit.
+//!
+//! Conventions (see `../shared/reference/superquadrics.md`): local point q = Rᵀ(p − t); sizes
+//! a1, a2, a3; ε1 shapes the z profile, ε2 the xy section;
+//! F(q) = (|x/a1|^(2/ε2) + |y/a2|^(2/ε2))^(ε2/ε1) + |z/a3|^(2/ε1), 1 on the surface.
+
+mod curve;
+mod fit;
+mod kernel;
+mod model;
+mod surface;
+
+pub use fit::{fit_superquadric, CutPlane, FitOptions, FitReport, StartKind};
+pub use kernel::{radial_residual_jacobian, ParamJacobian};
+pub use model::{Superquadric, MAX_SHAPE, MIN_SHAPE};
+pub use surface::TriangleMesh;
