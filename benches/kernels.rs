@@ -1,1 +1,80 @@
-fn main() {}
+//! `cargo bench`: the core kernels, each on deterministic synthetic input.
+
+use std::hint::black_box;
+
+use _core::superquadric::{fit_superquadric, FitOptions};
+use _core::Superquadric;
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use nalgebra::{Isometry3, Point3, Vector3};
+
+/// A fixed, oriented, non-trivial superquadric.
+fn reference_superquadric() -> Superquadric {
+    let pose = Isometry3::new(
+        Vector3::new(0.02, -0.01, 0.05),
+        Vector3::new(0.3, -0.5, 0.8),
+    );
+    Superquadric::new([0.08, 0.05, 0.03], [0.6, 1.3], pose).unwrap()
+}
+
+/// `n` points on the surface of `sq`, pushed in and out by a deterministic ±1 % ripple.
+fn cloud(sq: &Superquadric, n: usize) -> Vec<Point3<f64>> {
+    let dense = sq.tessellate(128).unwrap().vertices;
+    (0..n)
+        .map(|i| {
+            let p = dense[(i * 7919) % dense.len()];
+            let c = sq.pose().translation.vector;
+            let ripple = 1.0 + 0.01 * ((i as f64) * 0.37).sin();
+            Point3::from(c + (p.coords - c) * ripple)
+        })
+        .collect()
+}
+
+fn radial_distance(c: &mut Criterion) {
+    let sq = reference_superquadric();
+    let pts = cloud(&sq, 100_000);
+    c.bench_function("radial_distance/100k", |b| {
+        b.iter(|| {
+            pts.iter()
+                .map(|p| sq.radial_distance(black_box(p), true))
+                .sum::<f64>()
+        })
+    });
+}
+
+fn fit(c: &mut Criterion) {
+    let sq = reference_superquadric();
+    let mut group = c.benchmark_group("fit_superquadric");
+    for &n in &[500usize, 1000, 2000] {
+        let pts = cloud(&sq, n);
+        let one_core = FitOptions {
+            parallel: false,
+            max_points: n,
+            ..FitOptions::default()
+        };
+        group.bench_with_input(BenchmarkId::new("one_core", n), &pts, |b, pts| {
+            b.iter(|| fit_superquadric(black_box(pts), &one_core).unwrap())
+        });
+        let threads = FitOptions {
+            max_points: n,
+            ..FitOptions::default()
+        };
+        group.bench_with_input(BenchmarkId::new("threads", n), &pts, |b, pts| {
+            b.iter(|| fit_superquadric(black_box(pts), &threads).unwrap())
+        });
+    }
+    group.finish();
+}
+
+fn sample_surface(c: &mut Criterion) {
+    let sq = reference_superquadric();
+    c.bench_function("sample_surface/25.4mm", |b| {
+        b.iter(|| sq.sample_surface(black_box(0.0254)).unwrap())
+    });
+}
+
+criterion_group! {
+    name = kernels;
+    config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(3));
+    targets = radial_distance, fit, sample_surface
+}
+criterion_main!(kernels);

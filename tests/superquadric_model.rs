@@ -3,7 +3,7 @@
 
 mod common;
 
-use _core::superquadric::radial_residual_jacobian;
+use _core::superquadric::RadialKernel;
 use _core::Superquadric;
 use common::*;
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
@@ -68,14 +68,8 @@ fn analytic_jacobian_matches_central_differences() {
         let p = Point3::from(p);
         let rot = r0.to_rotation_matrix().into_inner();
         let q = sq.to_local(&p);
-        let (e, jac) = radial_residual_jacobian(
-            &q,
-            &x[2..5].try_into().unwrap(),
-            e1,
-            e2,
-            &rot,
-            volume_factor,
-        );
+        let kernel = RadialKernel::new([x[2], x[3], x[4]], e1, e2);
+        let (e, jac) = kernel.residual_jacobian(&q, &rot, volume_factor);
         assert!((e - residual(&x, &r0, &p, volume_factor)).abs() < 1e-12);
         for k in 0..11 {
             // Richardson-extrapolated central difference (error O(h⁴)).

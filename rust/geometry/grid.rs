@@ -1,13 +1,41 @@
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 
 use nalgebra::Point3;
+
+/// A multiply-rotate hasher for small integer cell keys: the default SipHash costs more than the
+/// distance tests a query saves, and the keys are not attacker-controlled.
+#[derive(Default)]
+struct CellHasher(u64);
+
+impl Hasher for CellHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+    fn write_i32(&mut self, v: i32) {
+        self.write_u64(v as u32 as u64);
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (self.0.rotate_left(23) ^ v).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    }
+    fn write_usize(&mut self, v: usize) {
+        self.write_u64(v as u64);
+    }
+}
+
+type CellMap = HashMap<[i32; 3], Vec<u32>, BuildHasherDefault<CellHasher>>;
 
 /// A uniform grid over a fixed point set, for radius queries. Points are bucketed once; a query
 /// visits only the cells its ball overlaps, or falls back to a linear scan when that is cheaper.
 pub struct SpatialGrid {
     cell: f64,
     origin: Point3<f64>,
-    cells: HashMap<[i32; 3], Vec<u32>>,
+    cells: CellMap,
 }
 
 impl SpatialGrid {
@@ -20,7 +48,7 @@ impl SpatialGrid {
         let mut grid = SpatialGrid {
             cell,
             origin,
-            cells: HashMap::new(),
+            cells: CellMap::default(),
         };
         for (i, p) in points.iter().enumerate() {
             let key = grid.key(p);

@@ -35,6 +35,44 @@ impl Ord for Candidate {
     }
 }
 
+/// Below this many point-distance evaluations a plain scan beats the heap and grid.
+const DENSE_SCAN_WORK: usize = 1 << 20;
+
+/// Farthest-point sampling by a plain scan over squared distances: O(n·k), branch-light and
+/// vectorisable, the fastest way for small clouds. Same picks as the heap version.
+fn dense_farthest_points(points: &[Point3<f64>], count: usize, first: usize) -> Vec<usize> {
+    let xs: Vec<f64> = points.iter().map(|p| p.x).collect();
+    let ys: Vec<f64> = points.iter().map(|p| p.y).collect();
+    let zs: Vec<f64> = points.iter().map(|p| p.z).collect();
+    let mut dist = vec![f64::INFINITY; points.len()];
+    let mut order = Vec::with_capacity(count);
+    let mut pick = first;
+    loop {
+        order.push(pick);
+        dist[pick] = 0.0;
+        if order.len() >= count {
+            break;
+        }
+        let (px, py, pz) = (xs[pick], ys[pick], zs[pick]);
+        for (j, d) in dist.iter_mut().enumerate() {
+            let dd = (xs[j] - px).powi(2) + (ys[j] - py).powi(2) + (zs[j] - pz).powi(2);
+            *d = d.min(dd);
+        }
+        // Farthest remaining point, lowest index on ties (as the heap orders them).
+        let mut best = 0;
+        for (j, &d) in dist.iter().enumerate() {
+            if d > dist[best] {
+                best = j;
+            }
+        }
+        if dist[best] <= 0.0 {
+            break;
+        }
+        pick = best;
+    }
+    order
+}
+
 /// Farthest-point sampling: starting from `first`, repeatedly take the point farthest from all
 /// points taken so far. Gives spatially even, deterministic subsets (a function of the points and
 /// `first` only, so it moves with the cloud under rigid motions). Returns indices in the order
@@ -51,6 +89,23 @@ pub fn farthest_point_sampling(points: &[Point3<f64>], stop: StopRule, first: us
     if target == 0 {
         return Vec::new();
     }
+    if let StopRule::Count(k) = stop {
+        if n.saturating_mul(k) <= DENSE_SCAN_WORK {
+            return dense_farthest_points(points, k.min(n), first.min(n - 1));
+        }
+    }
+    heap_farthest_points(points, stop, target, first)
+}
+
+/// Farthest-point sampling with a lazy max-heap and a grid: each step revisits only the points
+/// within the current covering radius of the new pick.
+fn heap_farthest_points(
+    points: &[Point3<f64>],
+    stop: StopRule,
+    target: usize,
+    first: usize,
+) -> Vec<usize> {
+    let n = points.len();
     let min_gap = match stop {
         StopRule::Radius(r) => r,
         StopRule::Count(_) => 0.0,
@@ -106,4 +161,44 @@ pub fn farthest_point_sampling(points: &[Point3<f64>], stop: StopRule, first: us
         }
     }
     order
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cloud(n: usize) -> Vec<Point3<f64>> {
+        // A deterministic scatter on a bumpy sphere (no ties between distances).
+        (0..n)
+            .map(|i| {
+                let t = i as f64 * 2.399_963;
+                let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+                let r = (1.0 - z * z).sqrt() * (1.0 + 0.05 * (7.0 * t).sin());
+                Point3::new(r * t.cos(), r * t.sin(), z)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn dense_scan_and_heap_pick_the_same_points() {
+        let pts = cloud(3000);
+        let dense = dense_farthest_points(&pts, 250, 17);
+        let heap = heap_farthest_points(&pts, StopRule::Count(250), 250, 17);
+        assert_eq!(dense, heap);
+    }
+
+    #[test]
+    fn radius_rule_gives_a_covering_with_minimum_gap() {
+        let pts = cloud(4000);
+        let picked = farthest_point_sampling(&pts, StopRule::Radius(0.2), 0);
+        for (a, &i) in picked.iter().enumerate() {
+            for &j in &picked[..a] {
+                assert!((pts[i] - pts[j]).norm() >= 0.2);
+            }
+        }
+        for p in &pts {
+            let d = picked.iter().map(|&i| (pts[i] - p).norm()).fold(f64::INFINITY, f64::min);
+            assert!(d < 0.2);
+        }
+    }
 }

@@ -11,7 +11,7 @@ use nalgebra::{
 };
 use rayon::prelude::*;
 
-use super::kernel::{radial_residual_jacobian, terms};
+use super::kernel::RadialKernel;
 use super::Superquadric;
 use crate::error::{Error, Result};
 use crate::geometry::{farthest_point_sampling, principal_axes, validate_cloud, StopRule};
@@ -26,14 +26,18 @@ pub const MIN_FIT_POINTS: usize = 11;
 const SIZE_FLOOR: f64 = 1e-3;
 /// ... and capped at this multiple of it (a half-cloud must not run off to a huge flat fit).
 const SIZE_CAP: f64 = 10.0;
-/// Stop when an accepted step lowers the cost by less than this fraction.
-const COST_TOLERANCE: f64 = 1e-10;
+/// The refinement stops when an accepted step lowers the cost by less than this fraction.
+const COST_TOLERANCE: f64 = 1e-9;
+/// Screening only has to rank the starts, so it stops much earlier.
+const SCREEN_TOLERANCE: f64 = 1e-4;
 /// Consecutive rejected damping increases before LM gives up on a start.
 const MAX_REJECTS: usize = 12;
 /// Iterations each start gets on the screening subsample.
-const SCREEN_ITERATIONS: usize = 40;
-/// How many of the best screened starts are refined on the full fitting set.
-const REFINED_STARTS: usize = 2;
+const SCREEN_ITERATIONS: usize = 20;
+/// Screened starts whose cost is within this factor of the best are refined too: near-ties on
+/// the screening subsample (near-symmetric shapes) are separate basins that only the full set
+/// tells apart.
+const REFINE_TIE: f64 = 1.02;
 
 type Mat11 = SMatrix<f64, 11, 11>;
 type Vec11 = SVector<f64, 11>;
@@ -176,30 +180,48 @@ impl Params {
     }
 }
 
+/// Points per parallel chunk of a normal-equation pass. Chunks are summed in a fixed order, so
+/// the result does not depend on the number of threads.
+const CHUNK: usize = 256;
+
 /// Cost Σ e² and the normal equations JᵀJ, Jᵀe over `points` at `p`.
 fn normal_equations(
     points: &[Point3<f64>],
     p: &Params,
     volume_factor: bool,
+    parallel: bool,
 ) -> (f64, Mat11, Vec11) {
     let rot: Matrix3<f64> = p.rotation.to_rotation_matrix().into_inner();
-    let rt = rot.transpose();
-    let mut jtj = Mat11::zeros();
-    let mut jte = Vec11::zeros();
-    let mut cost = 0.0;
-    for pt in points {
-        let q = rt * (pt.coords - p.translation);
-        let (e, j) =
-            radial_residual_jacobian(&q, &p.ln_a, p.shape[0], p.shape[1], &rot, volume_factor);
-        cost += e * e;
-        for r in 0..11 {
-            let jr = j[r];
-            jte[r] += jr * e;
-            for c in r..11 {
-                jtj[(r, c)] += jr * j[c];
+    let kernel = RadialKernel::new(p.ln_a, p.shape[0], p.shape[1]);
+    let accumulate = |chunk: &[Point3<f64>]| {
+        let rt = rot.transpose();
+        let mut jtj = Mat11::zeros();
+        let mut jte = Vec11::zeros();
+        let mut cost = 0.0;
+        for pt in chunk {
+            let q = rt * (pt.coords - p.translation);
+            let (e, j) = kernel.residual_jacobian(&q, &rot, volume_factor);
+            cost += e * e;
+            for r in 0..11 {
+                let jr = j[r];
+                jte[r] += jr * e;
+                for c in r..11 {
+                    jtj[(r, c)] += jr * j[c];
+                }
             }
         }
-    }
+        (cost, jtj, jte)
+    };
+    // The same chunks are summed in the same order whether or not they run in parallel.
+    let parts: Vec<_> = if parallel && points.len() >= 2 * CHUNK {
+        points.par_chunks(CHUNK).map(accumulate).collect()
+    } else {
+        points.chunks(CHUNK).map(accumulate).collect()
+    };
+    let (cost, mut jtj, jte) = parts.into_iter().fold(
+        (0.0, Mat11::zeros(), Vec11::zeros()),
+        |(c, a, g), (c2, a2, g2)| (c + c2, a + a2, g + g2),
+    );
     for r in 0..11 {
         for c in 0..r {
             jtj[(r, c)] = jtj[(c, r)];
@@ -215,9 +237,11 @@ fn levenberg_marquardt(
     bounds: &Bounds,
     volume_factor: bool,
     max_iterations: usize,
+    tolerance: f64,
+    parallel: bool,
 ) -> (Params, f64, usize) {
     let mut p = start;
-    let (mut cost, mut jtj, mut jte) = normal_equations(points, &p, volume_factor);
+    let (mut cost, mut jtj, mut jte) = normal_equations(points, &p, volume_factor, parallel);
     if !cost.is_finite() {
         return (p, f64::INFINITY, 0);
     }
@@ -239,7 +263,7 @@ fn levenberg_marquardt(
             };
             let step = chol.solve(&(-jte));
             let trial = p.stepped(&step, bounds);
-            let (c, a, g) = normal_equations(points, &trial, volume_factor);
+            let (c, a, g) = normal_equations(points, &trial, volume_factor, parallel);
             if c.is_finite() && c < cost {
                 accepted = Some((trial, c, a, g));
                 lambda = (lambda * 0.3).max(1e-12);
@@ -255,7 +279,7 @@ fn levenberg_marquardt(
         cost = c;
         jtj = a;
         jte = g;
-        if gain < COST_TOLERANCE {
+        if gain < tolerance {
             break;
         }
     }
@@ -356,21 +380,43 @@ pub fn fit_superquadric(points: &[Point3<f64>], opts: &FitOptions) -> Result<Fit
         ln_a_max: (SIZE_CAP * stats.diagonal).ln(),
     };
     let first = (mix_seed(opts.seed) % points.len() as u64) as usize;
-    let keep = opts.max_points.min(points.len());
-    let order = farthest_point_sampling(points, StopRule::Count(keep), first);
-    let fit_set: Vec<Point3<f64>> = order.iter().map(|&i| points[i]).collect();
-    if fit_set.len() < MIN_FIT_POINTS {
+    let pick = |count: usize| -> Vec<Point3<f64>> {
+        farthest_point_sampling(points, StopRule::Count(count), first)
+            .into_iter()
+            .map(|i| points[i])
+            .collect()
+    };
+    // A farthest-point order is even at every prefix, so the screening subsample is the head
+    // of the fitting subsample when the cloud is reduced, and its own short run otherwise.
+    let (fit_set, screen): (Vec<Point3<f64>>, Vec<Point3<f64>>) = if points.len() > opts.max_points
+    {
+        let fit_set = pick(opts.max_points);
+        let screen = fit_set[..opts.screen_points.min(fit_set.len())].to_vec();
+        (fit_set, screen)
+    } else if points.len() > opts.screen_points {
+        (points.to_vec(), pick(opts.screen_points))
+    } else {
+        (points.to_vec(), points.to_vec())
+    };
+    if screen.len() < MIN_FIT_POINTS {
         return Err(Error::Fit(format!(
             "only {} distinct points; a superquadric needs at least {MIN_FIT_POINTS}",
-            fit_set.len()
+            screen.len()
         )));
     }
-    // A farthest-point order is even at every prefix, so its head is the screening subsample.
-    let screen = &fit_set[..opts.screen_points.min(fit_set.len())];
+    let screen = &screen[..];
     let starts = starts(&fit_set, opts, &bounds);
     let vf = opts.volume_factor;
     let run_screen = |(kind, start): &(StartKind, Params)| {
-        let (p, cost, it) = levenberg_marquardt(screen, *start, &bounds, vf, SCREEN_ITERATIONS);
+        let (p, cost, it) = levenberg_marquardt(
+            screen,
+            *start,
+            &bounds,
+            vf,
+            SCREEN_ITERATIONS,
+            SCREEN_TOLERANCE,
+            false,
+        );
         (*kind, p, cost, it)
     };
     let screened: Vec<_> = if opts.parallel {
@@ -381,17 +427,26 @@ pub fn fit_superquadric(points: &[Point3<f64>], opts: &FitOptions) -> Result<Fit
     let start_costs = screened.iter().map(|s| (s.0, s.2)).collect();
     let mut ranked: Vec<usize> = (0..screened.len()).collect();
     ranked.sort_by(|&a, &b| screened[a].2.total_cmp(&screened[b].2).then(a.cmp(&b)));
-    let needs_refine = screen.len() < fit_set.len() || SCREEN_ITERATIONS < opts.max_iterations;
+    // Screening stops early, so the best starts are always refined on the whole fitting set.
     let refine = |&i: &usize| {
         let (kind, p, _, it) = screened[i];
-        if needs_refine {
-            let (p, cost, it2) = levenberg_marquardt(&fit_set, p, &bounds, vf, opts.max_iterations);
-            (kind, p, cost, it + it2)
-        } else {
-            (kind, p, screened[i].2, it)
-        }
+        let (p, cost, more) = levenberg_marquardt(
+            &fit_set,
+            p,
+            &bounds,
+            vf,
+            opts.max_iterations,
+            COST_TOLERANCE,
+            opts.parallel,
+        );
+        (kind, p, cost, it + more)
     };
-    let best_few = &ranked[..REFINED_STARTS.min(ranked.len())];
+    let best_cost = screened[ranked[0]].2;
+    let best_few: Vec<usize> = ranked
+        .iter()
+        .copied()
+        .filter(|&i| screened[i].2 <= best_cost * REFINE_TIE)
+        .collect();
     let refined: Vec<_> = if opts.parallel {
         best_few.par_iter().map(refine).collect()
     } else {
@@ -403,15 +458,9 @@ pub fn fit_superquadric(points: &[Point3<f64>], opts: &FitOptions) -> Result<Fit
         .min_by(|a, b| a.2.total_cmp(&b.2))
         .ok_or_else(|| Error::Fit("every start diverged; check the input points".into()))?;
     let superquadric = params.to_superquadric()?;
-    let ln_a = superquadric.ln_scale();
-    let [e1, e2] = superquadric.shape();
     let mean_radial_error = points
         .iter()
-        .map(|p| {
-            terms(&superquadric.to_local(p), &ln_a, e1, e2)
-                .signed_distance()
-                .abs()
-        })
+        .map(|p| superquadric.radial_distance(p, false))
         .sum::<f64>()
         / points.len() as f64;
     Ok(FitReport {

@@ -59,11 +59,38 @@ fn clamp_coord(c: f64, floor: f64) -> f64 {
     }
 }
 
-/// Evaluates the terms of F at local point `q` for log-sizes `ln_a` and shape `(e1, e2)`.
+/// The per-superquadric constants of the kernel, computed once per pass over the points.
+#[derive(Debug, Clone, Copy)]
+pub struct RadialKernel {
+    ln_a: [f64; 3],
+    e1: f64,
+    e2: f64,
+    floor: f64,
+    volume_k: f64,
+}
+
+impl RadialKernel {
+    /// For log-sizes `ln_a` and shape exponents `(e1, e2)`.
+    pub fn new(ln_a: [f64; 3], e1: f64, e2: f64) -> Self {
+        let ln_sum = ln_a[0] + ln_a[1] + ln_a[2];
+        RadialKernel {
+            ln_a,
+            e1,
+            e2,
+            floor: COORD_FLOOR * (ln_sum / 3.0).exp(),
+            volume_k: (0.25 * ln_sum).exp(),
+        }
+    }
+
+    /// Evaluates the terms of F at local point `q`.
+    #[inline]
+    pub(crate) fn terms(&self, q: &Vector3<f64>) -> Terms {
+        terms(q, &self.ln_a, self.e1, self.e2, self.floor)
+    }
+}
+
 #[inline]
-pub(crate) fn terms(q: &Vector3<f64>, ln_a: &[f64; 3], e1: f64, e2: f64) -> Terms {
-    let mean_size = ((ln_a[0] + ln_a[1] + ln_a[2]) / 3.0).exp();
-    let floor = COORD_FLOOR * mean_size;
+fn terms(q: &Vector3<f64>, ln_a: &[f64; 3], e1: f64, e2: f64, floor: f64) -> Terms {
     let q = Vector3::new(
         clamp_coord(q.x, floor),
         clamp_coord(q.y, floor),
@@ -118,41 +145,42 @@ impl Terms {
 /// increment (R ← R·Exp(δ)) and t the world translation.
 pub type ParamJacobian = [f64; 11];
 
-/// Residual and Jacobian row for one point. `q` is the local point, `rotation` the world-from-local
-/// rotation matrix, `volume_factor` multiplies the residual by k = (a1·a2·a3)^(1/4).
-#[inline]
-pub fn radial_residual_jacobian(
-    q: &Vector3<f64>,
-    ln_a: &[f64; 3],
-    e1: f64,
-    e2: f64,
-    rotation: &nalgebra::Matrix3<f64>,
-    volume_factor: bool,
-) -> (f64, ParamJacobian) {
-    let t = terms(q, ln_a, e1, e2);
-    let d = t.signed_distance();
-    let rs = t.r * t.s;
-    let mut j = [0.0; 11];
-    j[0] = rs * (0.5 * t.ln_f - 0.5 * e2 / e1 * t.ph * t.ln_g - t.pw * t.lz / e1);
-    j[1] = rs * t.ph * (0.5 * t.ln_g - (t.pu * t.lx + t.pv * t.ly) / e2);
-    j[2] = -rs * t.ph * t.pu;
-    j[3] = -rs * t.ph * t.pv;
-    j[4] = -rs * t.pw;
-    let g = t.q * ((1.0 - t.s) / t.r) + t.scaled_gradient() * rs;
-    let rot = g.cross(&t.q);
-    let trans = -(rotation * g);
-    j[5..8].copy_from_slice(rot.as_slice());
-    j[8..11].copy_from_slice(trans.as_slice());
-    if volume_factor {
-        let k = (0.25 * (ln_a[0] + ln_a[1] + ln_a[2])).exp();
-        for v in j.iter_mut() {
-            *v *= k;
+impl RadialKernel {
+    /// Residual and Jacobian row for one local point `q`. `rotation` is the world-from-local
+    /// rotation matrix; `volume_factor` multiplies the residual by k = (a1·a2·a3)^(1/4).
+    #[inline]
+    pub fn residual_jacobian(
+        &self,
+        q: &Vector3<f64>,
+        rotation: &nalgebra::Matrix3<f64>,
+        volume_factor: bool,
+    ) -> (f64, ParamJacobian) {
+        let (e1, e2) = (self.e1, self.e2);
+        let t = self.terms(q);
+        let d = t.signed_distance();
+        let rs = t.r * t.s;
+        let mut j = [0.0; 11];
+        j[0] = rs * (0.5 * t.ln_f - 0.5 * e2 / e1 * t.ph * t.ln_g - t.pw * t.lz / e1);
+        j[1] = rs * t.ph * (0.5 * t.ln_g - (t.pu * t.lx + t.pv * t.ly) / e2);
+        j[2] = -rs * t.ph * t.pu;
+        j[3] = -rs * t.ph * t.pv;
+        j[4] = -rs * t.pw;
+        let g = t.q * ((1.0 - t.s) / t.r) + t.scaled_gradient() * rs;
+        let rot = g.cross(&t.q);
+        let trans = -(rotation * g);
+        j[5..8].copy_from_slice(rot.as_slice());
+        j[8..11].copy_from_slice(trans.as_slice());
+        if volume_factor {
+            let k = self.volume_k;
+            for v in j.iter_mut() {
+                *v *= k;
+            }
+            for v in &mut j[2..5] {
+                *v += 0.25 * k * d;
+            }
+            (k * d, j)
+        } else {
+            (d, j)
         }
-        for v in &mut j[2..5] {
-            *v += 0.25 * k * d;
-        }
-        (k * d, j)
-    } else {
-        (d, j)
     }
 }

@@ -12,6 +12,6 @@ mod model;
 mod surface;
 
 pub use fit::{fit_superquadric, CutPlane, FitOptions, FitReport, StartKind};
-pub use kernel::{radial_residual_jacobian, ParamJacobian};
+pub use kernel::{ParamJacobian, RadialKernel};
 pub use model::{Superquadric, MAX_SHAPE, MIN_SHAPE};
 pub use surface::TriangleMesh;

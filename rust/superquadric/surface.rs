@@ -8,7 +8,6 @@ use std::f64::consts::PI;
 use nalgebra::{Point3, Vector3};
 
 use super::curve::{arc_length, even_polar_angles, point_at_polar};
-use super::kernel::terms;
 use super::Superquadric;
 use crate::error::{input_err, Result};
 use crate::geometry::{farthest_point_sampling, StopRule};
@@ -65,8 +64,7 @@ impl Superquadric {
 
     /// Outward unit normal at a local surface point, in the local frame.
     fn local_normal(&self, q: &Vector3<f64>) -> Vector3<f64> {
-        let t = terms(q, &self.ln_scale(), self.shape()[0], self.shape()[1]);
-        t.scaled_gradient().normalize()
+        self.kernel().terms(q).scaled_gradient().normalize()
     }
 
     /// Surface points about `spacing` apart (nearest neighbours close to `spacing`), with outward

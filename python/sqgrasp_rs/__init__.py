@@ -1,0 +1,31 @@
+"""sqgrasp_rs: grasp planning via superquadric decomposition trees, with a Rust core.
+
+>>> import sqgrasp_rs as sg
+>>> mesh = sg.load_mesh("mug.obj")                      # trimesh.Trimesh in metres
+>>> pts, nrm = sg.sample_surface(mesh, count=4000, seed=0)
+>>> sq = sg.fit_superquadric(pts, seed=0)               # sg.Superquadric
+"""
+
+from ._core import __version__
+from .errors import FitError, HandError, InputError, MeshError, PlanError, SqgraspError
+from .mesh import SUPPORTED_FORMATS, UnitsWarning, load_mesh, sample_surface
+from .samples import sample_object
+from .superquadric import FitInfo, Superquadric, fit_superquadric
+
+__all__ = [
+    "SUPPORTED_FORMATS",
+    "FitError",
+    "FitInfo",
+    "HandError",
+    "InputError",
+    "MeshError",
+    "PlanError",
+    "SqgraspError",
+    "Superquadric",
+    "UnitsWarning",
+    "__version__",
+    "fit_superquadric",
+    "load_mesh",
+    "sample_object",
+    "sample_surface",
+]

@@ -1,0 +1,46 @@
+"""Input normalisation shared by the public functions: numpy float64, checked shapes."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .errors import InputError
+
+
+def as_float_array(value: Any, name: str, error: type[Exception] = InputError) -> np.ndarray:
+    """``value`` as a C-contiguous float64 array, or ``error`` saying why it is not numeric."""
+    if isinstance(value, np.ndarray) and value.dtype.kind in "biuf":
+        return np.ascontiguousarray(value, dtype=np.float64)
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise error(f"{name} must be numeric, got {type(value).__name__}: {exc}") from exc
+    return np.ascontiguousarray(arr)
+
+
+def as_points(value: Any, name: str = "points", error: type[Exception] = InputError) -> np.ndarray:
+    """An (N, 3) float64 array."""
+    arr = as_float_array(value, name, error)
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise error(f"{name} must have shape (N, 3), got {arr.shape}")
+    return arr
+
+
+def as_vector(value: Any, size: int, name: str, error: type[Exception] = InputError) -> np.ndarray:
+    """A flat float64 array of ``size`` finite entries."""
+    arr = as_float_array(value, name, error).reshape(-1)
+    if arr.size != size:
+        raise error(f"{name} needs {size} entries, got {arr.size}")
+    if not np.all(np.isfinite(arr)):
+        raise error(f"{name} must be finite, got {arr.tolist()}")
+    return arr
+
+
+def as_pose(value: Any, name: str = "pose", error: type[Exception] = InputError) -> np.ndarray:
+    """A 4x4 float64 matrix (rigidity is checked by the core)."""
+    arr = as_float_array(value, name, error)
+    if arr.shape != (4, 4):
+        raise error(f"{name} must be a 4x4 matrix, got shape {arr.shape}")
+    return arr

@@ -1,0 +1,73 @@
+"""Type stubs of the Rust extension module (checked against the build with mypy.stubtest)."""
+
+import numpy as np
+import numpy.typing as npt
+from typing_extensions import disjoint_base
+
+__all__ = [
+    "FitError",
+    "HandError",
+    "InputError",
+    "MeshError",
+    "PlanError",
+    "SqgraspError",
+    "Superquadric",
+    "__version__",
+    "farthest_point_sample",
+    "fit_superquadric",
+]
+
+__version__: str
+
+class SqgraspError(Exception): ...
+class InputError(SqgraspError, ValueError): ...
+class MeshError(SqgraspError): ...
+class FitError(SqgraspError): ...
+class HandError(SqgraspError): ...
+class PlanError(SqgraspError): ...
+
+@disjoint_base
+class Superquadric:
+    def __new__(
+        cls,
+        scale: npt.NDArray[np.float64],
+        shape: npt.NDArray[np.float64],
+        pose: npt.NDArray[np.float64] | None = None,
+    ) -> Superquadric: ...
+    @property
+    def scale(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def shape(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def pose(self) -> npt.NDArray[np.float64]: ...
+    def inside_outside(self, points: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]: ...
+    def radial_distance(
+        self, points: npt.NDArray[np.float64], signed: bool = False
+    ) -> npt.NDArray[np.float64]: ...
+    def normals(self, points: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]: ...
+    def project(self, points: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]: ...
+    def volume(self) -> float: ...
+    def sample_surface(
+        self, spacing: float = 0.0254
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+    def tessellate(
+        self, segments: int = 64
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64]]: ...
+    def __getnewargs__(
+        self,
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+
+def fit_superquadric(
+    points: npt.NDArray[np.float64],
+    seed: int = 0,
+    volume_factor: bool = True,
+    max_points: int = 1000,
+    screen_points: int = 200,
+    max_iterations: int = 100,
+    cut_point: npt.NDArray[np.float64] | None = None,
+    cut_normal: npt.NDArray[np.float64] | None = None,
+    warm_start: Superquadric | None = None,
+) -> tuple[Superquadric, dict[str, object]]: ...
+def farthest_point_sample(
+    points: npt.NDArray[np.float64], count: int, first: int = 0
+) -> npt.NDArray[np.int64]: ...

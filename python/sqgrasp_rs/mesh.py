@@ -1,0 +1,185 @@
+"""Mesh input: loading, cleaning and unit conversion with trimesh, and even surface sampling."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import trimesh
+
+from . import _core
+from .errors import InputError, MeshError
+
+__all__ = ["SUPPORTED_FORMATS", "UNIT_SCALES", "UnitsWarning", "load_mesh", "sample_surface"]
+
+#: File extensions load_mesh reads (through trimesh's own loaders).
+SUPPORTED_FORMATS = ("obj", "stl", "ply", "off", "glb", "gltf")
+
+#: Metres per unit for the ``units`` argument.
+UNIT_SCALES = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254}
+
+#: Largest extent (metres) of an object a robot hand can plausibly grasp. ``units="auto"`` picks
+#: the first unit of AUTO_ORDER that brings the mesh into this range.
+GRASPABLE_EXTENT = (0.005, 2.5)
+
+#: Order in which ``units="auto"`` tries units: metres, then the CAD default millimetres, then
+#: centimetres and inches.
+AUTO_ORDER = ("m", "mm", "cm", "in")
+
+
+class UnitsWarning(UserWarning):
+    """load_mesh guessed or doubted the units of a file."""
+
+
+def _single_mesh(loaded: Any, path: Path) -> trimesh.Trimesh:
+    if isinstance(loaded, trimesh.Scene):
+        meshes = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh) and len(g.faces)]
+        if not meshes:
+            raise MeshError(f"{path}: the file holds no triangle geometry")
+        return trimesh.util.concatenate(meshes)
+    if isinstance(loaded, trimesh.Trimesh):
+        return loaded
+    raise MeshError(
+        f"{path}: the file holds a {type(loaded).__name__}, not a surface mesh; "
+        "a grasp planner needs faces"
+    )
+
+
+def _pick_units(extent: float, units: str, path: Path) -> tuple[str, bool]:
+    if units != "auto":
+        if units not in UNIT_SCALES:
+            raise InputError(f"units must be 'auto' or one of {sorted(UNIT_SCALES)}, got {units!r}")
+        size = extent * UNIT_SCALES[units]
+        lo, hi = GRASPABLE_EXTENT
+        if not lo <= size <= hi:
+            warnings.warn(
+                f"{path}: in {units} the mesh is {size:.4g} m across, outside the graspable "
+                f"range {lo}-{hi} m; check the units",
+                UnitsWarning,
+                stacklevel=3,
+            )
+        return units, False
+    for candidate in AUTO_ORDER:
+        size = extent * UNIT_SCALES[candidate]
+        if GRASPABLE_EXTENT[0] <= size <= GRASPABLE_EXTENT[1]:
+            if candidate != "m":
+                warnings.warn(
+                    f"{path}: the mesh is {extent:.4g} units across, too large for metres; "
+                    f"assuming {candidate} ({size:.4g} m). Pass units= to be explicit.",
+                    UnitsWarning,
+                    stacklevel=3,
+                )
+            return candidate, candidate != "m"
+    raise MeshError(
+        f"{path}: the mesh is {extent:.4g} units across, which fits no unit in "
+        f"{list(AUTO_ORDER)} for a graspable object ({GRASPABLE_EXTENT[0]}-"
+        f"{GRASPABLE_EXTENT[1]} m); pass units= explicitly"
+    )
+
+
+def clean_mesh(mesh: trimesh.Trimesh, source: str = "<mesh>") -> dict[str, Any]:
+    """Clean ``mesh`` in place: merge duplicate vertices (texture seams), drop degenerate and
+    duplicate faces and unused vertices, orient faces consistently (outward where watertight).
+    Returns what it did. Raises MeshError for NaN coordinates or a mesh with no area."""
+    vertices = np.asarray(mesh.vertices)
+    if len(mesh.faces) == 0 or len(vertices) == 0:
+        raise MeshError(f"{source}: the mesh has no faces")
+    if not np.all(np.isfinite(vertices)):
+        bad = int(np.count_nonzero(~np.all(np.isfinite(vertices), axis=1)))
+        raise MeshError(f"{source}: {bad} vertices have NaN or infinite coordinates")
+    n_vertices, n_faces = len(mesh.vertices), len(mesh.faces)
+    mesh.merge_vertices(merge_tex=True, merge_norm=True)
+    mesh.update_faces(mesh.nondegenerate_faces())
+    mesh.update_faces(mesh.unique_faces())
+    mesh.remove_unreferenced_vertices()
+    if len(mesh.faces) == 0 or not mesh.area > 0.0:
+        raise MeshError(f"{source}: the mesh has zero surface area (every face is degenerate)")
+    trimesh.repair.fix_normals(mesh, multibody=True)
+    return {
+        "merged_vertices": n_vertices - len(mesh.vertices),
+        "dropped_faces": n_faces - len(mesh.faces),
+    }
+
+
+def load_mesh(path: str | Path, units: str = "auto") -> trimesh.Trimesh:
+    """Load a mesh file (OBJ, STL, PLY, OFF, GLB/GLTF) as one clean ``trimesh.Trimesh`` in metres.
+
+    Scenes are flattened into one mesh; duplicate vertices merged; degenerate faces dropped.
+    ``units`` is one of ``"m"``, ``"cm"``, ``"mm"``, ``"in"`` or ``"auto"``, which keeps metres
+    when the object's size is plausible and otherwise tries mm, cm, in — warning with
+    :class:`UnitsWarning` when it converts. What was done is recorded in
+    ``mesh.metadata["sqgrasp"]`` (units, scale, watertight, bodies, ...).
+
+    Raises :class:`MeshError` for a missing, empty, corrupt or unsupported file, NaN
+    coordinates, or a mesh without area.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise MeshError(f"{path}: no such file")
+    if not path.is_file():
+        raise MeshError(f"{path}: not a regular file")
+    ext = path.suffix.lower().lstrip(".")
+    if ext not in SUPPORTED_FORMATS:
+        raise MeshError(
+            f"{path}: unsupported format {ext or '(no extension)'!r}; "
+            f"use one of {', '.join(SUPPORTED_FORMATS)}"
+        )
+    if path.stat().st_size == 0:
+        raise MeshError(f"{path}: the file is empty")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            loaded = trimesh.load(str(path), file_type=ext, process=False)
+    except Exception as exc:  # trimesh raises many kinds of error on corrupt files
+        raise MeshError(f"{path}: cannot be read as {ext.upper()}: {exc}") from exc
+    mesh = _single_mesh(loaded, path)
+    report = clean_mesh(mesh, str(path))
+    extent = float(np.max(mesh.extents))
+    unit, guessed = _pick_units(extent, units, path)
+    scale = UNIT_SCALES[unit]
+    if scale != 1.0:
+        mesh.apply_scale(scale)
+    mesh.metadata["sqgrasp"] = {
+        "source": str(path),
+        "units": unit,
+        "units_guessed": guessed,
+        "scale": scale,
+        "watertight": bool(mesh.is_watertight),
+        "bodies": int(mesh.body_count),
+        **report,
+    }
+    return mesh
+
+
+def sample_surface(
+    mesh: trimesh.Trimesh, count: int = 4000, seed: int = 0, oversample: int = 4
+) -> tuple[np.ndarray, np.ndarray]:
+    """``count`` surface points spread evenly over ``mesh`` and their outward face normals.
+
+    Draws ``oversample`` × ``count`` area-weighted random points (numpy, from ``seed``), then
+    keeps an even farthest-point subset of ``count`` in the Rust core. Same seed, same points.
+    """
+    if not isinstance(mesh, trimesh.Trimesh):
+        raise InputError(f"mesh must be a trimesh.Trimesh, got {type(mesh).__name__}")
+    if int(count) < 1 or int(oversample) < 1:
+        raise InputError(f"count and oversample must be positive, got {count}, {oversample}")
+    areas = np.asarray(mesh.area_faces, dtype=np.float64)
+    total = float(areas.sum()) if len(areas) else 0.0
+    if not np.isfinite(total) or total <= 0.0:
+        raise MeshError("the mesh has no surface area to sample")
+    rng = np.random.default_rng(seed)
+    draws = int(count) * int(oversample)
+    faces = rng.choice(len(areas), size=draws, p=areas / total)
+    r1 = np.sqrt(rng.random(draws))
+    r2 = rng.random(draws)
+    tri = np.asarray(mesh.triangles)[faces]
+    points = (
+        (1.0 - r1)[:, None] * tri[:, 0]
+        + (r1 * (1.0 - r2))[:, None] * tri[:, 1]
+        + (r1 * r2)[:, None] * tri[:, 2]
+    )
+    keep = _core.farthest_point_sample(np.ascontiguousarray(points), int(count), 0)
+    normals = np.asarray(mesh.face_normals)[faces[keep]]
+    return points[keep], np.ascontiguousarray(normals)

@@ -1,0 +1,80 @@
+"""Headless pictures (matplotlib, Agg backend): meshes and superquadrics side by side."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["PALETTE", "render_panels", "shaded_colors"]
+
+#: Colours given to superquadrics in order (colour-blind-safe Okabe–Ito palette).
+PALETTE = (
+    "#0072B2",
+    "#E69F00",
+    "#009E73",
+    "#CC79A7",
+    "#56B4E9",
+    "#D55E00",
+    "#F0E442",
+    "#999999",
+)
+
+#: Light direction for the flat shading (towards the viewer, from the upper left).
+LIGHT = np.array([-0.4, -0.6, 0.7]) / np.linalg.norm([-0.4, -0.6, 0.7])
+
+
+def shaded_colors(normals: np.ndarray, color: str, alpha: float = 1.0) -> np.ndarray:
+    """RGBA per face: the base colour scaled by a Lambert term with some ambient light."""
+    from matplotlib.colors import to_rgb
+
+    base = np.asarray(to_rgb(color))
+    lambert = np.clip(normals @ LIGHT, 0.0, 1.0)
+    shade = 0.35 + 0.65 * lambert
+    rgb = np.clip(base[None, :] * shade[:, None], 0.0, 1.0)
+    return np.column_stack([rgb, np.full(len(rgb), alpha)])
+
+
+def render_panels(
+    panels: Sequence[tuple[str, Sequence[tuple[Any, str, float]]]],
+    path: str | Path,
+    *,
+    elevation: float = 20.0,
+    azimuth: float = -60.0,
+    panel_size: float = 3.2,
+) -> Path:
+    """Draw one 3-D panel per ``(title, [(trimesh, colour, alpha), ...])`` in a row and save a
+    PNG at ``path``. All panels share the bounds of everything drawn, so sizes compare."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    meshes = [m for _, items in panels for (m, _, _) in items]
+    if not meshes:
+        raise ValueError("nothing to draw")
+    lo = np.min([m.bounds[0] for m in meshes], axis=0)
+    hi = np.max([m.bounds[1] for m in meshes], axis=0)
+    centre, half = (lo + hi) / 2, float(np.max(hi - lo)) / 2 * 1.05
+    fig = plt.figure(figsize=(panel_size * len(panels), panel_size + 0.3))
+    for k, (title, items) in enumerate(panels):
+        ax = fig.add_subplot(1, len(panels), k + 1, projection="3d")
+        for mesh, color, alpha in items:
+            tris = np.asarray(mesh.triangles)
+            coll = Poly3DCollection(tris, linewidths=0.0)
+            coll.set_facecolor(shaded_colors(np.asarray(mesh.face_normals), color, alpha))
+            ax.add_collection3d(coll)
+        for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
+            setter(c - half, c + half)
+        ax.set_box_aspect((1, 1, 1))
+        ax.view_init(elev=elevation, azim=azimuth)
+        ax.set_axis_off()
+        ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    out = Path(path)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out

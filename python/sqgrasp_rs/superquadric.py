@@ -1,0 +1,168 @@
+"""Superquadrics: the model (evaluated in Rust) and the multi-start fit."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from ._arrays import as_points, as_pose, as_vector
+from .errors import FitError
+
+__all__ = ["FitInfo", "Superquadric", "fit_superquadric"]
+
+
+@dataclass(frozen=True)
+class FitInfo:
+    """How a fit went.
+
+    ``mean_radial_error`` is the mean |radial distance| (metres) over all the input points;
+    ``start`` names the winning start (``principal_axis_k``: the k-th principal axis as local z,
+    ``cut_plane_k``: the same centred on the cut plane, ``warm``: the warm start).
+    """
+
+    mean_radial_error: float
+    cost: float
+    iterations: int
+    start: str
+    start_costs: list[tuple[str, float]] = field(default_factory=list)
+    points_used: int = 0
+
+
+class Superquadric(_core.Superquadric):
+    """A superquadric (convex superellipsoid) in the object frame.
+
+    ``scale`` = (a1, a2, a3) in metres, ``shape`` = (e1, e2) in [0.01, 2], ``pose`` a 4x4 rigid
+    transform from the superquadric's local frame to the object frame. Every method takes and
+    returns numpy arrays and runs in the Rust core.
+    """
+
+    fit_info: FitInfo | None = None
+
+    def __new__(cls, scale: Any, shape: Any, pose: Any = None) -> Superquadric:
+        return super().__new__(
+            cls,
+            as_vector(scale, 3, "scale"),
+            as_vector(shape, 2, "shape"),
+            None if pose is None else as_pose(pose),
+        )
+
+    @classmethod
+    def _wrap(cls, core: _core.Superquadric) -> Superquadric:
+        return cls(core.scale, core.shape, core.pose)
+
+    @property
+    def center(self) -> np.ndarray:
+        """Centre of the superquadric in the object frame."""
+        return self.pose[:3, 3].copy()
+
+    def inside_outside(self, points: Any) -> np.ndarray:
+        """F per point: < 1 inside, 1 on the surface, > 1 outside."""
+        return super().inside_outside(as_points(points))
+
+    def radial_distance(self, points: Any, signed: bool = False) -> np.ndarray:
+        """Distance to the surface along the ray from the centre (signed: positive outside)."""
+        return super().radial_distance(as_points(points), signed)
+
+    def normals(self, points: Any) -> np.ndarray:
+        """Outward unit normals of the level sets of F through the points."""
+        return super().normals(as_points(points))
+
+    def project(self, points: Any) -> np.ndarray:
+        """Surface points on the rays from the centre through the points."""
+        return super().project(as_points(points))
+
+    def sample_surface(self, spacing: float = 0.0254) -> tuple[np.ndarray, np.ndarray]:
+        """Surface points about ``spacing`` metres apart and their outward normals."""
+        return super().sample_surface(float(spacing))
+
+    def to_trimesh(self, segments: int = 64) -> Any:
+        """A closed, outward-oriented ``trimesh.Trimesh`` of the surface."""
+        import trimesh
+
+        vertices, faces = self.tessellate(int(segments))
+        return trimesh.Trimesh(vertices=vertices, faces=faces, process=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready parameters."""
+        return {
+            "scale": self.scale.tolist(),
+            "shape": self.shape.tolist(),
+            "pose": self.pose.tolist(),
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Superquadric:
+        return cls(data["scale"], data["shape"], data["pose"])
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, _core.Superquadric):
+            return NotImplemented
+        return bool(
+            np.array_equal(self.scale, other.scale)
+            and np.array_equal(self.shape, other.shape)
+            and np.array_equal(self.pose, other.pose)
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        s, e, c = self.scale, self.shape, self.center
+        return (
+            f"Superquadric(scale=({s[0]:.4g}, {s[1]:.4g}, {s[2]:.4g}), "
+            f"shape=({e[0]:.3g}, {e[1]:.3g}), center=({c[0]:.4g}, {c[1]:.4g}, {c[2]:.4g}))"
+        )
+
+
+def fit_superquadric(
+    points: Any,
+    seed: int = 0,
+    volume_factor: bool = True,
+    *,
+    max_points: int = 1000,
+    screen_points: int = 200,
+    max_iterations: int = 100,
+    cut_plane: tuple[Any, Any] | None = None,
+    warm_start: _core.Superquadric | None = None,
+) -> Superquadric:
+    """Fit one superquadric to an (N, 3) point cloud (metres) by bounded Levenberg–Marquardt on
+    the radial Euclidean distance.
+
+    Every principal axis of the cloud is tried as the local z axis (a wrong z is a local minimum
+    LM cannot leave); ``cut_plane=(point, normal)`` adds starts centred on the plane for clouds
+    that are one side of a cut; ``warm_start`` adds a start from a given superquadric. Starts are
+    screened on an even subsample of ``screen_points`` and the best are refined on an even
+    subsample of at most ``max_points``. ``volume_factor`` multiplies residuals by
+    (a1·a2·a3)^(1/4), which stops huge flat fits on partial clouds.
+
+    Returns a :class:`Superquadric` whose ``fit_info`` holds the diagnostics.
+    Raises :class:`FitError` for clouds that cannot carry a 3-D shape (fewer than 11 points,
+    NaN, identical, collinear or coplanar points).
+    """
+    pts = as_points(points, error=FitError)
+    cut_point = cut_normal = None
+    if cut_plane is not None:
+        try:
+            point, normal = cut_plane
+        except (TypeError, ValueError) as exc:
+            raise FitError("cut_plane must be a (point, normal) pair") from exc
+        cut_point = as_vector(point, 3, "cut_plane point", FitError)
+        cut_normal = as_vector(normal, 3, "cut_plane normal", FitError)
+    if seed < 0:
+        raise FitError(f"seed must be a non-negative integer, got {seed}")
+    core, info = _core.fit_superquadric(
+        pts,
+        seed=int(seed),
+        volume_factor=bool(volume_factor),
+        max_points=int(max_points),
+        screen_points=int(screen_points),
+        max_iterations=int(max_iterations),
+        cut_point=cut_point,
+        cut_normal=cut_normal,
+        warm_start=warm_start,
+    )
+    sq = Superquadric._wrap(core)
+    sq.fit_info = FitInfo(**info)
+    return sq

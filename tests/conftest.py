@@ -1,0 +1,56 @@
+"""Shared fixtures: the shared data folder (tests that need it skip cleanly without it)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+SHARED = Path(__file__).resolve().parents[1].parent / "shared"
+SHARED_MESHES = SHARED / "data" / "meshes"
+
+
+def shared_mesh_paths() -> list[Path]:
+    if not SHARED_MESHES.is_dir():
+        return []
+    return sorted(
+        p for p in SHARED_MESHES.glob("*/*") if p.suffix.lower() in (".obj", ".ply", ".stl")
+    )
+
+
+@pytest.fixture
+def shared_meshes() -> list[Path]:
+    paths = shared_mesh_paths()
+    if not paths:
+        pytest.skip("../shared/data/meshes is not present")
+    return paths
+
+
+def random_rotation(rng: np.random.Generator) -> np.ndarray:
+    q = rng.normal(size=4)
+    q /= np.linalg.norm(q)
+    w, x, y, z = q
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def random_pose(rng: np.random.Generator, reach: float = 0.3) -> np.ndarray:
+    pose = np.eye(4)
+    pose[:3, :3] = random_rotation(rng)
+    pose[:3, 3] = rng.uniform(-reach, reach, size=3)
+    return pose
+
+
+def surface_error(fit, truth) -> float:
+    """Symmetric mean radial distance between two superquadric surfaces over the true mean size."""
+    on_truth = truth.to_trimesh(64).vertices
+    on_fit = fit.to_trimesh(64).vertices
+    a = fit.radial_distance(on_truth).mean()
+    b = truth.radial_distance(on_fit).mean()
+    return float(0.5 * (a + b) / truth.scale.mean())

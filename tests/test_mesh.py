@@ -1,0 +1,165 @@
+"""Mesh input: real files, cleaning, units, and every kind of bad file."""
+
+from __future__ import annotations
+
+import csv
+import warnings
+
+import numpy as np
+import pytest
+import trimesh
+
+import sqgrasp_rs as sg
+from conftest import SHARED_MESHES
+
+
+def test_shared_meshes_load_clean_in_metres(shared_meshes):
+    manifest = {}
+    with open(SHARED_MESHES / "MANIFEST.tsv") as fh:
+        for row in csv.DictReader(fh, delimiter="\t"):
+            manifest[row["file"]] = row
+    for path in shared_meshes:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", sg.UnitsWarning)
+            mesh = sg.load_mesh(path)
+        info = mesh.metadata["sqgrasp"]
+        assert isinstance(mesh, trimesh.Trimesh) and len(mesh.faces) > 0
+        assert info["units"] == "m" and info["scale"] == 1.0
+        row = manifest[f"{path.parent.name}/{path.name}"]
+        expected = sorted(float(x) for x in row["extents_m"].split(" x "))
+        np.testing.assert_allclose(sorted(mesh.extents), expected, atol=2e-3)
+        assert info["watertight"] == (row["watertight"] == "True")
+        assert info["bodies"] == int(row["bodies"])
+        assert len(trimesh.grouping.unique_rows(mesh.vertices)[0]) == len(mesh.vertices)
+
+
+def _write(path, text):
+    path.write_text(text)
+    return path
+
+
+def cube_obj(size: float) -> str:
+    """An OBJ cube of the given edge length (in file units)."""
+    return "\n".join(
+        [f"v {x} {y} {z}" for x in (0, size) for y in (0, size) for z in (0, size)]
+        + ["f 1 3 4 2", "f 5 6 8 7", "f 1 2 6 5", "f 3 7 8 4", "f 1 5 7 3", "f 2 4 8 6"]
+    )
+
+
+def test_units_auto_converts_millimetres_with_a_warning(tmp_path):
+    path = _write(tmp_path / "cube.obj", cube_obj(80))
+    with pytest.warns(sg.UnitsWarning, match="assuming mm"):
+        mesh = sg.load_mesh(path)
+    np.testing.assert_allclose(mesh.extents, [0.08] * 3)
+    assert mesh.metadata["sqgrasp"]["units_guessed"] is True
+    explicit = sg.load_mesh(path, units="cm")
+    np.testing.assert_allclose(explicit.extents, [0.8] * 3)
+
+
+def test_a_mug_100_m_tall_is_read_as_millimetres(tmp_path):
+    path = _write(tmp_path / "mug.obj", cube_obj(100))
+    with pytest.warns(sg.UnitsWarning):
+        mesh = sg.load_mesh(path)
+    assert mesh.metadata["sqgrasp"]["units"] == "mm"
+    with pytest.warns(sg.UnitsWarning, match="outside the graspable range"):
+        sg.load_mesh(path, units="m")
+
+
+def test_no_unit_fits_an_absurd_size(tmp_path):
+    path = _write(tmp_path / "huge.obj", cube_obj(1e9))
+    with pytest.raises(sg.MeshError, match="fits no unit"):
+        sg.load_mesh(path)
+
+
+def test_seam_duplicates_are_merged(tmp_path):
+    # Every face has its own three vertices, as texture seams produce.
+    cube = trimesh.creation.box(extents=(0.05, 0.06, 0.07))
+    lines = []
+    for k, face in enumerate(cube.faces):
+        lines += [f"v {x} {y} {z}" for x, y, z in cube.vertices[face]]
+        lines.append(f"f {3 * k + 1} {3 * k + 2} {3 * k + 3}")
+    mesh = sg.load_mesh(_write(tmp_path / "seams.obj", "\n".join(lines)))
+    assert len(mesh.vertices) == 8 and mesh.is_watertight
+    assert mesh.metadata["sqgrasp"]["merged_vertices"] == 36 - 8
+
+
+def test_scene_with_two_bodies_is_concatenated(tmp_path):
+    a = trimesh.creation.box(extents=(0.05, 0.05, 0.05))
+    b = trimesh.creation.icosphere(radius=0.02)
+    b.apply_translation([0.1, 0, 0])
+    path = tmp_path / "scene.glb"
+    trimesh.Scene([a, b]).export(path)
+    mesh = sg.load_mesh(path)
+    assert mesh.metadata["sqgrasp"]["bodies"] == 2
+    assert len(mesh.faces) == len(a.faces) + len(b.faces)
+
+
+@pytest.mark.parametrize("fmt", ["stl", "ply", "off", "obj"])
+def test_formats_round_trip(tmp_path, fmt):
+    box = trimesh.creation.box(extents=(0.05, 0.06, 0.07))
+    path = tmp_path / f"box.{fmt}"
+    box.export(path)
+    mesh = sg.load_mesh(path)
+    np.testing.assert_allclose(sorted(mesh.extents), [0.05, 0.06, 0.07], atol=1e-9)
+    assert mesh.is_watertight and mesh.volume == pytest.approx(0.05 * 0.06 * 0.07)
+
+
+BAD_FILES = {
+    "missing": None,
+    "empty.obj": "",
+    "garbage.stl": "\x00\x01 not an stl at all",
+    "garbage.ply": "ply\nformat nonsense\nend_header\n\x00\x00",
+    "broken.off": "OFF\n3 1 0\n0 0\n",
+    "points_only.obj": "v 0 0 0\nv 1 0 0\nv 0 1 0\n",
+    "nan.obj": "v 0 0 0\nv nan 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 2 4\nf 2 3 4\n",
+    "flat.obj": "v 0 0 0\nv 0 0 0\nv 0 0 0\nf 1 2 3\n",
+    "model.xyz": "0 0 0\n1 1 1\n",
+}
+
+
+@pytest.mark.parametrize("name", sorted(BAD_FILES))
+def test_bad_files_raise_mesh_error(tmp_path, name):
+    text = BAD_FILES[name]
+    path = tmp_path / name
+    if text is not None:
+        path.write_text(text)
+    with pytest.raises(sg.MeshError) as err:
+        sg.load_mesh(path)
+    assert str(path) in str(err.value) or name in str(err.value)
+
+
+def test_directory_and_bad_units_argument(tmp_path):
+    with pytest.raises(sg.MeshError, match="not a regular file"):
+        sg.load_mesh(tmp_path)
+    path = _write(tmp_path / "cube.obj", cube_obj(0.05))
+    with pytest.raises(sg.InputError, match="units"):
+        sg.load_mesh(path, units="furlongs")
+
+
+def test_sample_surface_even_on_the_mesh_and_outward():
+    sphere = trimesh.creation.icosphere(subdivisions=4, radius=0.05)
+    pts, nrm = sg.sample_surface(sphere, count=800, seed=1)
+    assert pts.shape == (800, 3) and nrm.shape == (800, 3)
+    _, dist, _ = trimesh.proximity.closest_point(sphere, pts)
+    assert dist.max() < 1e-12
+    assert np.all(np.einsum("ij,ij->i", pts, nrm) > 0)
+    np.testing.assert_allclose(np.linalg.norm(nrm, axis=1), 1.0)
+    again, _ = sg.sample_surface(sphere, count=800, seed=1)
+    other, _ = sg.sample_surface(sphere, count=800, seed=2)
+    assert np.array_equal(pts, again) and not np.array_equal(pts, other)
+    # Even: nearest-neighbour gaps are far more uniform than plain random sampling.
+    from scipy.spatial import cKDTree
+
+    plain, _ = trimesh.sample.sample_surface(sphere, 800, seed=1)
+    nn_even = cKDTree(pts).query(pts, k=2)[0][:, 1]
+    nn_plain = cKDTree(plain).query(plain, k=2)[0][:, 1]
+    assert nn_even.std() / nn_even.mean() < 0.5 * nn_plain.std() / nn_plain.mean()
+    assert nn_even.min() > 3 * nn_plain.min()
+
+
+def test_sample_surface_bad_arguments():
+    box = trimesh.creation.box()
+    with pytest.raises(sg.InputError):
+        sg.sample_surface(box, count=0)
+    with pytest.raises(sg.InputError):
+        sg.sample_surface("box.obj", count=10)

@@ -1,0 +1,159 @@
+"""The Superquadric model and the fit, from Python, against analytic truth."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+from scipy.special import beta
+
+import sqgrasp_rs as sg
+from conftest import random_pose, surface_error
+
+
+def test_properties_and_dtype_normalisation():
+    sq = sg.Superquadric([1, 2, 3], (1, 1))
+    assert sq.scale.dtype == np.float64 and sq.scale.tolist() == [1.0, 2.0, 3.0]
+    assert sq.shape.tolist() == [1.0, 1.0]
+    assert np.array_equal(sq.pose, np.eye(4))
+    assert isinstance(sq, sg.Superquadric)
+
+
+@pytest.mark.parametrize(
+    ("scale", "shape", "pose"),
+    [
+        ([1, 2], [1, 1], None),
+        ([1, 2, -3], [1, 1], None),
+        ([1, 2, np.nan], [1, 1], None),
+        ([1, 2, 3], [1, 2.5], None),
+        ([1, 2, 3], [1, 1], np.diag([2.0, 1, 1, 1])),
+        ([1, 2, 3], [1, 1], np.eye(3)),
+        ([1, 2, 3], ["a", 1], None),
+    ],
+)
+def test_bad_parameters_raise_input_error(scale, shape, pose):
+    with pytest.raises(sg.InputError):
+        sg.Superquadric(scale, shape, pose)
+
+
+def test_sphere_distance_normals_and_inside_outside_are_exact():
+    pose = np.eye(4)
+    pose[:3, 3] = [0.1, -0.2, 0.05]
+    sq = sg.Superquadric([0.04] * 3, [1, 1], pose)
+    rng = np.random.default_rng(0)
+    d = rng.normal(size=(200, 3))
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    r = rng.uniform(0.01, 0.2, size=200)
+    pts = pose[:3, 3] + d * r[:, None]
+    np.testing.assert_allclose(sq.radial_distance(pts, signed=True), r - 0.04, atol=1e-12)
+    np.testing.assert_allclose(sq.radial_distance(pts), np.abs(r - 0.04), atol=1e-12)
+    np.testing.assert_allclose(sq.inside_outside(pts), (r / 0.04) ** 2, rtol=1e-12)
+    np.testing.assert_allclose(sq.normals(pts), d, atol=1e-12)
+    np.testing.assert_allclose(sq.project(pts), pose[:3, 3] + 0.04 * d, atol=1e-12)
+
+
+def test_volume_closed_form_and_mesh():
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        a = rng.uniform(0.02, 0.2, 3)
+        e = rng.uniform(0.2, 1.9, 2)
+        sq = sg.Superquadric(a, e, random_pose(rng))
+        expected = (
+            2 * np.prod(a) * e[0] * e[1] * beta(e[0] / 2 + 1, e[0]) * beta(e[1] / 2, e[1] / 2)
+        )
+        assert sq.volume() == pytest.approx(expected, rel=1e-10)
+        mesh = sq.to_trimesh(128)
+        assert mesh.is_watertight and mesh.is_winding_consistent
+        assert mesh.volume == pytest.approx(sq.volume(), rel=0.01)
+
+
+def test_surface_samples_are_even_on_the_surface_and_outward():
+    sq = sg.Superquadric([0.06, 0.04, 0.1], [0.3, 0.7], random_pose(np.random.default_rng(3)))
+    pts, nrm = sq.sample_surface(0.0254 / 2)
+    np.testing.assert_allclose(sq.inside_outside(pts), 1.0, atol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(nrm, axis=1), 1.0, atol=1e-12)
+    assert np.all(sq.inside_outside(pts + 1e-5 * nrm) > 1.0)
+    from scipy.spatial import cKDTree
+
+    dist, _ = cKDTree(pts).query(pts, k=2)
+    ratio = dist[:, 1] / (0.0254 / 2)
+    assert ratio.min() >= 0.7 and np.median(ratio) == pytest.approx(1.0, abs=0.15)
+    with pytest.raises(sg.InputError):
+        sq.sample_surface(0.0)
+
+
+def test_pickle_and_dict_round_trip():
+    sq = sg.Superquadric([0.03, 0.04, 0.05], [0.4, 1.2], random_pose(np.random.default_rng(4)))
+    assert pickle.loads(pickle.dumps(sq)) == sq
+    assert sg.Superquadric.from_dict(sq.to_dict()) == sq
+
+
+def _noisy_cloud(truth, n, sigma, rng):
+    dense = truth.to_trimesh(96).vertices
+    pick = dense[rng.integers(0, len(dense), n)]
+    return pick + rng.normal(scale=sigma, size=pick.shape)
+
+
+def test_fit_recovers_known_superquadrics():
+    rng = np.random.default_rng(12)
+    errors = []
+    for _ in range(10):
+        truth = sg.Superquadric(
+            rng.uniform(0.02, 0.3, 3), rng.uniform(0.1, 1.9, 2), random_pose(rng)
+        )
+        cloud = _noisy_cloud(truth, 1000, 0.01 * truth.scale.mean(), rng)
+        fit = sg.fit_superquadric(cloud, seed=0)
+        errors.append(surface_error(fit, truth))
+        assert fit.fit_info is not None and fit.fit_info.points_used == 1000
+        assert fit.fit_info.start.startswith("principal_axis_")
+    assert max(errors) < 0.02 and np.median(errors) < 0.002
+
+
+def test_fit_is_equivariant_under_rigid_motion():
+    rng = np.random.default_rng(5)
+    truth = sg.Superquadric([0.08, 0.05, 0.03], [0.5, 1.4], random_pose(rng))
+    cloud = _noisy_cloud(truth, 800, 0.0005, rng)
+    fit = sg.fit_superquadric(cloud)
+    motion = random_pose(rng, 1.0)
+    moved = cloud @ motion[:3, :3].T + motion[:3, 3]
+    refit = sg.fit_superquadric(moved)
+    expected = sg.Superquadric(fit.scale, fit.shape, motion @ fit.pose)
+    assert surface_error(refit, expected) < 1e-3
+
+
+def test_fit_half_cloud_with_cut_plane():
+    rng = np.random.default_rng(6)
+    truth = sg.Superquadric([0.1, 0.04, 0.06], [0.3, 1.0], random_pose(rng))
+    dense = truth.to_trimesh(96).vertices
+    centre = dense.mean(axis=0)
+    normal = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
+    half = dense[(dense - centre) @ normal > 0]
+    fit = sg.fit_superquadric(half, cut_plane=(centre, normal))
+    assert fit.fit_info.mean_radial_error / truth.scale.mean() < 0.01
+
+
+def test_fit_is_deterministic():
+    rng = np.random.default_rng(7)
+    truth = sg.Superquadric([0.1, 0.04, 0.06], [0.3, 1.0], random_pose(rng))
+    cloud = _noisy_cloud(truth, 3000, 0.001, rng)
+    assert sg.fit_superquadric(cloud, seed=3) == sg.fit_superquadric(cloud, seed=3)
+
+
+@pytest.mark.parametrize(
+    "points",
+    [
+        np.zeros((5, 3)),
+        np.ones((50, 3)),
+        np.column_stack([np.arange(40.0), 2 * np.arange(40.0), np.zeros(40)]),
+        np.column_stack([np.arange(40.0) % 7, np.arange(40.0) // 7, np.ones(40)]),
+        np.array([[np.nan, 0, 0]] + [[i, i * i, i**3] for i in range(20)], dtype=float),
+        np.zeros((20, 2)),
+        np.array([["a", "b", "c"]] * 20),
+        "not points",
+    ],
+    ids=["few", "identical", "collinear", "coplanar", "nan", "shape", "strings", "str"],
+)
+def test_fit_rejects_bad_clouds(points):
+    with pytest.raises(sg.FitError):
+        sg.fit_superquadric(points)
