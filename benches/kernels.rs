@@ -2,6 +2,7 @@
 
 use std::hint::black_box;
 
+use _core::decompose::{decompose, DecomposeOptions};
 use _core::superquadric::{fit_superquadric, FitOptions};
 use _core::Superquadric;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
@@ -72,9 +73,51 @@ fn sample_surface(c: &mut Criterion) {
     });
 }
 
+/// 5000 points on a composite object: a body, a handle-like arm and a cap, touching.
+fn composite_cloud() -> Vec<Point3<f64>> {
+    let parts = [
+        Superquadric::new([0.04, 0.04, 0.07], [0.4, 1.0], Isometry3::identity()).unwrap(),
+        Superquadric::new(
+            [0.01, 0.012, 0.035],
+            [1.0, 1.0],
+            Isometry3::translation(0.05, 0.0, 0.0),
+        )
+        .unwrap(),
+        Superquadric::new(
+            [0.015, 0.015, 0.02],
+            [0.6, 1.0],
+            Isometry3::translation(0.0, 0.0, 0.085),
+        )
+        .unwrap(),
+    ];
+    let counts = [3600, 700, 700];
+    parts
+        .iter()
+        .zip(counts)
+        .flat_map(|(p, n)| cloud(p, n))
+        .collect()
+}
+
+fn tree(c: &mut Criterion) {
+    let pts = composite_cloud();
+    let mut group = c.benchmark_group("decompose");
+    group.sample_size(10);
+    group.bench_function("n6/5000_points", |b| {
+        b.iter(|| decompose(black_box(&pts), &DecomposeOptions::default()).unwrap())
+    });
+    let one_core = DecomposeOptions {
+        parallel: false,
+        ..DecomposeOptions::default()
+    };
+    group.bench_function("n6/5000_points/one_core", |b| {
+        b.iter(|| decompose(black_box(&pts), &one_core).unwrap())
+    });
+    group.finish();
+}
+
 criterion_group! {
     name = kernels;
     config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(3));
-    targets = radial_distance, fit, sample_surface
+    targets = radial_distance, fit, sample_surface, tree
 }
 criterion_main!(kernels);

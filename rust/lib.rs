@@ -4,6 +4,7 @@
 //! `python` module behind the `python` cargo feature, so `cargo test` and `cargo bench` need no
 //! Python. Units are SI (metres, radians); poses are rigid transforms in the object frame.
 
+pub mod decompose;
 pub mod error;
 pub mod geometry;
 pub mod superquadric;

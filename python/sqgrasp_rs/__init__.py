@@ -4,9 +4,12 @@
 >>> mesh = sg.load_mesh("mug.obj")                      # trimesh.Trimesh in metres
 >>> pts, nrm = sg.sample_surface(mesh, count=4000, seed=0)
 >>> sq = sg.fit_superquadric(pts, seed=0)               # sg.Superquadric
+>>> tree = sg.decompose(mesh, n=6, seed=0)              # sg.DecompositionTree, 2n - 1 nodes
 """
 
+from . import samples
 from ._core import __version__
+from .decompose import DecompositionTree, DecompositionWarning, TreeNode, decompose
 from .errors import FitError, HandError, InputError, MeshError, PlanError, SqgraspError
 from .mesh import SUPPORTED_FORMATS, UnitsWarning, load_mesh, sample_surface
 from .samples import sample_object
@@ -14,6 +17,8 @@ from .superquadric import FitInfo, Superquadric, fit_superquadric
 
 __all__ = [
     "SUPPORTED_FORMATS",
+    "DecompositionTree",
+    "DecompositionWarning",
     "FitError",
     "FitInfo",
     "HandError",
@@ -22,10 +27,13 @@ __all__ = [
     "PlanError",
     "SqgraspError",
     "Superquadric",
+    "TreeNode",
     "UnitsWarning",
     "__version__",
+    "decompose",
     "fit_superquadric",
     "load_mesh",
     "sample_object",
     "sample_surface",
+    "samples",
 ]

@@ -13,6 +13,7 @@ __all__ = [
     "SqgraspError",
     "Superquadric",
     "__version__",
+    "decompose",
     "farthest_point_sample",
     "fit_superquadric",
 ]
@@ -64,10 +65,21 @@ def fit_superquadric(
     max_points: int = 1000,
     screen_points: int = 200,
     max_iterations: int = 100,
+    screen_iterations: int = 40,
     cut_point: npt.NDArray[np.float64] | None = None,
     cut_normal: npt.NDArray[np.float64] | None = None,
-    warm_start: Superquadric | None = None,
+    warm_starts: list[Superquadric] = ...,
 ) -> tuple[Superquadric, dict[str, object]]: ...
 def farthest_point_sample(
     points: npt.NDArray[np.float64], count: int, first: int = 0
 ) -> npt.NDArray[np.int64]: ...
+def decompose(
+    points: npt.NDArray[np.float64],
+    n: int = 6,
+    k: int = 7,
+    seed: int = 0,
+    split_threshold: float = ...,
+    min_region_points: int = ...,
+    max_regions: int | None = None,
+    region_fit_points: int = ...,
+) -> dict[str, object]: ...

@@ -46,6 +46,33 @@ def _fit(args: argparse.Namespace) -> int:
     return 0
 
 
+def _decompose(args: argparse.Namespace) -> int:
+    from .decompose import decompose
+    from .mesh import load_mesh
+    from .samples import sample_object
+
+    mesh = sample_object(args.object) if args.mesh is None else load_mesh(args.mesh, args.units)
+    source = mesh.metadata.get("sqgrasp", {}).get("source", args.mesh)
+    t0 = time.perf_counter()
+    tree = decompose(mesh, n=args.n, k=args.k, seed=args.seed, count=args.points)
+    seconds = time.perf_counter() - t0
+    print(f"object  {source}  ({len(mesh.faces)} faces, extents {mesh.extents.round(4)} m)")
+    print(
+        f"tree    {len(tree)} nodes, {tree.n} leaves, from {tree.split_regions} split regions, "
+        f"{len(tree.points)} points, {seconds:.3f} s"
+    )
+    print("level  superquadrics  mean radial error")
+    for m in range(1, tree.n + 1):
+        print(f"{m:5d}  {m:13d}  {1e3 * tree.cut_error(m):8.2f} mm")
+    for w in tree.warnings:
+        print(f"note    {w}")
+    if args.out:
+        print(f"saved   {tree.save(args.out)}")
+    if args.render:
+        print(f"picture {tree.render(args.render, mesh=mesh)}")
+    return 0
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sqgrasp", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -58,13 +85,28 @@ def _parser() -> argparse.ArgumentParser:
     fit.add_argument("--render", type=Path, help="write a PNG of the mesh and the fit")
     fit.set_defaults(run=_fit, object=None)
 
+    dec = sub.add_parser("decompose", help="split-merge a mesh into a tree of superquadrics")
+    dec.add_argument("mesh", type=Path)
+    _tree_options(dec)
+    dec.add_argument("--out", type=Path, help="write the tree as JSON")
+    dec.add_argument("--render", type=Path, help="write a PNG of the mesh and the cuts 1..n")
+    dec.set_defaults(run=_decompose, object=None)
+
     demo = sub.add_parser("demo", help="run on a sample object shipped with the package")
     demo.add_argument("--object", default="flask", help="flask, bottle, hourglass or mug")
-    demo.add_argument("--points", type=int, default=2000)
-    demo.add_argument("--seed", type=int, default=0)
+    _tree_options(demo)
+    demo.add_argument("--out", type=Path, help="write the tree as JSON")
     demo.add_argument("--render", type=Path, default=Path("sqgrasp_demo.png"))
-    demo.set_defaults(run=_fit, mesh=None, units="m")
+    demo.set_defaults(run=_decompose, mesh=None, units="m")
     return parser
+
+
+def _tree_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--units", default="auto", help="m, cm, mm, in or auto")
+    parser.add_argument("--n", type=int, default=6, help="leaves of the tree (2n - 1 nodes)")
+    parser.add_argument("--k", type=int, default=7, help="nearest neighbours for merging")
+    parser.add_argument("--points", type=int, default=5000, help="surface samples")
+    parser.add_argument("--seed", type=int, default=0)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -45,24 +45,32 @@ def render_panels(
     azimuth: float = -60.0,
     panel_size: float = 3.2,
 ) -> Path:
-    """Draw one 3-D panel per ``(title, [(trimesh, colour, alpha), ...])`` in a row and save a
-    PNG at ``path``. All panels share the bounds of everything drawn, so sizes compare."""
+    """Draw one 3-D panel per ``(title, [(trimesh or (N, 3) points, colour, alpha), ...])`` in a
+    row and save a PNG at ``path``. All panels share the bounds of everything drawn, so sizes compare."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    meshes = [m for _, items in panels for (m, _, _) in items]
-    if not meshes:
+    def bounds(item: Any) -> np.ndarray:
+        if isinstance(item, np.ndarray):
+            return np.array([item.min(axis=0), item.max(axis=0)])
+        return np.asarray(item.bounds)
+
+    drawn = [bounds(m) for _, items in panels for (m, _, _) in items]
+    if not drawn:
         raise ValueError("nothing to draw")
-    lo = np.min([m.bounds[0] for m in meshes], axis=0)
-    hi = np.max([m.bounds[1] for m in meshes], axis=0)
+    lo = np.min([b[0] for b in drawn], axis=0)
+    hi = np.max([b[1] for b in drawn], axis=0)
     centre, half = (lo + hi) / 2, float(np.max(hi - lo)) / 2 * 1.05
     fig = plt.figure(figsize=(panel_size * len(panels), panel_size + 0.3))
     for k, (title, items) in enumerate(panels):
         ax = fig.add_subplot(1, len(panels), k + 1, projection="3d")
         for mesh, color, alpha in items:
+            if isinstance(mesh, np.ndarray):  # a point cloud
+                ax.scatter(*mesh.T, s=0.5, c=color, alpha=alpha, depthshade=False)
+                continue
             tris = np.asarray(mesh.triangles)
             coll = Poly3DCollection(tris, linewidths=0.0)
             coll.set_facecolor(shaded_colors(np.asarray(mesh.face_normals), color, alpha))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -20,7 +21,7 @@ class FitInfo:
 
     ``mean_radial_error`` is the mean |radial distance| (metres) over all the input points;
     ``start`` names the winning start (``principal_axis_k``: the k-th principal axis as local z,
-    ``cut_plane_k``: the same centred on the cut plane, ``warm``: the warm start).
+    ``cut_plane_k``: the same centred on the cut plane, ``warm_i``: the i-th warm start).
     """
 
     mean_radial_error: float
@@ -125,14 +126,15 @@ def fit_superquadric(
     screen_points: int = 200,
     max_iterations: int = 100,
     cut_plane: tuple[Any, Any] | None = None,
-    warm_start: _core.Superquadric | None = None,
+    warm_start: _core.Superquadric | Sequence[_core.Superquadric] | None = None,
 ) -> Superquadric:
     """Fit one superquadric to an (N, 3) point cloud (metres) by bounded Levenberg–Marquardt on
     the radial Euclidean distance.
 
     Every principal axis of the cloud is tried as the local z axis (a wrong z is a local minimum
     LM cannot leave); ``cut_plane=(point, normal)`` adds starts centred on the plane for clouds
-    that are one side of a cut; ``warm_start`` adds a start from a given superquadric. Starts are
+    that are one side of a cut; ``warm_start`` (a superquadric or a sequence of them) adds a
+    start from each. Starts are
     screened on an even subsample of ``screen_points`` and the best are refined on an even
     subsample of at most ``max_points``. ``volume_factor`` multiplies residuals by
     (a1·a2·a3)^(1/4), which stops huge flat fits on partial clouds.
@@ -150,6 +152,14 @@ def fit_superquadric(
             raise FitError("cut_plane must be a (point, normal) pair") from exc
         cut_point = as_vector(point, 3, "cut_plane point", FitError)
         cut_normal = as_vector(normal, 3, "cut_plane normal", FitError)
+    if warm_start is None:
+        warm = []
+    elif isinstance(warm_start, _core.Superquadric):
+        warm = [warm_start]
+    else:
+        warm = list(warm_start)
+    if not all(isinstance(w, _core.Superquadric) for w in warm):
+        raise FitError("warm_start must be a Superquadric or a sequence of them")
     if seed < 0:
         raise FitError(f"seed must be a non-negative integer, got {seed}")
     core, info = _core.fit_superquadric(
@@ -161,7 +171,7 @@ def fit_superquadric(
         max_iterations=int(max_iterations),
         cut_point=cut_point,
         cut_normal=cut_normal,
-        warm_start=warm_start,
+        warm_starts=warm,
     )
     sq = Superquadric._wrap(core)
     sq.fit_info = FitInfo(**info)

@@ -23,12 +23,22 @@ pub struct PrincipalAxes {
 /// Relative spread below which a cloud counts as flat (coplanar) or thin (collinear).
 const DEGENERATE_RATIO: f64 = 1e-6;
 
-/// Checks that a cloud can carry a 3-D shape: at least `min_points` points, all finite, not all
-/// identical, not collinear, not coplanar. `make_err` chooses the error variant for the caller's
-/// stage (a fit reports `Error::Fit`, a mesh `Error::Mesh`).
+/// Which degenerate spreads [`validate_cloud`] refuses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Spread {
+    /// Spread in three directions (a whole object).
+    Solid,
+    /// At least two directions: a flat patch is fine (a face of a box cut off by a split).
+    Surface,
+}
+
+/// Checks that a cloud can carry a shape: at least `min_points` points, all finite, not all
+/// identical, not collinear, and (for [`Spread::Solid`]) not coplanar. `make_err` chooses the
+/// error variant for the caller's stage (a fit reports `Error::Fit`, a mesh `Error::Mesh`).
 pub fn validate_cloud(
     points: &[Point3<f64>],
     min_points: usize,
+    spread_needed: Spread,
     make_err: fn(String) -> Error,
 ) -> Result<CloudStats> {
     if points.len() < min_points {
@@ -62,7 +72,7 @@ pub fn validate_cloud(
             "the points are collinear: a 3-D shape needs spread in three directions".into(),
         ));
     }
-    if pa.variances[2].sqrt() <= DEGENERATE_RATIO * spread {
+    if spread_needed == Spread::Solid && pa.variances[2].sqrt() <= DEGENERATE_RATIO * spread {
         return Err(make_err(
             "the points are coplanar: a 3-D shape needs spread in three directions".into(),
         ));

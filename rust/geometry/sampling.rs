@@ -197,7 +197,10 @@ mod tests {
             }
         }
         for p in &pts {
-            let d = picked.iter().map(|&i| (pts[i] - p).norm()).fold(f64::INFINITY, f64::min);
+            let d = picked
+                .iter()
+                .map(|&i| (pts[i] - p).norm())
+                .fold(f64::INFINITY, f64::min);
             assert!(d < 0.2);
         }
     }

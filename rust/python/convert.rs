@@ -53,8 +53,7 @@ pub(crate) fn pose_from(arr: &PyReadonlyArray2<'_, f64>, name: &str) -> Result<I
     Ok(Isometry3::from_parts(Translation3::from(t), rotation))
 }
 
-pub(crate) fn pose_to_py<'py>(py: Python<'py>, pose: &Isometry3<f64>) -> Bound<'py, PyArray2<f64>> {
-    let m = pose.to_homogeneous();
+pub(crate) fn matrix4_to_py<'py>(py: Python<'py>, m: &Matrix4<f64>) -> Bound<'py, PyArray2<f64>> {
     Array2::from_shape_fn((4, 4), |(r, c)| m[(r, c)]).into_pyarray(py)
 }
 

@@ -1,6 +1,7 @@
 //! PyO3 bindings: convert numpy arrays, call the pure-Rust core, map errors. No algorithm here.
 
 mod convert;
+mod decompose;
 mod errors;
 mod superquadric;
 
@@ -10,6 +11,8 @@ use pyo3::prelude::*;
 mod _core {
     use super::*;
 
+    #[pymodule_export]
+    use super::decompose::decompose;
     #[pymodule_export]
     use super::superquadric::{farthest_point_sample, fit_superquadric, PySuperquadric};
 

@@ -1,13 +1,13 @@
 //! `_core.Superquadric` and `_core.fit_superquadric`.
 
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, Matrix4, Point3, Vector3};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::convert::{
-    points_from, points_to_py, pose_from, pose_to_py, values_to_py, vectors_to_py,
+    matrix4_to_py, points_from, points_to_py, pose_from, values_to_py, vectors_to_py,
 };
 use super::errors::guarded;
 use crate::error::input_err;
@@ -26,6 +26,16 @@ use crate::superquadric::{self as sq, CutPlane, FitOptions, Superquadric};
 #[derive(Clone)]
 pub struct PySuperquadric {
     pub(crate) inner: Superquadric,
+    /// The pose exactly as given (or as computed once from the fit), so that reading `pose` and
+    /// building a new superquadric from it round-trips bit for bit.
+    pose_matrix: Matrix4<f64>,
+}
+
+impl PySuperquadric {
+    pub(crate) fn from_core(inner: Superquadric) -> Self {
+        let pose_matrix = inner.pose().to_homogeneous();
+        PySuperquadric { inner, pose_matrix }
+    }
 }
 
 fn entries(v: &PyReadonlyArray1<'_, f64>, len: usize, name: &str) -> crate::Result<Vec<f64>> {
@@ -49,12 +59,16 @@ impl PySuperquadric {
         guarded(|| {
             let s = entries(&scale, 3, "scale (a1, a2, a3)")?;
             let e = entries(&shape, 2, "shape (e1, e2)")?;
-            let pose = match &pose {
-                Some(p) => pose_from(p, "pose")?,
-                None => Isometry3::identity(),
+            let (iso, matrix) = match &pose {
+                Some(p) => {
+                    let a = p.as_array();
+                    (pose_from(p, "pose")?, Matrix4::from_fn(|r, c| a[[r, c]]))
+                }
+                None => (Isometry3::identity(), Matrix4::identity()),
             };
             Ok(PySuperquadric {
-                inner: Superquadric::new([s[0], s[1], s[2]], [e[0], e[1]], pose)?,
+                inner: Superquadric::new([s[0], s[1], s[2]], [e[0], e[1]], iso)?,
+                pose_matrix: matrix,
             })
         })
     }
@@ -74,7 +88,7 @@ impl PySuperquadric {
     /// 4x4 local-to-object transform.
     #[getter]
     fn pose<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        pose_to_py(py, self.inner.pose())
+        matrix4_to_py(py, &self.pose_matrix)
     }
 
     /// Inside-outside function F per point: < 1 inside, 1 on the surface, > 1 outside.
@@ -176,7 +190,7 @@ impl PySuperquadric {
 /// superquadric and a dict of diagnostics.
 #[pyfunction]
 #[pyo3(signature = (points, seed=0, volume_factor=true, max_points=1000, screen_points=200,
-                    max_iterations=100, cut_point=None, cut_normal=None, warm_start=None))]
+                    max_iterations=100, screen_iterations=40, cut_point=None, cut_normal=None, warm_starts=Vec::new()))]
 #[allow(clippy::too_many_arguments)]
 pub fn fit_superquadric<'py>(
     py: Python<'py>,
@@ -186,9 +200,10 @@ pub fn fit_superquadric<'py>(
     max_points: usize,
     screen_points: usize,
     max_iterations: usize,
+    screen_iterations: usize,
     cut_point: Option<PyReadonlyArray1<'py, f64>>,
     cut_normal: Option<PyReadonlyArray1<'py, f64>>,
-    warm_start: Option<PySuperquadric>,
+    warm_starts: Vec<PySuperquadric>,
 ) -> PyResult<(PySuperquadric, Bound<'py, PyDict>)> {
     let pts =
         guarded(|| points_from(&points, "points").map_err(|e| crate::Error::Fit(e.to_string())))?;
@@ -217,10 +232,12 @@ pub fn fit_superquadric<'py>(
         max_points,
         screen_points,
         max_iterations,
+        screen_iterations,
         cut_plane,
-        warm_start: warm_start.map(|w| w.inner),
+        warm_starts: warm_starts.into_iter().map(|w| w.inner).collect(),
         seed,
         parallel: true,
+        allow_flat: false,
     };
     let report = py.detach(|| guarded(|| sq::fit_superquadric(&pts, &opts)))?;
     let info = PyDict::new(py);
@@ -235,12 +252,7 @@ pub fn fit_superquadric<'py>(
         .collect();
     info.set_item("start_costs", costs)?;
     info.set_item("points_used", report.points_used)?;
-    Ok((
-        PySuperquadric {
-            inner: report.superquadric,
-        },
-        info,
-    ))
+    Ok((PySuperquadric::from_core(report.superquadric), info))
 }
 
 /// Indices of an even farthest-point subsample of `count` points, starting at index `first`.

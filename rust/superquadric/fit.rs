@@ -14,7 +14,7 @@ use rayon::prelude::*;
 use super::kernel::RadialKernel;
 use super::Superquadric;
 use crate::error::{Error, Result};
-use crate::geometry::{farthest_point_sampling, principal_axes, validate_cloud, StopRule};
+use crate::geometry::{farthest_point_sampling, principal_axes, validate_cloud, Spread, StopRule};
 
 /// Shape exponents are kept in this box while fitting: at 2 the gradient of F jumps at the origin
 /// and below 0.1 the powers overflow in plain floating point (reference §1).
@@ -32,7 +32,7 @@ const COST_TOLERANCE: f64 = 1e-9;
 const SCREEN_TOLERANCE: f64 = 1e-4;
 /// Consecutive rejected damping increases before LM gives up on a start.
 const MAX_REJECTS: usize = 12;
-/// Iterations each start gets on the screening subsample.
+/// Default iterations each start gets on the screening subsample.
 const SCREEN_ITERATIONS: usize = 20;
 /// Screened starts whose cost is within this factor of the best are refined too: near-ties on
 /// the screening subsample (near-symmetric shapes) are separate basins that only the full set
@@ -56,8 +56,8 @@ pub enum StartKind {
     PrincipalAxis(usize),
     /// As `PrincipalAxis(k)` but centred on the cut plane, for half-clouds.
     CutPlane(usize),
-    /// The caller's warm start (e.g. a child's superquadric when merging).
-    Warm,
+    /// The caller's `i`-th warm start (e.g. a child's superquadric when merging).
+    Warm(usize),
 }
 
 impl std::fmt::Display for StartKind {
@@ -65,7 +65,7 @@ impl std::fmt::Display for StartKind {
         match self {
             StartKind::PrincipalAxis(k) => write!(f, "principal_axis_{k}"),
             StartKind::CutPlane(k) => write!(f, "cut_plane_{k}"),
-            StartKind::Warm => write!(f, "warm"),
+            StartKind::Warm(i) => write!(f, "warm_{i}"),
         }
     }
 }
@@ -80,16 +80,21 @@ pub struct FitOptions {
     pub max_points: usize,
     /// Points every start is screened on before the best ones are refined.
     pub screen_points: usize,
+    /// Iteration cap of each start's screening run.
+    pub screen_iterations: usize,
     /// Iteration cap of the refinement.
     pub max_iterations: usize,
     /// Add starts centred on this plane (the cloud is one side of a cut).
     pub cut_plane: Option<CutPlane>,
-    /// Add a start from this superquadric.
-    pub warm_start: Option<Superquadric>,
+    /// Add a start from each of these superquadrics.
+    pub warm_starts: Vec<Superquadric>,
     /// Picks the first point of the subsampling; the same seed gives the same fit.
     pub seed: u64,
     /// Run the starts on rayon's pool (results do not depend on it).
     pub parallel: bool,
+    /// Accept coplanar clouds (fitted by a flat superquadric at the size floor). Off for user
+    /// fits, where a flat cloud is almost always a mistake; on for decomposition regions.
+    pub allow_flat: bool,
 }
 
 impl Default for FitOptions {
@@ -98,11 +103,13 @@ impl Default for FitOptions {
             volume_factor: true,
             max_points: 1000,
             screen_points: 200,
+            screen_iterations: SCREEN_ITERATIONS,
             max_iterations: 100,
             cut_plane: None,
-            warm_start: None,
+            warm_starts: Vec::new(),
             seed: 0,
             parallel: true,
+            allow_flat: false,
         }
     }
 }
@@ -230,6 +237,21 @@ fn normal_equations(
     (cost, jtj, jte)
 }
 
+/// Σ d² without the volume factor: the measure starts are compared by.
+fn radial_cost(points: &[Point3<f64>], p: &Params) -> f64 {
+    let kernel = RadialKernel::new(p.ln_a, p.shape[0], p.shape[1]);
+    let rt = p.rotation.to_rotation_matrix().into_inner().transpose();
+    points
+        .iter()
+        .map(|pt| {
+            kernel
+                .terms(&(rt * (pt.coords - p.translation)))
+                .signed_distance()
+                .powi(2)
+        })
+        .sum()
+}
+
 /// Bounded LM from `start`. Returns the end point, its cost and the iterations used.
 fn levenberg_marquardt(
     points: &[Point3<f64>],
@@ -340,8 +362,8 @@ fn starts(points: &[Point3<f64>], opts: &FitOptions, bounds: &Bounds) -> Vec<(St
             ));
         }
     }
-    if let Some(warm) = &opts.warm_start {
-        out.push((StartKind::Warm, Params::from_superquadric(warm, bounds)));
+    for (i, warm) in opts.warm_starts.iter().enumerate() {
+        out.push((StartKind::Warm(i), Params::from_superquadric(warm, bounds)));
     }
     out
 }
@@ -356,7 +378,12 @@ fn mix_seed(seed: u64) -> u64 {
 
 /// Fits one superquadric to `points` (object frame, metres). See [`FitOptions`] for the knobs.
 pub fn fit_superquadric(points: &[Point3<f64>], opts: &FitOptions) -> Result<FitReport> {
-    let stats = validate_cloud(points, MIN_FIT_POINTS, Error::Fit)?;
+    let spread = if opts.allow_flat {
+        Spread::Surface
+    } else {
+        Spread::Solid
+    };
+    let stats = validate_cloud(points, MIN_FIT_POINTS, spread, Error::Fit)?;
     if let Some(cut) = &opts.cut_plane {
         let finite = cut
             .point
@@ -413,23 +440,26 @@ pub fn fit_superquadric(points: &[Point3<f64>], opts: &FitOptions) -> Result<Fit
             *start,
             &bounds,
             vf,
-            SCREEN_ITERATIONS,
+            opts.screen_iterations,
             SCREEN_TOLERANCE,
             false,
         );
-        (*kind, p, cost, it)
+        (*kind, p, cost, radial_cost(screen, &p), it)
     };
     let screened: Vec<_> = if opts.parallel {
         starts.par_iter().map(run_screen).collect()
     } else {
         starts.iter().map(run_screen).collect()
     };
-    let start_costs = screened.iter().map(|s| (s.0, s.2)).collect();
+    let start_costs = screened.iter().map(|s| (s.0, s.3)).collect();
+    // Basins are compared by the plain radial cost: with the volume factor the objective also
+    // falls as a superquadric shrinks to a point (d → |q| while k → 0), so a start that slid
+    // towards that collapse must not win on the scaled cost.
     let mut ranked: Vec<usize> = (0..screened.len()).collect();
-    ranked.sort_by(|&a, &b| screened[a].2.total_cmp(&screened[b].2).then(a.cmp(&b)));
+    ranked.sort_by(|&a, &b| screened[a].3.total_cmp(&screened[b].3).then(a.cmp(&b)));
     // Screening stops early, so the best starts are always refined on the whole fitting set.
     let refine = |&i: &usize| {
-        let (kind, p, _, it) = screened[i];
+        let (kind, p, _, _, it) = screened[i];
         let (p, cost, more) = levenberg_marquardt(
             &fit_set,
             p,
@@ -439,23 +469,23 @@ pub fn fit_superquadric(points: &[Point3<f64>], opts: &FitOptions) -> Result<Fit
             COST_TOLERANCE,
             opts.parallel,
         );
-        (kind, p, cost, it + more)
+        (kind, p, cost, radial_cost(&fit_set, &p), it + more)
     };
-    let best_cost = screened[ranked[0]].2;
+    let best_cost = screened[ranked[0]].3;
     let best_few: Vec<usize> = ranked
         .iter()
         .copied()
-        .filter(|&i| screened[i].2 <= best_cost * REFINE_TIE)
+        .filter(|&i| screened[i].3 <= best_cost * REFINE_TIE)
         .collect();
     let refined: Vec<_> = if opts.parallel {
         best_few.par_iter().map(refine).collect()
     } else {
         best_few.iter().map(refine).collect()
     };
-    let (kind, params, cost, iterations) = refined
+    let (kind, params, cost, _, iterations) = refined
         .into_iter()
-        .filter(|r| r.2.is_finite())
-        .min_by(|a, b| a.2.total_cmp(&b.2))
+        .filter(|r| r.2.is_finite() && r.3.is_finite())
+        .min_by(|a, b| a.3.total_cmp(&b.3))
         .ok_or_else(|| Error::Fit("every start diverged; check the input points".into()))?;
     let superquadric = params.to_superquadric()?;
     let mean_radial_error = points

@@ -11,7 +11,10 @@ mod kernel;
 mod model;
 mod surface;
 
-pub use fit::{fit_superquadric, CutPlane, FitOptions, FitReport, StartKind};
+pub use fit::{
+    fit_superquadric, CutPlane, FitOptions, FitReport, StartKind, FIT_SHAPE_MAX, FIT_SHAPE_MIN,
+    MIN_FIT_POINTS,
+};
 pub use kernel::{ParamJacobian, RadialKernel};
 pub use model::{Superquadric, MAX_SHAPE, MIN_SHAPE};
 pub use surface::TriangleMesh;

@@ -1,0 +1,249 @@
+//! The merge stage: k-nearest-neighbour adjacency, best-union-first merging with a priority
+//! queue, refits only for pairs that touch the new region, warm starts from the children.
+
+use std::cmp::{Ordering, Reverse};
+use std::collections::{BTreeSet, BinaryHeap};
+
+use nalgebra::Point3;
+
+use super::region::{Region, RegionFitter};
+use super::tree::DecompositionTree;
+use super::DecomposeOptions;
+use crate::error::Result;
+use crate::geometry::KdTree;
+
+/// Sample points per region used to find the nearest other region when bridging bodies.
+const BRIDGE_SAMPLE: usize = 64;
+
+/// A candidate merge: the fitted union of two live regions.
+struct Candidate {
+    a: usize,
+    b: usize,
+    union: Region,
+}
+
+impl Candidate {
+    fn key(&self) -> (f64, usize, usize) {
+        (self.union.error, self.a, self.b)
+    }
+}
+impl PartialEq for Candidate {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+impl Eq for Candidate {}
+impl PartialOrd for Candidate {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Candidate {
+    // Best (lowest error) union first; ties by region ids, so the order is total.
+    fn cmp(&self, other: &Self) -> Ordering {
+        let (e1, a1, b1) = self.key();
+        let (e2, a2, b2) = other.key();
+        e1.total_cmp(&e2).then(a1.cmp(&a2)).then(b1.cmp(&b2))
+    }
+}
+
+fn union_sorted(a: &[u32], b: &[u32]) -> Vec<u32> {
+    let mut out = Vec::with_capacity(a.len() + b.len());
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() && j < b.len() {
+        if a[i] <= b[j] {
+            out.push(a[i]);
+            i += 1;
+        } else {
+            out.push(b[j]);
+            j += 1;
+        }
+    }
+    out.extend_from_slice(&a[i..]);
+    out.extend_from_slice(&b[j..]);
+    out
+}
+
+fn fit_union(fitter: &RegionFitter, slots: &[Region], a: usize, b: usize) -> Result<Candidate> {
+    let (ra, rb) = (&slots[a], &slots[b]);
+    let indices = union_sorted(&ra.indices, &rb.indices);
+    let mut sample_from = ra.sample.clone();
+    sample_from.extend_from_slice(&rb.sample);
+    let warm = vec![ra.superquadric.clone(), rb.superquadric.clone()];
+    let union = fitter.fit(indices, &sample_from, None, warm)?;
+    Ok(Candidate { a, b, union })
+}
+
+/// Region pairs linked by the k-nearest-neighbour graph of the points.
+fn adjacency(fitter: &RegionFitter, labels: &[usize], k: usize) -> BTreeSet<(usize, usize)> {
+    let points = fitter.points;
+    let tree = KdTree::new(points);
+    let ids: Vec<usize> = (0..points.len()).collect();
+    let chunks: Vec<&[usize]> = ids.chunks(512).collect();
+    let found = fitter.map(&chunks, |chunk| {
+        let mut pairs = BTreeSet::new();
+        for &i in *chunk {
+            for j in tree.nearest(&points[i], k + 1) {
+                let (a, b) = (labels[i], labels[j]);
+                if a != b {
+                    pairs.insert((a.min(b), a.max(b)));
+                }
+            }
+        }
+        pairs
+    });
+    found.into_iter().flatten().collect()
+}
+
+/// Closest distance between (a thinned subset of) two regions' samples.
+fn gap(points: &[Point3<f64>], a: &Region, b: &Region) -> f64 {
+    let thin = |r: &Region| -> Vec<Point3<f64>> {
+        let step = r.sample.len().div_ceil(BRIDGE_SAMPLE).max(1);
+        r.sample
+            .iter()
+            .step_by(step)
+            .map(|&i| points[i as usize])
+            .collect()
+    };
+    let (pa, pb) = (thin(a), thin(b));
+    let mut best = f64::INFINITY;
+    for p in &pa {
+        for q in &pb {
+            best = best.min((p - q).norm_squared());
+        }
+    }
+    best.sqrt()
+}
+
+/// Merges `regions` down to a single root; the n regions alive when n remain become leaves.
+pub(crate) fn merge(
+    fitter: &RegionFitter,
+    regions: Vec<Region>,
+    opts: &DecomposeOptions,
+    warnings: &mut Vec<String>,
+) -> Result<DecompositionTree> {
+    let n_leaves = opts.leaves.min(regions.len());
+    let mut labels = vec![0usize; fitter.points.len()];
+    for (r, region) in regions.iter().enumerate() {
+        for &i in &region.indices {
+            labels[i as usize] = r;
+        }
+    }
+    let mut neighbours: Vec<BTreeSet<usize>> = vec![BTreeSet::new(); regions.len()];
+    let pairs: Vec<(usize, usize)> = adjacency(fitter, &labels, opts.neighbours)
+        .into_iter()
+        .collect();
+    for &(a, b) in &pairs {
+        neighbours[a].insert(b);
+        neighbours[b].insert(a);
+    }
+    // Every region ever made, by id; `alive` says which are still unmerged.
+    let mut slots: Vec<Region> = regions;
+    let mut heap = BinaryHeap::new();
+    for cand in fitter.map(&pairs, |&(a, b)| fit_union(fitter, &slots, a, b)) {
+        heap.push(Reverse(cand?));
+    }
+    let mut alive: BTreeSet<usize> = (0..slots.len()).collect();
+    let mut leaves: Option<Vec<usize>> =
+        (alive.len() == n_leaves).then(|| alive.iter().copied().collect());
+    let mut merges: Vec<([usize; 2], usize)> = Vec::new();
+    let mut bridged = 0;
+    while alive.len() > 1 {
+        let Some(Reverse(cand)) = heap.pop() else {
+            // No k-NN link left between the live regions (separate bodies): link each region
+            // to its nearest live region.
+            bridged += 1;
+            let live: Vec<usize> = alive.iter().copied().collect();
+            let mut new_pairs = BTreeSet::new();
+            for &a in &live {
+                let region_a = &slots[a];
+                let nearest = live
+                    .iter()
+                    .filter(|&&b| b != a)
+                    .map(|&b| (gap(fitter.points, region_a, &slots[b]), b))
+                    .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+                if let Some((_, b)) = nearest {
+                    new_pairs.insert((a.min(b), a.max(b)));
+                }
+            }
+            let new_pairs: Vec<(usize, usize)> = new_pairs.into_iter().collect();
+            for &(a, b) in &new_pairs {
+                neighbours[a].insert(b);
+                neighbours[b].insert(a);
+            }
+            for c in fitter.map(&new_pairs, |&(a, b)| fit_union(fitter, &slots, a, b)) {
+                heap.push(Reverse(c?));
+            }
+            continue;
+        };
+        if !alive.contains(&cand.a) || !alive.contains(&cand.b) {
+            continue;
+        }
+        let (a, b) = (cand.a, cand.b);
+        let c = slots.len();
+        slots.push(cand.union);
+        alive.remove(&a);
+        alive.remove(&b);
+        let around: BTreeSet<usize> = neighbours[a]
+            .union(&neighbours[b])
+            .copied()
+            .filter(|x| alive.contains(x))
+            .collect();
+        for &x in &around {
+            neighbours[x].remove(&a);
+            neighbours[x].remove(&b);
+            neighbours[x].insert(c);
+        }
+        neighbours.push(around.clone());
+        alive.insert(c);
+        merges.push(([a, b], c));
+        if alive.len() == n_leaves {
+            leaves = Some(alive.iter().copied().collect());
+        }
+        let new_pairs: Vec<(usize, usize)> = around.iter().map(|&x| (x, c)).collect();
+        for cand in fitter.map(&new_pairs, |&(x, c)| fit_union(fitter, &slots, x, c)) {
+            heap.push(Reverse(cand?));
+        }
+    }
+    if bridged > 0 {
+        warnings.push(format!(
+            "the k-nearest-neighbour graph left separate parts (several bodies?); they were \
+             joined through their nearest regions ({bridged} bridging round(s))"
+        ));
+    }
+    // The tree starts at the snapshot of n live regions; earlier merges only shaped leaves.
+    let leaves = leaves.expect("the merge passes through every region count down to one");
+    let mut tree_id = vec![usize::MAX; slots.len()];
+    let mut tree_leaves = Vec::with_capacity(leaves.len());
+    for (k, &s) in leaves.iter().enumerate() {
+        tree_id[s] = k;
+        tree_leaves.push((slots[s].superquadric.clone(), slots[s].indices.clone()));
+    }
+    let mut tree_merges = Vec::with_capacity(leaves.len().saturating_sub(1));
+    for &([a, b], c) in &merges {
+        if tree_id[a] != usize::MAX && tree_id[b] != usize::MAX {
+            tree_id[c] = tree_leaves.len() + tree_merges.len();
+            tree_merges.push((
+                [tree_id[a], tree_id[b]],
+                slots[c].superquadric.clone(),
+                slots[c].indices.clone(),
+            ));
+        }
+    }
+    let mut tree = DecompositionTree::from_merges(tree_leaves, tree_merges)?;
+    let errors = fitter.map(tree.nodes(), |node| {
+        let total: f64 = node
+            .point_indices
+            .iter()
+            .map(|&i| {
+                node.superquadric
+                    .radial_distance(&fitter.points[i as usize], false)
+            })
+            .sum();
+        total / node.point_indices.len().max(1) as f64
+    });
+    for (node, e) in tree.nodes_mut().iter_mut().zip(errors) {
+        node.fit_error = e;
+    }
+    Ok(tree)
+}

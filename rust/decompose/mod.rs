@@ -1,0 +1,139 @@
+//! Split–merge decomposition of a point cloud into a binary tree of 2n − 1 superquadrics
+//! (paper §II.A–B and appendix; Chevalier, Jaillet & Baskurt 2003).
+//!
+//! Split: fit a superquadric to a region; while its scale-free error (mean |radial distance|
+//! over the region's bounding-box diagonal) is above the threshold and the region is large
+//! enough, cut it by the plane through its centroid normal to its principal axis. Merge: regions
+//! are neighbours when a point of one is among the k nearest neighbours of a point of the other;
+//! the neighbouring pair whose union fits best is merged first. The n regions left when n remain
+//! are the leaves; merging on to a single root gives the tree.
+
+mod merge;
+mod region;
+mod split;
+mod tree;
+
+use nalgebra::Point3;
+
+pub use tree::{DecompositionTree, TreeNode};
+
+use crate::error::{Error, Result};
+use crate::geometry::{validate_cloud, Spread};
+use crate::superquadric::FitOptions;
+use region::RegionFitter;
+
+/// The paper's leaf count for the three-fingered Barrett hand.
+pub const DEFAULT_LEAVES: usize = 6;
+/// The paper's neighbourhood size for merge candidates.
+pub const DEFAULT_NEIGHBOURS: usize = 7;
+/// Split threshold on mean |radial distance| over the region's bounding-box diagonal. The 2003
+/// paper's exact measure is not known; 1–3 % is the reference's range, 1 % keeps thin parts.
+pub const DEFAULT_SPLIT_THRESHOLD: f64 = 0.01;
+/// Regions smaller than this are not split (the reference suggests 30–50 points).
+pub const DEFAULT_MIN_REGION_POINTS: usize = 40;
+/// Points each region's fits run on (an even subsample); keeps a tree of 5000 points fast.
+pub const DEFAULT_REGION_FIT_POINTS: usize = 200;
+
+/// Refinement iterations of each region fit: a tree makes hundreds of fits, and the choice
+/// between candidate merges does not need the last digits.
+const REGION_FIT_ITERATIONS: usize = 20;
+/// Screening iterations of each start of a region fit.
+const REGION_SCREEN_ITERATIONS: usize = 12;
+
+/// Options of [`decompose`].
+#[derive(Debug, Clone)]
+pub struct DecomposeOptions {
+    /// n: leaves of the tree (the tree has 2n − 1 nodes).
+    pub leaves: usize,
+    /// k of the k-nearest-neighbour region adjacency.
+    pub neighbours: usize,
+    /// Split while the scale-free error of a region is above this.
+    pub split_threshold: f64,
+    /// Regions with fewer points than this are never split.
+    pub min_region_points: usize,
+    /// Upper bound on regions the split may produce (default: max(4n, 16)).
+    pub max_regions: Option<usize>,
+    /// Size of the even subsample each region is fitted on.
+    pub region_fit_points: usize,
+    pub seed: u64,
+    /// Run independent fits on rayon's pool (the tree does not depend on it).
+    pub parallel: bool,
+}
+
+impl Default for DecomposeOptions {
+    fn default() -> Self {
+        DecomposeOptions {
+            leaves: DEFAULT_LEAVES,
+            neighbours: DEFAULT_NEIGHBOURS,
+            split_threshold: DEFAULT_SPLIT_THRESHOLD,
+            min_region_points: DEFAULT_MIN_REGION_POINTS,
+            max_regions: None,
+            region_fit_points: DEFAULT_REGION_FIT_POINTS,
+            seed: 0,
+            parallel: true,
+        }
+    }
+}
+
+/// A tree and what happened on the way.
+#[derive(Debug, Clone)]
+pub struct Decomposition {
+    pub tree: DecompositionTree,
+    /// Regions the split stage produced before merging.
+    pub split_regions: usize,
+    /// Things the caller should know (fewer leaves than asked, forced splits, bridged bodies).
+    pub warnings: Vec<String>,
+}
+
+/// Decomposes `points` (object frame, metres) into a tree of superquadrics.
+///
+/// When the split stops with fewer than n regions, the region with the largest error is split
+/// further (ignoring the threshold) until there are n; when no region can be split any more
+/// (every region below twice the minimum size), the tree gets fewer leaves and a warning says so.
+pub fn decompose(points: &[Point3<f64>], opts: &DecomposeOptions) -> Result<Decomposition> {
+    if opts.leaves == 0 {
+        return Err(Error::Fit(
+            "n (the number of leaves) must be at least 1".into(),
+        ));
+    }
+    if opts.neighbours == 0 {
+        return Err(Error::Fit("k (merge neighbours) must be at least 1".into()));
+    }
+    if !(opts.split_threshold.is_finite() && opts.split_threshold > 0.0) {
+        return Err(Error::Fit(format!(
+            "split threshold must be positive, got {}",
+            opts.split_threshold
+        )));
+    }
+    validate_cloud(
+        points,
+        crate::superquadric::MIN_FIT_POINTS,
+        Spread::Solid,
+        Error::Fit,
+    )?;
+    let fitter = RegionFitter {
+        points,
+        fit: FitOptions {
+            max_points: opts
+                .region_fit_points
+                .max(crate::superquadric::MIN_FIT_POINTS),
+            screen_points: (opts.region_fit_points / 3).max(crate::superquadric::MIN_FIT_POINTS),
+            screen_iterations: REGION_SCREEN_ITERATIONS,
+            max_iterations: REGION_FIT_ITERATIONS,
+            seed: opts.seed,
+            parallel: false,
+            allow_flat: true,
+            ..FitOptions::default()
+        },
+        parallel: opts.parallel,
+    };
+    let mut warnings = Vec::new();
+    let regions = split::split(&fitter, opts, &mut warnings)?;
+    let split_regions = regions.len();
+    let tree = merge::merge(&fitter, regions, opts, &mut warnings)?;
+    Ok(Decomposition {
+        tree,
+        split_regions,
+        warnings,
+    })
+}

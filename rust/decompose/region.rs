@@ -1,0 +1,123 @@
+//! A region of the cloud with its fitted superquadric, and the fitter shared by split and merge.
+
+use nalgebra::{Point3, Vector3};
+use rayon::prelude::*;
+
+use crate::error::Result;
+use crate::geometry::{farthest_point_sampling, principal_axes, StopRule};
+use crate::superquadric::{fit_superquadric, CutPlane, FitOptions, Superquadric};
+
+/// A set of points (indices into the cloud, sorted) and the superquadric fitted to them.
+#[derive(Debug, Clone)]
+pub(crate) struct Region {
+    pub indices: Vec<u32>,
+    /// The even subsample the fit ran on (indices into the cloud).
+    pub sample: Vec<u32>,
+    pub superquadric: Superquadric,
+    /// Mean |radial distance| over the subsample, metres.
+    pub error: f64,
+    /// `error` over the region's bounding-box diagonal (scale-free).
+    pub relative_error: f64,
+}
+
+pub(crate) struct RegionFitter<'a> {
+    pub points: &'a [Point3<f64>],
+    pub fit: FitOptions,
+    pub parallel: bool,
+}
+
+impl RegionFitter<'_> {
+    fn diagonal(&self, indices: &[u32]) -> f64 {
+        let mut lo = self.points[indices[0] as usize];
+        let mut hi = lo;
+        for &i in indices {
+            lo = lo.inf(&self.points[i as usize]);
+            hi = hi.sup(&self.points[i as usize]);
+        }
+        (hi - lo).norm()
+    }
+
+    /// An even subsample of at most `region_fit_points` of `candidates`.
+    fn subsample(&self, candidates: &[u32]) -> Vec<u32> {
+        if candidates.len() <= self.fit.max_points {
+            return candidates.to_vec();
+        }
+        let pts: Vec<Point3<f64>> = candidates
+            .iter()
+            .map(|&i| self.points[i as usize])
+            .collect();
+        farthest_point_sampling(&pts, StopRule::Count(self.fit.max_points), 0)
+            .into_iter()
+            .map(|k| candidates[k])
+            .collect()
+    }
+
+    /// Fits a region. `sample_from` are the candidates of its even subsample (the region itself,
+    /// or the union of two children's subsamples); `cut` and `warm` add starts.
+    pub fn fit(
+        &self,
+        indices: Vec<u32>,
+        sample_from: &[u32],
+        cut: Option<CutPlane>,
+        warm: Vec<Superquadric>,
+    ) -> Result<Region> {
+        let sample = self.subsample(sample_from);
+        let pts: Vec<Point3<f64>> = sample.iter().map(|&i| self.points[i as usize]).collect();
+        let opts = FitOptions {
+            cut_plane: cut,
+            warm_starts: warm,
+            ..self.fit.clone()
+        };
+        let report = fit_superquadric(&pts, &opts)?;
+        let diag = self.diagonal(&indices).max(f64::MIN_POSITIVE);
+        Ok(Region {
+            indices,
+            sample,
+            superquadric: report.superquadric,
+            error: report.mean_radial_error,
+            relative_error: report.mean_radial_error / diag,
+        })
+    }
+
+    /// Runs `work` over `items`, in parallel when allowed; output order = input order.
+    pub fn map<T: Sync, U: Send>(
+        &self,
+        items: &[T],
+        work: impl Fn(&T) -> U + Sync + Send,
+    ) -> Vec<U> {
+        if self.parallel {
+            items.par_iter().map(work).collect()
+        } else {
+            items.iter().map(work).collect()
+        }
+    }
+
+    /// The cut of a region: the plane through its centroid normal to its principal axis, and
+    /// the two halves (each sorted). `None` when a half would be too small to fit.
+    pub fn cut(&self, region: &Region) -> Option<(CutPlane, Vec<u32>, Vec<u32>)> {
+        let pts: Vec<Point3<f64>> = region
+            .indices
+            .iter()
+            .map(|&i| self.points[i as usize])
+            .collect();
+        let pa = principal_axes(&pts);
+        let axis: Vector3<f64> = pa.axes[0];
+        let (mut above, mut below) = (Vec::new(), Vec::new());
+        for (&i, p) in region.indices.iter().zip(&pts) {
+            if (p - pa.centroid).dot(&axis) > 0.0 {
+                above.push(i);
+            } else {
+                below.push(i);
+            }
+        }
+        let min = crate::superquadric::MIN_FIT_POINTS;
+        (above.len() >= min && below.len() >= min).then_some((
+            CutPlane {
+                point: pa.centroid,
+                normal: axis,
+            },
+            above,
+            below,
+        ))
+    }
+}

@@ -1,0 +1,135 @@
+//! The decomposition tree: 2n − 1 superquadric nodes, leaves first, then internal nodes in merge
+//! order, the root last.
+
+use crate::error::{Error, Result};
+use crate::superquadric::Superquadric;
+
+/// One node of a [`DecompositionTree`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TreeNode {
+    /// Position in [`DecompositionTree::nodes`]: leaves are 0..n, the root is 2n − 2.
+    pub id: usize,
+    pub superquadric: Superquadric,
+    pub parent: Option<usize>,
+    /// The two nodes merged into this one; `None` for a leaf.
+    pub children: Option<[usize; 2]>,
+    /// Indices of the cloud points this node covers, sorted.
+    pub point_indices: Vec<u32>,
+    /// Mean |radial distance| of the node's points to its superquadric, metres.
+    pub fit_error: f64,
+    /// Edges from the root (the root has depth 0).
+    pub depth: usize,
+    /// The smallest m for which the node belongs to `cut(m)` (the root has level 1).
+    pub level: usize,
+}
+
+/// A binary tree of superquadrics over a point cloud.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DecompositionTree {
+    nodes: Vec<TreeNode>,
+    leaves: usize,
+}
+
+impl DecompositionTree {
+    /// Assembles a tree from leaves `0..n` and internal nodes in merge order, filling in
+    /// parents, depths and levels. Checks the structure (each internal node merges two earlier
+    /// nodes that no other node merged).
+    pub(crate) fn from_merges(
+        leaves: Vec<(Superquadric, Vec<u32>)>,
+        merges: Vec<([usize; 2], Superquadric, Vec<u32>)>,
+    ) -> Result<Self> {
+        let n = leaves.len();
+        if n == 0 || merges.len() + 1 != n {
+            return Err(Error::Fit(format!(
+                "internal: {n} leaves need {} merges, got {}",
+                n.saturating_sub(1),
+                merges.len()
+            )));
+        }
+        let mut nodes: Vec<TreeNode> = leaves
+            .into_iter()
+            .enumerate()
+            .map(|(id, (superquadric, point_indices))| TreeNode {
+                id,
+                superquadric,
+                parent: None,
+                children: None,
+                point_indices,
+                fit_error: 0.0,
+                depth: 0,
+                level: 0,
+            })
+            .collect();
+        for (children, superquadric, point_indices) in merges {
+            let id = nodes.len();
+            for c in children {
+                if c >= id || nodes[c].parent.is_some() {
+                    return Err(Error::Fit(format!("internal: bad merge of node {c}")));
+                }
+                nodes[c].parent = Some(id);
+            }
+            nodes.push(TreeNode {
+                id,
+                superquadric,
+                parent: None,
+                children: Some(children),
+                point_indices,
+                fit_error: 0.0,
+                depth: 0,
+                level: 0,
+            });
+        }
+        let root = nodes.len() - 1;
+        nodes[root].level = 1;
+        // Undoing merges from the last one: the children of node j appear at cut 2n − j.
+        for j in (n..=root).rev() {
+            let [a, b] = nodes[j].children.unwrap_or([j, j]);
+            let (depth, level) = (nodes[j].depth + 1, 2 * n - j);
+            for c in [a, b] {
+                nodes[c].depth = depth;
+                nodes[c].level = level;
+            }
+        }
+        Ok(DecompositionTree { nodes, leaves: n })
+    }
+
+    pub fn nodes(&self) -> &[TreeNode] {
+        &self.nodes
+    }
+    pub(crate) fn nodes_mut(&mut self) -> &mut [TreeNode] {
+        &mut self.nodes
+    }
+    /// n: the number of leaves.
+    pub fn leaf_count(&self) -> usize {
+        self.leaves
+    }
+    pub fn root(&self) -> &TreeNode {
+        &self.nodes[self.nodes.len() - 1]
+    }
+    /// The leaves, ids 0..n.
+    pub fn leaves(&self) -> &[TreeNode] {
+        &self.nodes[..self.leaves]
+    }
+
+    /// The level of `m` superquadrics (m = 1 the root, m = n the leaves): the nodes that exist
+    /// after undoing the last m − 1 merges. Together they cover every point exactly once.
+    pub fn cut(&self, m: usize) -> Result<Vec<&TreeNode>> {
+        if m == 0 || m > self.leaves {
+            return Err(Error::Input(format!(
+                "cut size must be in 1..={}, got {m}",
+                self.leaves
+            )));
+        }
+        Ok(self
+            .nodes
+            .iter()
+            .filter(|node| {
+                let until = node
+                    .children
+                    .map(|[a, _]| self.nodes[a].level)
+                    .unwrap_or(usize::MAX);
+                node.level <= m && m < until
+            })
+            .collect())
+    }
+}

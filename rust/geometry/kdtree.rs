@@ -1,0 +1,173 @@
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use nalgebra::Point3;
+
+/// A static 3-d tree over a point set for k-nearest-neighbour queries (the merge stage links
+/// regions through the k nearest neighbours of their points).
+pub struct KdTree<'a> {
+    points: &'a [Point3<f64>],
+    /// Point indices, permuted so that every node's points are a contiguous range.
+    order: Vec<u32>,
+    nodes: Vec<KdNode>,
+}
+
+#[derive(Clone, Copy)]
+struct KdNode {
+    start: u32,
+    end: u32,
+    /// Children node indices (u32::MAX for a leaf); split axis and value.
+    left: u32,
+    right: u32,
+    axis: u8,
+    split: f64,
+}
+
+/// Points per leaf bucket.
+const LEAF_SIZE: usize = 12;
+
+#[derive(PartialEq)]
+struct Near(f64, u32);
+impl Eq for Near {}
+impl PartialOrd for Near {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Near {
+    // Max-heap on distance, then index, so the k kept are a function of the input alone.
+    fn cmp(&self, other: &Self) -> Ordering {
+        self.0.total_cmp(&other.0).then(self.1.cmp(&other.1))
+    }
+}
+
+impl<'a> KdTree<'a> {
+    pub fn new(points: &'a [Point3<f64>]) -> Self {
+        let mut tree = KdTree {
+            points,
+            order: (0..points.len() as u32).collect(),
+            nodes: Vec::new(),
+        };
+        if !points.is_empty() {
+            tree.build(0, points.len());
+        }
+        tree
+    }
+
+    fn build(&mut self, start: usize, end: usize) -> u32 {
+        let id = self.nodes.len() as u32;
+        self.nodes.push(KdNode {
+            start: start as u32,
+            end: end as u32,
+            left: u32::MAX,
+            right: u32::MAX,
+            axis: 0,
+            split: 0.0,
+        });
+        if end - start <= LEAF_SIZE {
+            return id;
+        }
+        let slice = &self.order[start..end];
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for &i in slice {
+            let p = self.points[i as usize];
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        let axis = (0..3)
+            .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
+            .unwrap_or(0);
+        let mid = (end - start) / 2;
+        let pts = self.points;
+        self.order[start..end].select_nth_unstable_by(mid, |&a, &b| {
+            pts[a as usize][axis]
+                .total_cmp(&pts[b as usize][axis])
+                .then(a.cmp(&b))
+        });
+        let split = pts[self.order[start + mid] as usize][axis];
+        let left = self.build(start, start + mid);
+        let right = self.build(start + mid, end);
+        let node = &mut self.nodes[id as usize];
+        node.left = left;
+        node.right = right;
+        node.axis = axis as u8;
+        node.split = split;
+        id
+    }
+
+    /// Indices of the `k` points nearest to `query` (itself included if it is in the set),
+    /// nearest first; ties resolve to the lower index.
+    pub fn nearest(&self, query: &Point3<f64>, k: usize) -> Vec<usize> {
+        let mut heap = BinaryHeap::with_capacity(k + 1);
+        if k > 0 && !self.nodes.is_empty() {
+            self.search(0, query, k, &mut heap);
+        }
+        let mut out: Vec<Near> = heap.into_vec();
+        out.sort();
+        out.into_iter().map(|n| n.1 as usize).collect()
+    }
+
+    fn search(&self, node: u32, q: &Point3<f64>, k: usize, heap: &mut BinaryHeap<Near>) {
+        let n = self.nodes[node as usize];
+        if n.left == u32::MAX {
+            for &i in &self.order[n.start as usize..n.end as usize] {
+                let d = (self.points[i as usize] - q).norm_squared();
+                if heap.len() < k {
+                    heap.push(Near(d, i));
+                } else if let Some(top) = heap.peek() {
+                    if Near(d, i) < *top {
+                        heap.pop();
+                        heap.push(Near(d, i));
+                    }
+                }
+            }
+            return;
+        }
+        let diff = q[n.axis as usize] - n.split;
+        let (near, far) = if diff < 0.0 {
+            (n.left, n.right)
+        } else {
+            (n.right, n.left)
+        };
+        self.search(near, q, k, heap);
+        let worst = heap.peek().map(|t| t.0).unwrap_or(f64::INFINITY);
+        if heap.len() < k || diff * diff <= worst {
+            self.search(far, q, k, heap);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matches_brute_force() {
+        let pts: Vec<Point3<f64>> = (0..2000)
+            .map(|i| {
+                let t = i as f64;
+                Point3::new(
+                    (t * 0.731).sin(),
+                    (t * 1.377).cos(),
+                    (t * 0.113).sin() * 2.0,
+                )
+            })
+            .collect();
+        let tree = KdTree::new(&pts);
+        for qi in (0..2000).step_by(37) {
+            let q = pts[qi] + nalgebra::Vector3::new(0.01, -0.02, 0.005);
+            let got = tree.nearest(&q, 7);
+            let mut all: Vec<usize> = (0..pts.len()).collect();
+            all.sort_by(|&a, &b| {
+                (pts[a] - q)
+                    .norm_squared()
+                    .total_cmp(&(pts[b] - q).norm_squared())
+                    .then(a.cmp(&b))
+            });
+            assert_eq!(got, all[..7].to_vec());
+        }
+    }
+}

@@ -1,0 +1,123 @@
+"""Decomposition trees from Python: API, persistence, pictures, real meshes, bad input."""
+
+from __future__ import annotations
+
+import time
+import warnings
+
+import numpy as np
+import pytest
+
+import sqgrasp_rs as sg
+
+
+@pytest.fixture(scope="module")
+def flask_tree():
+    mesh = sg.sample_object("flask")
+    return mesh, sg.decompose(mesh, n=6, seed=0)
+
+
+def test_tree_structure_and_cuts(flask_tree):
+    _, tree = flask_tree
+    assert len(tree) == 11 and tree.n == 6 and len(tree.leaves) == 6
+    assert tree.root.parent is None and tree.root.level == 1 and tree.root.depth == 0
+    assert all(leaf.is_leaf for leaf in tree.leaves)
+    for node in tree:
+        if node.children:
+            a, b = (tree[c] for c in node.children)
+            joined = np.sort(np.concatenate([a.point_indices, b.point_indices]))
+            assert np.array_equal(joined, node.point_indices)
+            assert a.parent == node.id and b.parent == node.id
+    for m in range(1, 7):
+        cut = tree.cut(m)
+        assert len(cut) == m
+        covered = np.sort(np.concatenate([node.point_indices for node in cut]))
+        assert np.array_equal(covered, np.arange(len(tree.points)))
+    assert tree.cut_error(6) < tree.cut_error(1)
+    with pytest.raises(sg.InputError):
+        tree.cut(7)
+
+
+def test_fit_error_is_the_mean_radial_distance(flask_tree):
+    _, tree = flask_tree
+    for node in tree:
+        d = node.superquadric.radial_distance(tree.points[node.point_indices])
+        assert node.fit_error == pytest.approx(d.mean(), rel=1e-9)
+
+
+def test_json_round_trip(flask_tree, tmp_path):
+    _, tree = flask_tree
+    path = tree.save(tmp_path / "tree.json")
+    back = sg.DecompositionTree.load(path)
+    assert len(back) == len(tree) and np.array_equal(back.points, tree.points)
+    for a, b in zip(tree, back, strict=True):
+        assert a.superquadric == b.superquadric
+        assert np.array_equal(a.point_indices, b.point_indices)
+        assert (a.parent, a.children, a.level, a.depth, a.fit_error) == (
+            b.parent,
+            b.children,
+            b.level,
+            b.depth,
+            b.fit_error,
+        )
+    (tmp_path / "bad.json").write_text('{"format": "something else"}')
+    with pytest.raises(sg.FitError):
+        sg.DecompositionTree.load(tmp_path / "bad.json")
+    with pytest.raises(sg.FitError):
+        sg.DecompositionTree.load(tmp_path / "missing.json")
+
+
+def test_render_is_headless(flask_tree, tmp_path):
+    mesh, tree = flask_tree
+    out = tree.render(tmp_path / "tree.png", mesh=mesh)
+    assert out.stat().st_size > 20_000
+
+
+def test_same_seed_same_tree():
+    mesh = sg.sample_object("bottle")
+    a = sg.decompose(mesh, seed=3)
+    b = sg.decompose(mesh, seed=3)
+    assert all(x.superquadric == y.superquadric for x, y in zip(a, b, strict=True))
+
+
+def test_rigid_motion_moves_the_tree():
+    mesh = sg.sample_object("hourglass")
+    points, _ = sg.sample_surface(mesh, count=3000, seed=0)
+    tree = sg.decompose(points)
+    rot = np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]])
+    moved = sg.decompose(points @ rot.T + [0.3, -0.2, 0.1])
+    assert moved.cut_error(6) == pytest.approx(tree.cut_error(6), rel=0.05, abs=2e-4)
+
+
+def test_bad_input():
+    with pytest.raises(sg.FitError):
+        sg.decompose(np.zeros((5, 3)))
+    with pytest.raises(sg.FitError):
+        sg.decompose(sg.sample_object("flask"), n=0)
+    with pytest.raises(sg.FitError):
+        sg.decompose(np.c_[np.random.default_rng(0).random((300, 2)), np.zeros(300)])
+    sphere = sg.Superquadric([0.05] * 3, [1, 1]).sample_surface(0.02)[0]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", sg.DecompositionWarning)
+        small = sg.decompose(sphere)
+    assert any("fewer than the 6 leaves" in str(w.message) for w in caught)
+    assert small.n < 6 and len(small) == 2 * small.n - 1
+
+
+def test_shared_meshes_finer_cuts_fit_better(shared_meshes, capsys):
+    rows = []
+    for path in shared_meshes:
+        mesh = sg.load_mesh(path)
+        t0 = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", sg.DecompositionWarning)
+            tree = sg.decompose(mesh, n=6, seed=0)
+        seconds = time.perf_counter() - t0
+        e1, e6 = tree.cut_error(1), tree.cut_error(6)
+        rows.append(
+            f"{path.name}: cut(1) {1e3 * e1:.2f} mm, cut(6) {1e3 * e6:.2f} mm, {seconds:.2f} s"
+        )
+        assert len(tree) == 11
+        assert e6 < e1, rows[-1]
+    with capsys.disabled():
+        print("\n" + "\n".join(rows))
