@@ -3,6 +3,7 @@
 use std::hint::black_box;
 
 use _core::decompose::{decompose, DecomposeOptions};
+use _core::quality::{grasp_quality, QualityOptions};
 use _core::superquadric::{fit_superquadric, FitOptions};
 use _core::Superquadric;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
@@ -115,9 +116,44 @@ fn tree(c: &mut Criterion) {
     group.finish();
 }
 
+/// `count` contacts spread over a 5 cm sphere, pushing inwards with a fixed tilt.
+fn contacts(count: usize) -> (Vec<Point3<f64>>, Vec<Vector3<f64>>) {
+    (0..count)
+        .map(|k| {
+            let z = 1.0 - 2.0 * (k as f64 + 0.5) / count as f64;
+            let a = k as f64 * 2.399_963;
+            let d = Vector3::new(
+                (1.0 - z * z).sqrt() * a.cos(),
+                (1.0 - z * z).sqrt() * a.sin(),
+                z,
+            );
+            let tilt = Vector3::new(0.1 * a.sin(), 0.1 * a.cos(), 0.05);
+            (Point3::from(d * 0.05), (-d + tilt).normalize())
+        })
+        .unzip()
+}
+
+fn epsilon(c: &mut Criterion) {
+    let mut group = c.benchmark_group("epsilon_quality");
+    for &count in &[3usize, 6, 12] {
+        let (pts, nrm) = contacts(count);
+        let opts = QualityOptions::default();
+        group.bench_with_input(
+            BenchmarkId::new("contacts_x8_edges", count),
+            &count,
+            |b, _| {
+                b.iter(|| {
+                    grasp_quality(black_box(&pts), &nrm, &Point3::origin(), 0.05, &opts).unwrap()
+                })
+            },
+        );
+    }
+    group.finish();
+}
+
 criterion_group! {
     name = kernels;
     config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(3));
-    targets = radial_distance, fit, sample_surface, tree
+    targets = radial_distance, fit, sample_surface, tree, epsilon
 }
 criterion_main!(kernels);

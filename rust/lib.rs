@@ -7,6 +7,7 @@
 pub mod decompose;
 pub mod error;
 pub mod geometry;
+pub mod quality;
 pub mod superquadric;
 
 #[cfg(feature = "python")]

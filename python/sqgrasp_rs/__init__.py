@@ -12,15 +12,25 @@ from ._core import __version__
 from .decompose import DecompositionTree, DecompositionWarning, TreeNode, decompose
 from .errors import FitError, HandError, InputError, MeshError, PlanError, SqgraspError
 from .mesh import SUPPORTED_FORMATS, UnitsWarning, load_mesh, sample_surface
+from .quality import (
+    STABLE_EPSILON,
+    GraspQuality,
+    grasp_quality,
+    grasp_wrenches,
+    object_frame,
+    wrench_space_quality,
+)
 from .samples import sample_object
 from .superquadric import FitInfo, Superquadric, fit_superquadric
 
 __all__ = [
+    "STABLE_EPSILON",
     "SUPPORTED_FORMATS",
     "DecompositionTree",
     "DecompositionWarning",
     "FitError",
     "FitInfo",
+    "GraspQuality",
     "HandError",
     "InputError",
     "MeshError",
@@ -32,8 +42,12 @@ __all__ = [
     "__version__",
     "decompose",
     "fit_superquadric",
+    "grasp_quality",
+    "grasp_wrenches",
     "load_mesh",
+    "object_frame",
     "sample_object",
     "sample_surface",
     "samples",
+    "wrench_space_quality",
 ]

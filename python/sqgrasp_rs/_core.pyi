@@ -16,6 +16,9 @@ __all__ = [
     "decompose",
     "farthest_point_sample",
     "fit_superquadric",
+    "grasp_quality",
+    "grasp_wrenches",
+    "wrench_space_quality",
 ]
 
 __version__: str
@@ -82,4 +85,30 @@ def decompose(
     min_region_points: int = ...,
     max_regions: int | None = None,
     region_fit_points: int = ...,
+) -> dict[str, object]: ...
+def grasp_quality(
+    points: npt.NDArray[np.float64],
+    normals: npt.NDArray[np.float64],
+    center: npt.NDArray[np.float64],
+    max_radius: float,
+    friction: float = 1.0,
+    cone_edges: int = 8,
+    gws: str = "L1",
+    torsion: float = 0.0,
+    gravity: npt.NDArray[np.float64] | None = None,
+    task_wrench: npt.NDArray[np.float64] | None = None,
+) -> dict[str, object]: ...
+def grasp_wrenches(
+    points: npt.NDArray[np.float64],
+    normals: npt.NDArray[np.float64],
+    center: npt.NDArray[np.float64],
+    max_radius: float,
+    friction: float = 1.0,
+    cone_edges: int = 8,
+    gws: str = "L1",
+    torsion: float = 0.0,
+    gravity: npt.NDArray[np.float64] | None = None,
+) -> npt.NDArray[np.float64]: ...
+def wrench_space_quality(
+    wrenches: npt.NDArray[np.float64], task_wrench: npt.NDArray[np.float64] | None = None
 ) -> dict[str, object]: ...

@@ -3,6 +3,7 @@
 mod convert;
 mod decompose;
 mod errors;
+mod quality;
 mod superquadric;
 
 use pyo3::prelude::*;
@@ -13,6 +14,8 @@ mod _core {
 
     #[pymodule_export]
     use super::decompose::decompose;
+    #[pymodule_export]
+    use super::quality::{grasp_quality, grasp_wrenches, wrench_space_quality};
     #[pymodule_export]
     use super::superquadric::{farthest_point_sample, fit_superquadric, PySuperquadric};
 

@@ -1,0 +1,157 @@
+"""Grasp quality: Ferrari–Canny ε and volume of the grasp wrench space (computed in Rust)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import trimesh
+
+from . import _core
+from ._arrays import as_points, as_vector
+from .errors import InputError
+
+__all__ = [
+    "STABLE_EPSILON",
+    "GraspQuality",
+    "grasp_quality",
+    "grasp_wrenches",
+    "object_frame",
+    "wrench_space_quality",
+]
+
+#: The paper's threshold for a "stable" grasp (ε ≥ 0.1).
+STABLE_EPSILON = 0.1
+
+
+@dataclass(frozen=True)
+class GraspQuality:
+    """ε, volume and outcome of a grasp wrench space.
+
+    ``status`` is ``"force_closed"`` (ε > 0), ``"not_force_closed"`` (ε = 0: the origin is not
+    strictly inside the GWS) or ``"degenerate"`` (no 6-D hull: too few wrenches, a rank-deficient
+    set, NaN; ``reason`` says which). GraspIt! reports the last two alike as −1.
+    """
+
+    epsilon: float
+    volume: float
+    force_closure: bool
+    status: str
+    reason: str | None
+    wrenches: int
+
+    @property
+    def stable(self) -> bool:
+        """ε at or above the paper's 0.1."""
+        return self.epsilon >= STABLE_EPSILON
+
+
+def _contact_arrays(points: Any, normals: Any, center: Any) -> tuple[np.ndarray, ...]:
+    pts = as_points(points, "points")
+    nrm = as_points(normals, "normals")
+    if len(pts) != len(nrm):
+        raise InputError(f"{len(pts)} contact points but {len(nrm)} normals")
+    return pts, nrm, as_vector(center, 3, "center")
+
+
+def _optional(value: Any, size: int, name: str) -> np.ndarray | None:
+    return None if value is None else as_vector(value, size, name)
+
+
+def grasp_quality(
+    points: Any,
+    normals: Any,
+    center: Any,
+    max_radius: float,
+    friction: float = 1.0,
+    cone_edges: int = 8,
+    gws: str = "L1",
+    *,
+    torsion: float = 0.0,
+    gravity: Any = None,
+    task_wrench: Any = None,
+) -> GraspQuality:
+    """Ferrari–Canny quality of point contacts (GraspIt! conventions).
+
+    ``points`` (K, 3) contact points and ``normals`` (K, 3) pushing **into** the object; each
+    contact's friction cone has ``cone_edges`` edges of force n + μ(cos θ t1 + sin θ t2) (unit
+    normal force), torques about ``center`` (the object's centre of mass) divided by
+    ``max_radius`` (its largest centre-to-vertex distance; see :func:`object_frame`).
+    ``gws="L1"`` is the hull of the union of the edge wrenches, ``"Linf"`` of their Minkowski
+    sum (refused when it would exceed 200 000 points). ``torsion`` > 0 (metres) adds soft-finger
+    torsional friction; ``gravity`` adds a force to every edge wrench (GraspIt!'s option);
+    ``task_wrench`` (6) measures ε from the wrench that balances it.
+    """
+    pts, nrm, c = _contact_arrays(points, normals, center)
+    out = _core.grasp_quality(
+        pts,
+        nrm,
+        c,
+        float(max_radius),
+        friction=float(friction),
+        cone_edges=int(cone_edges),
+        gws=str(gws),
+        torsion=float(torsion),
+        gravity=_optional(gravity, 3, "gravity"),
+        task_wrench=_optional(task_wrench, 6, "task_wrench"),
+    )
+    return GraspQuality(**out)
+
+
+def grasp_wrenches(
+    points: Any,
+    normals: Any,
+    center: Any,
+    max_radius: float,
+    friction: float = 1.0,
+    cone_edges: int = 8,
+    gws: str = "L1",
+    *,
+    torsion: float = 0.0,
+    gravity: Any = None,
+) -> np.ndarray:
+    """The (W, 6) wrenches (force, torque / max_radius) whose convex hull is the GWS."""
+    pts, nrm, c = _contact_arrays(points, normals, center)
+    return _core.grasp_wrenches(
+        pts,
+        nrm,
+        c,
+        float(max_radius),
+        friction=float(friction),
+        cone_edges=int(cone_edges),
+        gws=str(gws),
+        torsion=float(torsion),
+        gravity=_optional(gravity, 3, "gravity"),
+    )
+
+
+def wrench_space_quality(wrenches: Any, task_wrench: Any = None) -> GraspQuality:
+    """ε and volume of the convex hull of arbitrary (W, 6) wrenches."""
+    from ._arrays import as_float_array
+
+    w = as_float_array(wrenches, "wrenches")
+    if w.ndim != 2 or w.shape[1] != 6:
+        raise InputError(f"wrenches must have shape (W, 6), got {w.shape}")
+    return GraspQuality(**_core.wrench_space_quality(w, _optional(task_wrench, 6, "task_wrench")))
+
+
+def object_frame(mesh: trimesh.Trimesh) -> tuple[np.ndarray, float]:
+    """The torque reference of a mesh: (centre of mass, max radius).
+
+    The centre of mass is the volume centroid when the mesh is watertight with positive volume;
+    otherwise (open or non-manifold meshes such as a wine glass) the volume centroid of its
+    convex hull, which is what a solid of the same outline would have. The max radius is the
+    largest distance from that centre to a vertex (GraspIt!'s convention).
+    """
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise InputError("object_frame needs a non-empty trimesh.Trimesh")
+    if mesh.is_watertight and mesh.volume > 0:
+        center = np.asarray(mesh.center_mass, dtype=np.float64)
+    else:
+        hull = mesh.convex_hull
+        center = np.asarray(
+            hull.center_mass if hull.volume > 0 else mesh.vertices.mean(axis=0), dtype=np.float64
+        )
+    radius = float(np.max(np.linalg.norm(mesh.vertices - center, axis=1)))
+    return center, radius

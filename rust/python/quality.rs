@@ -1,0 +1,164 @@
+//! `_core.grasp_quality`, `_core.grasp_wrenches`, `_core.wrench_space_quality`.
+
+use nalgebra::{Point3, Vector3};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use super::convert::points_from;
+use super::errors::guarded;
+use crate::error::input_err;
+use crate::quality::{self, Closure, GraspQuality, QualityOptions, WrenchSpace};
+
+fn vec3(v: &Option<PyReadonlyArray1<'_, f64>>, name: &str) -> crate::Result<Option<Vector3<f64>>> {
+    match v {
+        None => Ok(None),
+        Some(a) => {
+            let a = a.as_array();
+            if a.len() != 3 || a.iter().any(|x| !x.is_finite()) {
+                return Err(input_err!("{name} must be 3 finite numbers"));
+            }
+            Ok(Some(Vector3::new(a[0], a[1], a[2])))
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn options(
+    friction: f64,
+    cone_edges: usize,
+    gws: &str,
+    torsion: f64,
+    gravity: &Option<PyReadonlyArray1<'_, f64>>,
+    task_wrench: &Option<PyReadonlyArray1<'_, f64>>,
+) -> crate::Result<QualityOptions> {
+    let space = match gws {
+        "L1" | "l1" => WrenchSpace::L1,
+        "Linf" | "LInf" | "linf" => WrenchSpace::LInf,
+        other => return Err(input_err!("gws must be \"L1\" or \"Linf\", got {other:?}")),
+    };
+    let task = match task_wrench {
+        None => None,
+        Some(a) => {
+            let a = a.as_array();
+            if a.len() != 6 || a.iter().any(|x| !x.is_finite()) {
+                return Err(input_err!("task_wrench must be 6 finite numbers"));
+            }
+            Some([a[0], a[1], a[2], a[3], a[4], a[5]])
+        }
+    };
+    Ok(QualityOptions {
+        friction,
+        cone_edges,
+        space,
+        torsion,
+        gravity: vec3(gravity, "gravity")?,
+        task_wrench: task,
+    })
+}
+
+fn contacts(
+    points: &PyReadonlyArray2<'_, f64>,
+    normals: &PyReadonlyArray2<'_, f64>,
+    center: &PyReadonlyArray1<'_, f64>,
+) -> crate::Result<(Vec<Point3<f64>>, Vec<Vector3<f64>>, Point3<f64>)> {
+    let p = points_from(points, "points")?;
+    let n: Vec<Vector3<f64>> = points_from(normals, "normals")?
+        .into_iter()
+        .map(|q| q.coords)
+        .collect();
+    let c = vec3(&Some(center.clone()), "center")?.unwrap_or_default();
+    if p.iter().any(|q| !q.coords.iter().all(|x| x.is_finite())) {
+        return Err(input_err!("contact points contain NaN or infinite values"));
+    }
+    Ok((p, n, Point3::from(c)))
+}
+
+pub(crate) fn quality_dict<'py>(py: Python<'py>, q: &GraspQuality) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("epsilon", q.epsilon)?;
+    d.set_item("volume", q.volume)?;
+    d.set_item("force_closure", q.force_closure())?;
+    let (status, reason) = match &q.closure {
+        Closure::ForceClosed => ("force_closed", None),
+        Closure::NotForceClosed => ("not_force_closed", None),
+        Closure::Degenerate(r) => ("degenerate", Some(r.clone())),
+    };
+    d.set_item("status", status)?;
+    d.set_item("reason", reason)?;
+    d.set_item("wrenches", q.wrenches)?;
+    Ok(d)
+}
+
+/// ε and volume of the grasp wrench space of point contacts.
+#[pyfunction]
+#[pyo3(signature = (points, normals, center, max_radius, friction=1.0, cone_edges=8, gws="L1",
+                    torsion=0.0, gravity=None, task_wrench=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn grasp_quality<'py>(
+    py: Python<'py>,
+    points: PyReadonlyArray2<'py, f64>,
+    normals: PyReadonlyArray2<'py, f64>,
+    center: PyReadonlyArray1<'py, f64>,
+    max_radius: f64,
+    friction: f64,
+    cone_edges: usize,
+    gws: &str,
+    torsion: f64,
+    gravity: Option<PyReadonlyArray1<'py, f64>>,
+    task_wrench: Option<PyReadonlyArray1<'py, f64>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (p, n, c) = guarded(|| contacts(&points, &normals, &center))?;
+    let opts = guarded(|| options(friction, cone_edges, gws, torsion, &gravity, &task_wrench))?;
+    let q = py.detach(|| guarded(|| quality::grasp_quality(&p, &n, &c, max_radius, &opts)))?;
+    quality_dict(py, &q)
+}
+
+/// The (W, 6) wrenches whose hull is the grasp wrench space.
+#[pyfunction]
+#[pyo3(signature = (points, normals, center, max_radius, friction=1.0, cone_edges=8, gws="L1",
+                    torsion=0.0, gravity=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn grasp_wrenches<'py>(
+    py: Python<'py>,
+    points: PyReadonlyArray2<'py, f64>,
+    normals: PyReadonlyArray2<'py, f64>,
+    center: PyReadonlyArray1<'py, f64>,
+    max_radius: f64,
+    friction: f64,
+    cone_edges: usize,
+    gws: &str,
+    torsion: f64,
+    gravity: Option<PyReadonlyArray1<'py, f64>>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let (p, n, c) = guarded(|| contacts(&points, &normals, &center))?;
+    let opts = guarded(|| options(friction, cone_edges, gws, torsion, &gravity, &None))?;
+    let w = guarded(|| quality::grasp_wrenches(&p, &n, &c, max_radius, &opts))?;
+    Ok(Array2::from_shape_fn((w.len(), 6), |(i, k)| w[i][k]).into_pyarray(py))
+}
+
+/// ε and volume of the hull of arbitrary (W, 6) wrenches.
+#[pyfunction]
+#[pyo3(signature = (wrenches, task_wrench=None))]
+pub fn wrench_space_quality<'py>(
+    py: Python<'py>,
+    wrenches: PyReadonlyArray2<'py, f64>,
+    task_wrench: Option<PyReadonlyArray1<'py, f64>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let a = wrenches.as_array();
+    if a.ncols() != 6 {
+        return Err(super::errors::to_py_err(input_err!(
+            "wrenches must have shape (W, 6), got {:?}",
+            a.shape()
+        )));
+    }
+    let w: Vec<[f64; 6]> = a
+        .rows()
+        .into_iter()
+        .map(|r| [r[0], r[1], r[2], r[3], r[4], r[5]])
+        .collect();
+    let opts = guarded(|| options(1.0, 8, "L1", 0.0, &None, &task_wrench))?;
+    let q = py.detach(|| guarded(|| Ok(quality::wrench_space_quality(&w, opts.task_wrench))))?;
+    quality_dict(py, &q)
+}

@@ -1,0 +1,270 @@
+//! Grasp quality: the Ferrari–Canny ε and the volume of the grasp wrench space (GWS), with
+//! GraspIt!-compatible conventions (reference/graspit-conventions.md).
+//!
+//! Three outcomes are kept apart: force-closed (ε > 0), not force-closed (ε = 0: the origin is
+//! not strictly inside the GWS), and degenerate input (too few wrenches, a rank-deficient set,
+//! NaN), which GraspIt! reports with the same −1 as "not force-closed".
+
+mod hull;
+mod wrench;
+
+use nalgebra::{Point3, Vector3};
+
+pub use hull::{ConvexHull, Facet, HullError};
+use wrench::{contact_wrenches, Wrench};
+
+use crate::error::{input_err, Result};
+
+/// GraspIt!'s friction-cone discretisation.
+pub const DEFAULT_CONE_EDGES: usize = 8;
+/// Rubber fingertips on plastic, the paper's setting.
+pub const DEFAULT_FRICTION: f64 = 1.0;
+/// The paper's threshold for a "stable" grasp.
+pub const STABLE_EPSILON: f64 = 0.1;
+/// Most points the L∞ GWS (a Minkowski sum of the contact cones) may have before it is refused.
+pub const MAX_LINF_POINTS: usize = 200_000;
+
+/// How the contact cones make the grasp wrench space.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WrenchSpace {
+    /// Hull of the union of all edge wrenches (unit total normal force; GraspIt!'s default).
+    L1,
+    /// Hull of the Minkowski sum of the per-contact sets (unit normal force on every contact).
+    LInf,
+}
+
+/// Options of [`grasp_quality`].
+#[derive(Debug, Clone)]
+pub struct QualityOptions {
+    pub friction: f64,
+    pub cone_edges: usize,
+    pub space: WrenchSpace,
+    /// Soft-finger torsional friction radius γ in metres (0: point contacts).
+    pub torsion: f64,
+    /// GraspIt!'s gravity option: this force is added to the force of every edge wrench.
+    pub gravity: Option<Vector3<f64>>,
+    /// An external wrench (force, torque / max_radius) the grasp must resist: ε is measured from
+    /// the point −w instead of the origin.
+    pub task_wrench: Option<[f64; 6]>,
+}
+
+impl Default for QualityOptions {
+    fn default() -> Self {
+        QualityOptions {
+            friction: DEFAULT_FRICTION,
+            cone_edges: DEFAULT_CONE_EDGES,
+            space: WrenchSpace::L1,
+            torsion: 0.0,
+            gravity: None,
+            task_wrench: None,
+        }
+    }
+}
+
+/// What the GWS says.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Closure {
+    /// The origin (or −task wrench) is strictly inside the GWS.
+    ForceClosed,
+    /// It is outside or on the boundary.
+    NotForceClosed,
+    /// No 6-D hull exists: the reason says why.
+    Degenerate(String),
+}
+
+/// ε, volume and the outcome.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraspQuality {
+    /// Radius of the largest ball about the origin (or −task wrench) inside the GWS; 0 unless
+    /// force-closed.
+    pub epsilon: f64,
+    /// 6-D volume of the GWS (0 when degenerate).
+    pub volume: f64,
+    pub closure: Closure,
+    /// Number of wrenches the GWS was built from.
+    pub wrenches: usize,
+}
+
+impl GraspQuality {
+    pub fn force_closure(&self) -> bool {
+        self.closure == Closure::ForceClosed
+    }
+    fn degenerate(reason: String, wrenches: usize) -> Self {
+        GraspQuality {
+            epsilon: 0.0,
+            volume: 0.0,
+            closure: Closure::Degenerate(reason),
+            wrenches,
+        }
+    }
+}
+
+/// The wrenches of the GWS for contacts `points` with inward `normals` (the direction each
+/// finger pushes), torques about `centre` scaled by 1 / `max_radius`.
+pub fn grasp_wrenches(
+    points: &[Point3<f64>],
+    normals: &[Vector3<f64>],
+    centre: &Point3<f64>,
+    max_radius: f64,
+    opts: &QualityOptions,
+) -> Result<Vec<[f64; 6]>> {
+    if points.len() != normals.len() {
+        return Err(input_err!(
+            "{} contact points but {} normals",
+            points.len(),
+            normals.len()
+        ));
+    }
+    if !(max_radius.is_finite() && max_radius > 0.0) {
+        return Err(input_err!(
+            "max_radius must be positive and finite, got {max_radius}"
+        ));
+    }
+    if !(opts.friction.is_finite() && opts.friction >= 0.0) {
+        return Err(input_err!(
+            "friction must be non-negative and finite, got {}",
+            opts.friction
+        ));
+    }
+    if !(3..=64).contains(&opts.cone_edges) {
+        return Err(input_err!(
+            "cone_edges must be between 3 and 64, got {}",
+            opts.cone_edges
+        ));
+    }
+    if !(opts.torsion.is_finite() && opts.torsion >= 0.0) {
+        return Err(input_err!(
+            "torsion must be non-negative, got {}",
+            opts.torsion
+        ));
+    }
+    let gravity = opts.gravity.unwrap_or_else(Vector3::zeros);
+    // Frictionless contacts have a single wrench each (all edges coincide).
+    let edges = if opts.friction == 0.0 {
+        1
+    } else {
+        opts.cone_edges
+    };
+    let c = centre.coords;
+    // The farthest other contact phases the cone of a contact whose normal meets the centre.
+    let farthest = |i: usize| {
+        (0..points.len())
+            .filter(|&j| j != i)
+            .max_by(|&a, &b| {
+                let da = (points[a] - points[i]).norm_squared();
+                let db = (points[b] - points[i]).norm_squared();
+                da.total_cmp(&db).then(b.cmp(&a))
+            })
+            .map(|j| points[j].coords)
+    };
+    let per_contact: Vec<Vec<Wrench>> = points
+        .iter()
+        .zip(normals)
+        .enumerate()
+        .map(|(i, (p, n))| {
+            let mut w = Vec::with_capacity(2 * edges);
+            if n.norm() > 0.0 && n.iter().all(|x| x.is_finite()) {
+                let other = farthest(i);
+                contact_wrenches(
+                    &p.coords,
+                    n,
+                    &c,
+                    other.as_ref(),
+                    max_radius,
+                    opts.friction,
+                    edges,
+                    opts.torsion,
+                    &gravity,
+                    &mut w,
+                );
+            } else {
+                w.push(Wrench::repeat(f64::NAN));
+            }
+            w
+        })
+        .collect();
+    let wrenches: Vec<Wrench> = match opts.space {
+        WrenchSpace::L1 => per_contact.into_iter().flatten().collect(),
+        WrenchSpace::LInf => {
+            let total = per_contact
+                .iter()
+                .try_fold(1usize, |acc, w| acc.checked_mul(w.len()));
+            match total {
+                Some(t) if t <= MAX_LINF_POINTS => {
+                    let mut sums = vec![Wrench::zeros()];
+                    for set in &per_contact {
+                        sums = sums
+                            .iter()
+                            .flat_map(|s| set.iter().map(move |w| s + w))
+                            .collect();
+                    }
+                    sums
+                }
+                _ => {
+                    return Err(input_err!(
+                        "the L-infinity wrench space of {} contacts with {} wrenches each has \
+                         more than {MAX_LINF_POINTS} points; use gws=\"L1\" or fewer cone edges",
+                        points.len(),
+                        per_contact.first().map_or(0, |w| w.len())
+                    ))
+                }
+            }
+        }
+    };
+    Ok(wrenches
+        .iter()
+        .map(|w| [w[0], w[1], w[2], w[3], w[4], w[5]])
+        .collect())
+}
+
+/// ε and volume of a set of 6-D wrenches (see [`GraspQuality`]).
+pub fn wrench_space_quality(wrenches: &[[f64; 6]], task_wrench: Option<[f64; 6]>) -> GraspQuality {
+    let pts: Vec<Wrench> = wrenches
+        .iter()
+        .map(|w| Wrench::from_column_slice(w))
+        .collect();
+    let hull = match ConvexHull::new(&pts) {
+        Ok(h) => h,
+        Err(HullError::TooFewPoints(k)) => {
+            return GraspQuality::degenerate(format!("{k} wrenches cannot span 6-D wrench space (need 7)"), k)
+        }
+        Err(HullError::NotFinite) => {
+            return GraspQuality::degenerate("a contact point or normal is NaN, infinite or zero".into(), pts.len())
+        }
+        Err(HullError::Flat(rank)) => {
+            return GraspQuality::degenerate(
+                format!("the wrenches span only {rank} of 6 dimensions (e.g. coplanar, frictionless or too few contacts)"),
+                pts.len(),
+            )
+        }
+    };
+    let target = task_wrench
+        .map(|w| -Wrench::from_column_slice(&w))
+        .unwrap_or_else(Wrench::zeros);
+    let depth = hull.depth(&target);
+    let (epsilon, closure) = if depth > 0.0 {
+        (depth, Closure::ForceClosed)
+    } else {
+        (0.0, Closure::NotForceClosed)
+    };
+    GraspQuality {
+        epsilon,
+        volume: hull.volume,
+        closure,
+        wrenches: pts.len(),
+    }
+}
+
+/// Ferrari–Canny quality of a grasp: contacts at `points` pushing along `normals` (into the
+/// object) on an object with centre of mass `centre` and largest centre-to-vertex distance
+/// `max_radius`.
+pub fn grasp_quality(
+    points: &[Point3<f64>],
+    normals: &[Vector3<f64>],
+    centre: &Point3<f64>,
+    max_radius: f64,
+    opts: &QualityOptions,
+) -> Result<GraspQuality> {
+    let wrenches = grasp_wrenches(points, normals, centre, max_radius, opts)?;
+    Ok(wrench_space_quality(&wrenches, opts.task_wrench))
+}

@@ -1,0 +1,163 @@
+"""ε and volume against scipy's Qhull on the same wrenches, analytic cases, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+from scipy.spatial import ConvexHull, QhullError
+
+import sqgrasp_rs as sg
+from conftest import random_rotation
+
+
+def numpy_wrenches(points, normals, center, max_radius, mu, edges=8):
+    """The GraspIt! edge wrenches, written independently of the core (same tangent phase rule:
+    t1 along the lever arm projected on the tangent plane, else along the direction to the
+    farthest other contact, else a fixed axis)."""
+    out = []
+    for i, (p, n) in enumerate(zip(points, normals, strict=True)):
+        n = n / np.linalg.norm(n)
+        arm = p - center
+        refs = [arm]
+        if len(points) > 1:
+            d = np.linalg.norm(points - p, axis=1)
+            d[i] = -1.0
+            refs.append(points[int(np.argmax(d))] - p)
+        t1 = None
+        for r in refs:
+            t = r - n * (n @ r)
+            if np.linalg.norm(t) > 1e-9 * max(np.linalg.norm(r), 1e-300):
+                t1 = t
+                break
+        if t1 is None:
+            axis = np.array([1.0, 0, 0]) if abs(n[0]) < 0.9 else np.array([0, 1.0, 0])
+            t1 = axis - n * (n @ axis)
+        t1 /= np.linalg.norm(t1)
+        t2 = np.cross(n, t1)
+        for k in range(edges):
+            th = 2 * np.pi * k / edges
+            f = n + mu * (np.cos(th) * t1 + np.sin(th) * t2)
+            out.append(np.r_[f, np.cross(arm, f) / max_radius])
+    return np.array(out)
+
+
+def random_grasp(rng, count):
+    center = rng.uniform(-0.05, 0.05, 3)
+    d = rng.normal(size=(count, 3))
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    radius = rng.uniform(0.02, 0.1)
+    points = center + d * radius * rng.uniform(0.7, 1.0, (count, 1))
+    normals = -d + 0.4 * rng.normal(size=(count, 3))
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    return points, normals, center, radius
+
+
+def test_five_hundred_random_sets_match_qhull():
+    rng = np.random.default_rng(2026)
+    counts = {"force_closed": 0, "not_force_closed": 0, "degenerate": 0}
+    for _ in range(500):
+        points, normals, center, radius = random_grasp(rng, int(rng.integers(2, 13)))
+        mu = float(rng.uniform(0.2, 1.5))
+        w = sg.grasp_wrenches(points, normals, center, radius, friction=mu)
+        np.testing.assert_allclose(
+            w, numpy_wrenches(points, normals, center, radius, mu), rtol=1e-12, atol=1e-12
+        )
+        q = sg.grasp_quality(points, normals, center, radius, friction=mu)
+        counts[q.status] += 1
+        try:
+            hull = ConvexHull(w)
+        except QhullError:
+            assert q.status == "degenerate"
+            continue
+        slack = -hull.equations[:, -1]
+        expected_eps = slack.min() if slack.min() > 0 else 0.0
+        assert q.epsilon == pytest.approx(expected_eps, rel=1e-9, abs=1e-12)
+        assert q.volume == pytest.approx(hull.volume, rel=1e-9)
+        if abs(expected_eps) > 1e-12:  # the origin on a facet to rounding: either answer
+            assert q.force_closure == (expected_eps > 0)
+    assert counts["force_closed"] > 50 and counts["not_force_closed"] > 50
+
+
+def test_three_equator_contacts_are_force_closed():
+    a = 2 * np.pi * np.arange(3) / 3
+    points = 0.04 * np.c_[np.cos(a), np.sin(a), np.zeros(3)]
+    q = sg.grasp_quality(points, -points / 0.04, np.zeros(3), 0.04, friction=1.0)
+    assert q.force_closure and q.status == "force_closed"
+    hull = ConvexHull(sg.grasp_wrenches(points, -points / 0.04, np.zeros(3), 0.04))
+    assert q.epsilon == pytest.approx((-hull.equations[:, -1]).min(), rel=1e-9)
+    rot = random_rotation(np.random.default_rng(1))
+    shift = np.array([0.3, -0.1, 0.2])
+    moved = sg.grasp_quality(points @ rot.T + shift, (-points / 0.04) @ rot.T, shift, 0.04)
+    assert moved.epsilon == pytest.approx(q.epsilon, rel=1e-9)
+
+
+def test_antipodal_frictionless_is_not_force_closed():
+    points = np.array([[0.05, 0, 0], [-0.05, 0, 0]])
+    q = sg.grasp_quality(points, -points / 0.05, np.zeros(3), 0.05, friction=0.0)
+    assert not q.force_closure and q.epsilon == 0.0
+    assert q.status == "degenerate" and q.reason
+
+
+def test_options_and_outcomes():
+    a = 2 * np.pi * np.arange(4) / 4
+    points = 0.05 * np.c_[np.cos(a), np.sin(a), np.zeros(4)]
+    normals = -points / 0.05
+    base = sg.grasp_quality(points, normals, np.zeros(3), 0.05)
+    soft = sg.grasp_quality(points, normals, np.zeros(3), 0.05, torsion=0.01)
+    assert soft.epsilon >= base.epsilon
+    linf = sg.grasp_quality(points, normals, np.zeros(3), 0.05, gws="Linf")
+    assert linf.epsilon > base.epsilon
+    with pytest.raises(sg.InputError, match="L-infinity"):
+        many = 0.05 * np.c_[np.cos(np.arange(12)), np.sin(np.arange(12)), np.zeros(12)]
+        sg.grasp_quality(many, -many / 0.05, np.zeros(3), 0.05, gws="Linf")
+    pulled = sg.grasp_quality(points, normals, np.zeros(3), 0.05, task_wrench=[0, 0, 0.3, 0, 0, 0])
+    assert pulled.epsilon < base.epsilon
+    gravity = sg.grasp_quality(points, normals, np.zeros(3), 0.05, gravity=[0, 0, -0.2])
+    assert gravity.epsilon != base.epsilon
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"points": np.zeros((3, 2))},
+        {"normals": np.zeros((2, 3))},
+        {"center": [0, 0]},
+        {"max_radius": 0.0},
+        {"friction": -1.0},
+        {"cone_edges": 2},
+        {"gws": "L2"},
+        {"points": [["a", "b", "c"]] * 3},
+    ],
+)
+def test_bad_arguments_raise_input_error(kwargs):
+    args = {
+        "points": np.eye(3) * 0.05,
+        "normals": -np.eye(3),
+        "center": np.zeros(3),
+        "max_radius": 0.05,
+    }
+    args.update(kwargs)
+    with pytest.raises(sg.InputError):
+        sg.grasp_quality(**args)
+
+
+def test_degenerate_input_is_an_outcome_not_a_crash():
+    q = sg.grasp_quality([[0.05, 0, 0]], [[np.nan, 0, 0]], np.zeros(3), 0.05)
+    assert q.status == "degenerate" and not q.force_closure
+    q = sg.wrench_space_quality(np.zeros((3, 6)))
+    assert q.status == "degenerate"
+
+
+def test_object_frame():
+    sphere = trimesh.creation.icosphere(subdivisions=3, radius=0.05)
+    sphere.apply_translation([0.1, 0.2, 0.3])
+    center, radius = sg.object_frame(sphere)
+    np.testing.assert_allclose(center, [0.1, 0.2, 0.3], atol=1e-9)
+    assert radius == pytest.approx(0.05)
+    cup = trimesh.creation.cylinder(radius=0.03, height=0.1)
+    cup.update_faces(cup.face_normals[:, 2] < 0.5)  # open the top
+    cup.remove_unreferenced_vertices()
+    assert not cup.is_watertight
+    center, _ = sg.object_frame(cup)
+    np.testing.assert_allclose(center, [0, 0, 0], atol=1e-6)
