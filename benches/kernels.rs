@@ -135,18 +135,20 @@ fn contacts(count: usize) -> (Vec<Point3<f64>>, Vec<Vector3<f64>>) {
 
 fn epsilon(c: &mut Criterion) {
     let mut group = c.benchmark_group("epsilon_quality");
+    let both = QualityOptions::default();
+    let eps_only = QualityOptions {
+        volume: false,
+        ..QualityOptions::default()
+    };
     for &count in &[3usize, 6, 12] {
         let (pts, nrm) = contacts(count);
-        let opts = QualityOptions::default();
-        group.bench_with_input(
-            BenchmarkId::new("contacts_x8_edges", count),
-            &count,
-            |b, _| {
+        for (name, opts) in [("eps_and_volume", &both), ("eps_only", &eps_only)] {
+            group.bench_with_input(BenchmarkId::new(name, count), &count, |b, _| {
                 b.iter(|| {
-                    grasp_quality(black_box(&pts), &nrm, &Point3::origin(), 0.05, &opts).unwrap()
+                    grasp_quality(black_box(&pts), &nrm, &Point3::origin(), 0.05, opts).unwrap()
                 })
-            },
-        );
+            });
+        }
     }
     group.finish();
 }

@@ -198,6 +198,24 @@ fn random_grasps_match_the_support_function_and_are_rotation_invariant() {
             ..Default::default()
         };
         let q = grasp_quality(&pts, &nrm, &centre, 0.05, &opts).unwrap();
+        // The ε-only search (nearest facets first, early stop) agrees with the whole hull.
+        let fast = grasp_quality(
+            &pts,
+            &nrm,
+            &centre,
+            0.05,
+            &QualityOptions {
+                volume: false,
+                ..opts.clone()
+            },
+        )
+        .unwrap();
+        assert!(
+            (fast.epsilon - q.epsilon).abs() <= 1e-12 * q.epsilon.max(1.0),
+            "trial {trial}"
+        );
+        assert_eq!(fast.closure, q.closure);
+        assert!(fast.volume.is_none());
         if q.force_closure() {
             closed += 1;
             if trial % 4 == 0 {
@@ -213,7 +231,8 @@ fn random_grasps_match_the_support_function_and_are_rotation_invariant() {
             (moved.epsilon - q.epsilon).abs() < 1e-9 * q.epsilon.max(1e-3),
             "trial {trial}"
         );
-        assert!((moved.volume - q.volume).abs() < 1e-8 * q.volume.max(1e-12));
+        let (mv, qv) = (moved.volume.unwrap(), q.volume.unwrap());
+        assert!((mv - qv).abs() < 1e-8 * qv.max(1e-12));
     }
     assert!(closed >= 10, "only {closed} of 40 random grasps closed");
 }

@@ -64,6 +64,9 @@ def test_five_hundred_random_sets_match_qhull():
             w, numpy_wrenches(points, normals, center, radius, mu), rtol=1e-12, atol=1e-12
         )
         q = sg.grasp_quality(points, normals, center, radius, friction=mu)
+        fast = sg.grasp_quality(points, normals, center, radius, friction=mu, volume=False)
+        assert fast.volume is None and fast.status == q.status
+        assert fast.epsilon == pytest.approx(q.epsilon, rel=1e-12, abs=1e-15)
         counts[q.status] += 1
         try:
             hull = ConvexHull(w)

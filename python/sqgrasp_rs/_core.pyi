@@ -97,6 +97,7 @@ def grasp_quality(
     torsion: float = 0.0,
     gravity: npt.NDArray[np.float64] | None = None,
     task_wrench: npt.NDArray[np.float64] | None = None,
+    volume: bool = True,
 ) -> dict[str, object]: ...
 def grasp_wrenches(
     points: npt.NDArray[np.float64],
@@ -110,5 +111,7 @@ def grasp_wrenches(
     gravity: npt.NDArray[np.float64] | None = None,
 ) -> npt.NDArray[np.float64]: ...
 def wrench_space_quality(
-    wrenches: npt.NDArray[np.float64], task_wrench: npt.NDArray[np.float64] | None = None
+    wrenches: npt.NDArray[np.float64],
+    task_wrench: npt.NDArray[np.float64] | None = None,
+    volume: bool = True,
 ) -> dict[str, object]: ...

@@ -35,7 +35,7 @@ class GraspQuality:
     """
 
     epsilon: float
-    volume: float
+    volume: float | None
     force_closure: bool
     status: str
     reason: str | None
@@ -71,6 +71,7 @@ def grasp_quality(
     torsion: float = 0.0,
     gravity: Any = None,
     task_wrench: Any = None,
+    volume: bool = True,
 ) -> GraspQuality:
     """Ferrari–Canny quality of point contacts (GraspIt! conventions).
 
@@ -81,7 +82,9 @@ def grasp_quality(
     ``gws="L1"`` is the hull of the union of the edge wrenches, ``"Linf"`` of their Minkowski
     sum (refused when it would exceed 200 000 points). ``torsion`` > 0 (metres) adds soft-finger
     torsional friction; ``gravity`` adds a force to every edge wrench (GraspIt!'s option);
-    ``task_wrench`` (6) measures ε from the wrench that balances it.
+    ``task_wrench`` (6) measures ε from the wrench that balances it. ``volume=False`` skips the
+    GWS volume (``None``): ε then only needs the hull facets nearest the origin, which is
+    several times faster.
     """
     pts, nrm, c = _contact_arrays(points, normals, center)
     out = _core.grasp_quality(
@@ -95,6 +98,7 @@ def grasp_quality(
         torsion=float(torsion),
         gravity=_optional(gravity, 3, "gravity"),
         task_wrench=_optional(task_wrench, 6, "task_wrench"),
+        volume=bool(volume),
     )
     return GraspQuality(**out)
 
@@ -126,14 +130,17 @@ def grasp_wrenches(
     )
 
 
-def wrench_space_quality(wrenches: Any, task_wrench: Any = None) -> GraspQuality:
+def wrench_space_quality(
+    wrenches: Any, task_wrench: Any = None, volume: bool = True
+) -> GraspQuality:
     """ε and volume of the convex hull of arbitrary (W, 6) wrenches."""
     from ._arrays import as_float_array
 
     w = as_float_array(wrenches, "wrenches")
     if w.ndim != 2 or w.shape[1] != 6:
         raise InputError(f"wrenches must have shape (W, 6), got {w.shape}")
-    return GraspQuality(**_core.wrench_space_quality(w, _optional(task_wrench, 6, "task_wrench")))
+    task = _optional(task_wrench, 6, "task_wrench")
+    return GraspQuality(**_core.wrench_space_quality(w, task, volume=bool(volume)))
 
 
 def object_frame(mesh: trimesh.Trimesh) -> tuple[np.ndarray, float]:

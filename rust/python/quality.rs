@@ -55,6 +55,7 @@ fn options(
         torsion,
         gravity: vec3(gravity, "gravity")?,
         task_wrench: task,
+        volume: true,
     })
 }
 
@@ -94,7 +95,7 @@ pub(crate) fn quality_dict<'py>(py: Python<'py>, q: &GraspQuality) -> PyResult<B
 /// ε and volume of the grasp wrench space of point contacts.
 #[pyfunction]
 #[pyo3(signature = (points, normals, center, max_radius, friction=1.0, cone_edges=8, gws="L1",
-                    torsion=0.0, gravity=None, task_wrench=None))]
+                    torsion=0.0, gravity=None, task_wrench=None, volume=true))]
 #[allow(clippy::too_many_arguments)]
 pub fn grasp_quality<'py>(
     py: Python<'py>,
@@ -108,9 +109,11 @@ pub fn grasp_quality<'py>(
     torsion: f64,
     gravity: Option<PyReadonlyArray1<'py, f64>>,
     task_wrench: Option<PyReadonlyArray1<'py, f64>>,
+    volume: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (p, n, c) = guarded(|| contacts(&points, &normals, &center))?;
-    let opts = guarded(|| options(friction, cone_edges, gws, torsion, &gravity, &task_wrench))?;
+    let mut opts = guarded(|| options(friction, cone_edges, gws, torsion, &gravity, &task_wrench))?;
+    opts.volume = volume;
     let q = py.detach(|| guarded(|| quality::grasp_quality(&p, &n, &c, max_radius, &opts)))?;
     quality_dict(py, &q)
 }
@@ -140,11 +143,12 @@ pub fn grasp_wrenches<'py>(
 
 /// ε and volume of the hull of arbitrary (W, 6) wrenches.
 #[pyfunction]
-#[pyo3(signature = (wrenches, task_wrench=None))]
+#[pyo3(signature = (wrenches, task_wrench=None, volume=true))]
 pub fn wrench_space_quality<'py>(
     py: Python<'py>,
     wrenches: PyReadonlyArray2<'py, f64>,
     task_wrench: Option<PyReadonlyArray1<'py, f64>>,
+    volume: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let a = wrenches.as_array();
     if a.ncols() != 6 {
@@ -159,6 +163,7 @@ pub fn wrench_space_quality<'py>(
         .map(|r| [r[0], r[1], r[2], r[3], r[4], r[5]])
         .collect();
     let opts = guarded(|| options(1.0, 8, "L1", 0.0, &None, &task_wrench))?;
-    let q = py.detach(|| guarded(|| Ok(quality::wrench_space_quality(&w, opts.task_wrench))))?;
+    let q =
+        py.detach(|| guarded(|| Ok(quality::wrench_space_quality(&w, opts.task_wrench, volume))))?;
     quality_dict(py, &q)
 }

@@ -6,7 +6,7 @@
 
 use std::collections::HashMap;
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::SVector;
 
 /// Dimension of wrench space.
 pub const DIM: usize = 6;
@@ -26,6 +26,8 @@ pub enum HullError {
     NotFinite,
     /// The points span fewer than 6 dimensions (their affine rank is given).
     Flat(usize),
+    /// More than [`MAX_POINTS`] points.
+    TooManyPoints(usize),
 }
 
 /// One simplicial facet: its vertices (indices into the input) and its plane n·x = offset with
@@ -52,6 +54,8 @@ struct Work {
     offset: f64,
     /// neighbours[i] is the facet across the ridge that omits vertices[i].
     neighbours: [u32; DIM],
+    /// Every input point strictly outside this facet (a complete conflict list, so a facet with
+    /// an empty list is a facet of the final hull).
     outside: Vec<u32>,
     alive: bool,
 }
@@ -119,8 +123,36 @@ fn plane(pts: &[Vec6; DIM], interior: &Vec6) -> Option<(Vec6, f64)> {
     Some((n, offset))
 }
 
+/// Determinant of the 6 × 6 matrix with these columns (Gaussian elimination, partial pivoting).
 fn det6(cols: &[Vec6; DIM]) -> f64 {
-    SMatrix::<f64, DIM, DIM>::from_columns(cols).determinant()
+    let mut m = [[0.0f64; DIM]; DIM];
+    for (c, col) in cols.iter().enumerate() {
+        for (r, row) in m.iter_mut().enumerate() {
+            row[c] = col[r];
+        }
+    }
+    let mut det = 1.0;
+    for k in 0..DIM {
+        let p = (k..DIM)
+            .max_by(|&a, &b| m[a][k].abs().total_cmp(&m[b][k].abs()))
+            .unwrap_or(k);
+        if m[p][k] == 0.0 {
+            return 0.0;
+        }
+        if p != k {
+            m.swap(p, k);
+            det = -det;
+        }
+        det *= m[k][k];
+        let pivot = m[k];
+        for row in m.iter_mut().skip(k + 1) {
+            let f = row[k] / pivot[k];
+            for (x, &y) in row.iter_mut().zip(&pivot).skip(k) {
+                *x -= f * y;
+            }
+        }
+    }
+    det
 }
 
 /// Affine rank of the points, and the indices of a maximal affinely independent subset (greedy
@@ -163,14 +195,101 @@ fn initial_simplex(points: &[Vec6], tol: f64) -> (usize, Vec<usize>) {
     (chosen.len() - 1, chosen)
 }
 
-impl ConvexHull {
-    /// The convex hull of `points` (at least 7, spanning 6 dimensions).
-    pub fn new(points: &[Vec6]) -> Result<ConvexHull, HullError> {
+/// A multiply-rotate hasher for ridge keys (small integer arrays built by the hull itself).
+#[derive(Default)]
+struct RidgeHasher(u64);
+impl std::hash::Hasher for RidgeHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u32(u32::from(b));
+        }
+    }
+    fn write_u32(&mut self, v: u32) {
+        self.write_u64(u64::from(v));
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (self.0.rotate_left(29) ^ v).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    }
+    fn write_u128(&mut self, v: u128) {
+        self.write_u64(v as u64);
+        self.write_u64((v >> 64) as u64);
+    }
+}
+/// Ridges keyed by their five sorted vertex indices packed into 25 bits each.
+type RidgeMap = HashMap<u128, (u32, usize), std::hash::BuildHasherDefault<RidgeHasher>>;
+
+/// Most points a hull may have (vertex indices are packed into 25 bits in ridge keys).
+pub const MAX_POINTS: usize = 1 << 25;
+
+fn ridge_key(sorted: &[u32; DIM - 1]) -> u128 {
+    sorted.iter().fold(0u128, |k, &v| (k << 25) | u128::from(v))
+}
+
+/// The plane of the facet made of a horizon ridge and the apex. The ridge's orthogonal
+/// complement is spanned by the normals of the two facets that met there, so the new normal is
+/// their combination orthogonal to (apex − ridge point): O(6) work instead of an elimination.
+/// Falls back to [`plane`] when that combination is ill-conditioned or misses a vertex.
+fn plane_from_ridge(
+    pts: &[Vec6; DIM],
+    apex_slot: usize,
+    n_visible: &Vec6,
+    n_hidden: &Vec6,
+    interior: &Vec6,
+    tol: f64,
+) -> Option<(Vec6, f64)> {
+    let r0 = pts[(apex_slot + 1) % DIM];
+    let d = pts[apex_slot] - r0;
+    let mut n = n_visible * n_hidden.dot(&d) - n_hidden * n_visible.dot(&d);
+    let len = n.norm();
+    if len > 1e-6 * d.norm() {
+        n /= len;
+        let mut offset = n.dot(&r0);
+        if n.dot(interior) > offset {
+            n = -n;
+            offset = -offset;
+        }
+        if pts.iter().all(|x| (n.dot(x) - offset).abs() <= tol) {
+            return Some((n, offset));
+        }
+    }
+    plane(pts, interior)
+}
+
+/// What to build: the whole hull, or only enough of it to know the inscribed radius about a
+/// point (expanding the facet nearest that point first and stopping when it is final).
+#[derive(Clone, Copy)]
+enum Goal {
+    Full,
+    Radius(Vec6),
+}
+
+struct Builder<'a> {
+    points: &'a [Vec6],
+    tol: f64,
+    interior: Vec6,
+    facets: Vec<Work>,
+    /// Per-facet visit stamps for the visibility flood (no per-step allocation).
+    stamp: Vec<u32>,
+    generation: u32,
+    /// Per-point stamps for merging two conflict lists without duplicates.
+    point_stamp: Vec<u32>,
+    point_generation: u32,
+    ridges: RidgeMap,
+}
+
+impl<'a> Builder<'a> {
+    fn new(points: &'a [Vec6]) -> Result<Self, HullError> {
         if points.iter().any(|p| p.iter().any(|c| !c.is_finite())) {
             return Err(HullError::NotFinite);
         }
         if points.len() < DIM + 1 {
             return Err(HullError::TooFewPoints(points.len()));
+        }
+        if points.len() > MAX_POINTS {
+            return Err(HullError::TooManyPoints(points.len()));
         }
         let scale = points
             .iter()
@@ -183,160 +302,239 @@ impl ConvexHull {
             return Err(HullError::Flat(rank));
         }
         let interior: Vec6 = simplex.iter().map(|&i| points[i]).sum::<Vec6>() / (DIM + 1) as f64;
-        let mut facets: Vec<Work> = Vec::new();
-        // The 7 facets of the initial simplex: facet k omits simplex vertex k.
+        let mut facets: Vec<Work> = Vec::with_capacity(64);
+        // The 7 facets of the initial simplex: facet k omits simplex vertex k, and its neighbour
+        // opposite any of its vertices (simplex vertex j) is facet j.
         for k in 0..=DIM {
-            let verts: Vec<u32> = simplex
-                .iter()
-                .enumerate()
-                .filter(|(j, _)| *j != k)
-                .map(|(_, &i)| i as u32)
-                .collect();
-            let vertices: [u32; DIM] = verts.try_into().expect("six vertices");
+            let mut vertices = [0u32; DIM];
+            let mut neighbours = [0u32; DIM];
+            for (slot, j) in (0..=DIM).filter(|&j| j != k).enumerate() {
+                vertices[slot] = simplex[j] as u32;
+                neighbours[slot] = j as u32;
+            }
             let pts = vertices.map(|i| points[i as usize]);
             let (normal, offset) = plane(&pts, &interior).ok_or(HullError::Flat(DIM - 1))?;
             facets.push(Work {
                 vertices,
                 normal,
                 offset,
-                neighbours: [0; DIM],
+                neighbours,
                 outside: Vec::new(),
                 alive: true,
             });
         }
-        // In a simplex, the facet omitting vertex a is across every ridge from the others: the
-        // neighbour of facet k opposite its vertex v (= simplex vertex j) is facet j.
-        for (k, facet) in facets.iter_mut().enumerate() {
-            let others = (0..=DIM).filter(|&j| j != k);
-            for (slot, j) in others.enumerate() {
-                facet.neighbours[slot] = j as u32;
-            }
+        let mut is_vertex = vec![false; points.len()];
+        for &i in &simplex {
+            is_vertex[i] = true;
         }
-        let in_simplex: Vec<bool> = {
-            let mut v = vec![false; points.len()];
-            for &i in &simplex {
-                v[i] = true;
-            }
-            v
-        };
         for (i, p) in points.iter().enumerate() {
-            if in_simplex[i] {
-                continue;
-            }
-            if let Some(f) = facets.iter().position(|f| f.normal.dot(p) - f.offset > tol) {
-                facets[f].outside.push(i as u32);
-            }
-        }
-        let mut stack: Vec<u32> = (0..facets.len() as u32).collect();
-        while let Some(fi) = stack.pop() {
-            let fi = fi as usize;
-            if !facets[fi].alive || facets[fi].outside.is_empty() {
-                continue;
-            }
-            // The farthest outside point of this facet becomes a hull vertex.
-            let f = &facets[fi];
-            let apex = *f
-                .outside
-                .iter()
-                .max_by(|&&a, &&b| {
-                    let da = f.normal.dot(&points[a as usize]);
-                    let db = f.normal.dot(&points[b as usize]);
-                    da.total_cmp(&db).then(b.cmp(&a))
-                })
-                .expect("non-empty");
-            let p = points[apex as usize];
-            // Visible facets by flood fill; horizon ridges where visibility stops.
-            let mut visible = vec![fi as u32];
-            let mut seen: HashMap<u32, bool> = HashMap::from([(fi as u32, true)]);
-            let mut horizon: Vec<(u32, usize, u32)> = Vec::new(); // (visible facet, slot, other)
-            let mut q = 0;
-            while q < visible.len() {
-                let v = visible[q] as usize;
-                q += 1;
-                for slot in 0..DIM {
-                    let g = facets[v].neighbours[slot];
-                    let is_visible = *seen.entry(g).or_insert_with(|| {
-                        let gf = &facets[g as usize];
-                        gf.normal.dot(&p) - gf.offset > tol
-                    });
-                    if is_visible {
-                        if !visible.contains(&g) {
-                            visible.push(g);
-                        }
-                    } else {
-                        horizon.push((v as u32, slot, g));
+            if !is_vertex[i] {
+                for f in facets.iter_mut() {
+                    if f.normal.dot(p) - f.offset > tol {
+                        f.outside.push(i as u32);
                     }
                 }
             }
-            let mut orphans: Vec<u32> = Vec::new();
-            for &v in &visible {
-                let f = &mut facets[v as usize];
-                f.alive = false;
-                orphans.extend(f.outside.drain(..).filter(|&i| i != apex));
+        }
+        Ok(Builder {
+            points,
+            tol,
+            interior,
+            stamp: vec![0; facets.len()],
+            facets,
+            generation: 0,
+            point_stamp: vec![0; points.len()],
+            point_generation: 0,
+            ridges: RidgeMap::default(),
+        })
+    }
+
+    fn height(&self, f: usize, i: u32) -> f64 {
+        let w = &self.facets[f];
+        w.normal.dot(&self.points[i as usize]) - w.offset
+    }
+
+    /// Adds the farthest outside point of facet `fi` to the hull. Returns the new facets.
+    fn expand(&mut self, fi: usize) -> Result<std::ops::Range<usize>, HullError> {
+        let apex = *self.facets[fi]
+            .outside
+            .iter()
+            .max_by(|&&a, &&b| {
+                self.height(fi, a)
+                    .total_cmp(&self.height(fi, b))
+                    .then(b.cmp(&a))
+            })
+            .expect("expand needs outside points");
+        let p = self.points[apex as usize];
+        self.generation += 2;
+        let (seen_visible, seen_hidden) = (self.generation, self.generation + 1);
+        if self.stamp.len() < self.facets.len() {
+            self.stamp.resize(self.facets.len(), 0);
+        }
+        // Visible facets by flood fill; horizon ridges where visibility stops.
+        let mut visible = vec![fi as u32];
+        self.stamp[fi] = seen_visible;
+        let mut horizon: Vec<(u32, usize, u32)> = Vec::new(); // (visible facet, slot, other)
+        let mut q = 0;
+        while q < visible.len() {
+            let v = visible[q] as usize;
+            q += 1;
+            for slot in 0..DIM {
+                let g = self.facets[v].neighbours[slot] as usize;
+                if self.stamp[g] != seen_visible && self.stamp[g] != seen_hidden {
+                    let gf = &self.facets[g];
+                    self.stamp[g] = if gf.normal.dot(&p) - gf.offset > self.tol {
+                        visible.push(g as u32);
+                        seen_visible
+                    } else {
+                        seen_hidden
+                    };
+                }
+                if self.stamp[g] == seen_hidden {
+                    horizon.push((v as u32, slot, g as u32));
+                }
             }
-            // One new facet per horizon ridge: the ridge plus the apex.
-            let first_new = facets.len();
-            let mut ridges: HashMap<[u32; DIM - 1], (u32, usize)> = HashMap::new();
-            for &(v, slot, other) in &horizon {
-                let mut vertices = facets[v as usize].vertices;
-                vertices[slot] = apex;
-                let pts = vertices.map(|i| points[i as usize]);
-                let Some((normal, offset)) = plane(&pts, &interior) else {
-                    // A degenerate new facet means the apex lies (numerically) on the horizon;
-                    // treat the point as inside and restore the visible facets.
-                    return ConvexHull::fallback_flat(rank);
-                };
-                let id = facets.len() as u32;
-                let mut neighbours = [u32::MAX; DIM];
-                neighbours[slot] = other;
-                // Point the old neighbour back at the new facet.
-                let back = facets[other as usize]
-                    .neighbours
+        }
+        for &v in &visible {
+            self.facets[v as usize].alive = false;
+        }
+        // One new facet per horizon ridge: the ridge plus the apex.
+        let first_new = self.facets.len();
+        self.ridges.clear();
+        for &(v, slot, other) in &horizon {
+            let mut vertices = self.facets[v as usize].vertices;
+            vertices[slot] = apex;
+            let pts = vertices.map(|i| self.points[i as usize]);
+            let (normal, offset) = plane_from_ridge(
+                &pts,
+                slot,
+                &self.facets[v as usize].normal,
+                &self.facets[other as usize].normal,
+                &self.interior,
+                self.tol,
+            )
+            .ok_or(HullError::Flat(DIM - 1))?;
+            let id = self.facets.len() as u32;
+            let mut neighbours = [u32::MAX; DIM];
+            neighbours[slot] = other;
+            let back = self.facets[other as usize]
+                .neighbours
+                .iter()
+                .position(|&x| x == v)
+                .expect("neighbourhood is symmetric");
+            self.facets[other as usize].neighbours[back] = id;
+            // Points outside the new facet were outside one of the two facets at its ridge.
+            self.point_generation += 1;
+            let mark = self.point_generation;
+            let mut outside = Vec::new();
+            for src in [v as usize, other as usize] {
+                for &i in &self.facets[src].outside {
+                    if i != apex && self.point_stamp[i as usize] != mark {
+                        self.point_stamp[i as usize] = mark;
+                        if normal.dot(&self.points[i as usize]) - offset > self.tol {
+                            outside.push(i);
+                        }
+                    }
+                }
+            }
+            self.facets.push(Work {
+                vertices,
+                normal,
+                offset,
+                neighbours,
+                outside,
+                alive: true,
+            });
+            // Ridges through the apex connect the new facets with each other.
+            for s in (0..DIM).filter(|&s| s != slot) {
+                let mut key = [0u32; DIM - 1];
+                for (k, (_, &x)) in vertices
                     .iter()
-                    .position(|&x| x == v)
-                    .expect("neighbourhood is symmetric");
-                facets[other as usize].neighbours[back] = id;
-                facets.push(Work {
-                    vertices,
-                    normal,
-                    offset,
-                    neighbours,
-                    outside: Vec::new(),
-                    alive: true,
-                });
-                // Ridges through the apex connect the new facets with each other.
-                for s in 0..DIM {
-                    if s == slot {
+                    .enumerate()
+                    .filter(|(t, _)| *t != s)
+                    .enumerate()
+                {
+                    key[k] = x;
+                }
+                key.sort_unstable();
+                let key = ridge_key(&key);
+                if let Some((other_new, other_slot)) = self.ridges.remove(&key) {
+                    self.facets[id as usize].neighbours[s] = other_new;
+                    self.facets[other_new as usize].neighbours[other_slot] = id;
+                } else {
+                    self.ridges.insert(key, (id, s));
+                }
+            }
+        }
+        for &v in &visible {
+            self.facets[v as usize].outside = Vec::new();
+        }
+        self.stamp.resize(self.facets.len(), 0);
+        Ok(first_new..self.facets.len())
+    }
+
+    fn run(&mut self, goal: Goal) -> Result<Option<f64>, HullError> {
+        match goal {
+            Goal::Full => {
+                let mut stack: Vec<usize> = (0..self.facets.len()).collect();
+                while let Some(fi) = stack.pop() {
+                    if self.facets[fi].alive && !self.facets[fi].outside.is_empty() {
+                        let new = self.expand(fi)?;
+                        stack.extend(new);
+                    }
+                }
+                Ok(None)
+            }
+            Goal::Radius(x) => {
+                // Min-heap on the slack of x below each facet plane.
+                let slack = |f: &Work| f.offset - f.normal.dot(&x);
+                let mut heap: std::collections::BinaryHeap<std::cmp::Reverse<(Ordered, usize)>> =
+                    self.facets
+                        .iter()
+                        .enumerate()
+                        .map(|(i, f)| std::cmp::Reverse((Ordered(slack(f)), i)))
+                        .collect();
+                while let Some(std::cmp::Reverse((Ordered(s), fi))) = heap.pop() {
+                    if !self.facets[fi].alive {
                         continue;
                     }
-                    let mut key = [0u32; DIM - 1];
-                    let mut k = 0;
-                    for (t, &x) in vertices.iter().enumerate() {
-                        if t != s {
-                            key[k] = x;
-                            k += 1;
-                        }
+                    if self.facets[fi].outside.is_empty() {
+                        // The nearest facet is final: it bounds the inscribed ball.
+                        return Ok(Some(s));
                     }
-                    key.sort_unstable();
-                    if let Some((other_new, other_slot)) = ridges.remove(&key) {
-                        facets[id as usize].neighbours[s] = other_new;
-                        facets[other_new as usize].neighbours[other_slot] = id;
-                    } else {
-                        ridges.insert(key, (id, s));
+                    for f in self.expand(fi)? {
+                        heap.push(std::cmp::Reverse((Ordered(slack(&self.facets[f])), f)));
                     }
                 }
+                Err(HullError::Flat(DIM - 1))
             }
-            for i in orphans {
-                let pi = points[i as usize];
-                if let Some(f) = (first_new..facets.len())
-                    .find(|&f| facets[f].normal.dot(&pi) - facets[f].offset > tol)
-                {
-                    facets[f].outside.push(i);
-                }
-            }
-            stack.extend(first_new as u32..facets.len() as u32);
         }
-        let facets: Vec<Facet> = facets
+    }
+}
+
+/// A total order on f64 for the heap (NaN never occurs: input is checked finite).
+#[derive(Clone, Copy, PartialEq)]
+struct Ordered(f64);
+impl Eq for Ordered {}
+impl PartialOrd for Ordered {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Ordered {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}
+
+impl ConvexHull {
+    /// The convex hull of `points` (at least 7, spanning 6 dimensions).
+    pub fn new(points: &[Vec6]) -> Result<ConvexHull, HullError> {
+        let mut b = Builder::new(points)?;
+        b.run(Goal::Full)?;
+        let interior = b.interior;
+        let facets: Vec<Facet> = b
+            .facets
             .into_iter()
             .filter(|f| f.alive)
             .map(|f| Facet {
@@ -357,10 +555,6 @@ impl ConvexHull {
         })
     }
 
-    fn fallback_flat(rank: usize) -> Result<ConvexHull, HullError> {
-        Err(HullError::Flat(rank.min(DIM - 1)))
-    }
-
     /// Signed distance from `x` to the hull boundary: positive inside (the smallest facet slack),
     /// negative or zero outside or on it.
     pub fn depth(&self, x: &Vec6) -> f64 {
@@ -369,6 +563,14 @@ impl ConvexHull {
             .map(|f| f.offset - f.normal.dot(x))
             .fold(f64::INFINITY, f64::min)
     }
+}
+
+/// The same value as `ConvexHull::new(points)?.depth(x)` — the smallest slack of `x` below the
+/// hull's facet planes, positive exactly when `x` is strictly inside — computed by expanding only
+/// the facets nearest `x` (often a small part of the hull).
+pub fn hull_depth(points: &[Vec6], x: &Vec6) -> Result<f64, HullError> {
+    let mut b = Builder::new(points)?;
+    Ok(b.run(Goal::Radius(*x))?.unwrap_or(0.0))
 }
 
 #[cfg(test)]
@@ -407,6 +609,8 @@ mod tests {
         }
         let hull = ConvexHull::new(&pts).unwrap();
         assert_eq!(hull.facets.len(), 64);
+        let fast = hull_depth(&pts, &Vec6::zeros()).unwrap();
+        assert!((fast - 1.0 / 6f64.sqrt()).abs() < 1e-12);
         assert!((hull.depth(&Vec6::zeros()) - 1.0 / 6f64.sqrt()).abs() < 1e-12);
         assert!((hull.volume - 64.0 / 720.0).abs() < 1e-12);
     }

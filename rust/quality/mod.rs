@@ -10,11 +10,14 @@ mod wrench;
 
 use nalgebra::{Point3, Vector3};
 
-pub use hull::{ConvexHull, Facet, HullError};
+pub use hull::{hull_depth, ConvexHull, Facet, HullError};
 use wrench::{contact_wrenches, Wrench};
 
 use crate::error::{input_err, Result};
 
+/// ε at or below this counts as "on the boundary", not force-closed. Wrenches are per unit
+/// normal force (dimensionless, of order 1), so this is rounding level.
+pub const CLOSURE_TOLERANCE: f64 = 1e-12;
 /// GraspIt!'s friction-cone discretisation.
 pub const DEFAULT_CONE_EDGES: usize = 8;
 /// Rubber fingertips on plastic, the paper's setting.
@@ -46,6 +49,9 @@ pub struct QualityOptions {
     /// An external wrench (force, torque / max_radius) the grasp must resist: ε is measured from
     /// the point −w instead of the origin.
     pub task_wrench: Option<[f64; 6]>,
+    /// Also compute the GWS volume. That needs the whole 6-D hull; ε alone only needs the facets
+    /// nearest the origin and is several times faster.
+    pub volume: bool,
 }
 
 impl Default for QualityOptions {
@@ -57,6 +63,7 @@ impl Default for QualityOptions {
             torsion: 0.0,
             gravity: None,
             task_wrench: None,
+            volume: true,
         }
     }
 }
@@ -78,8 +85,8 @@ pub struct GraspQuality {
     /// Radius of the largest ball about the origin (or −task wrench) inside the GWS; 0 unless
     /// force-closed.
     pub epsilon: f64,
-    /// 6-D volume of the GWS (0 when degenerate).
-    pub volume: f64,
+    /// 6-D volume of the GWS (0 when degenerate; `None` when not asked for).
+    pub volume: Option<f64>,
     pub closure: Closure,
     /// Number of wrenches the GWS was built from.
     pub wrenches: usize,
@@ -89,10 +96,10 @@ impl GraspQuality {
     pub fn force_closure(&self) -> bool {
         self.closure == Closure::ForceClosed
     }
-    fn degenerate(reason: String, wrenches: usize) -> Self {
+    fn degenerate(reason: String, wrenches: usize, with_volume: bool) -> Self {
         GraspQuality {
             epsilon: 0.0,
-            volume: 0.0,
+            volume: with_volume.then_some(0.0),
             closure: Closure::Degenerate(reason),
             wrenches,
         }
@@ -217,39 +224,66 @@ pub fn grasp_wrenches(
         .collect())
 }
 
-/// ε and volume of a set of 6-D wrenches (see [`GraspQuality`]).
-pub fn wrench_space_quality(wrenches: &[[f64; 6]], task_wrench: Option<[f64; 6]>) -> GraspQuality {
+/// ε (and, with `with_volume`, the volume) of the hull of a set of 6-D wrenches.
+pub fn wrench_space_quality(
+    wrenches: &[[f64; 6]],
+    task_wrench: Option<[f64; 6]>,
+    with_volume: bool,
+) -> GraspQuality {
     let pts: Vec<Wrench> = wrenches
         .iter()
         .map(|w| Wrench::from_column_slice(w))
         .collect();
-    let hull = match ConvexHull::new(&pts) {
-        Ok(h) => h,
-        Err(HullError::TooFewPoints(k)) => {
-            return GraspQuality::degenerate(format!("{k} wrenches cannot span 6-D wrench space (need 7)"), k)
-        }
-        Err(HullError::NotFinite) => {
-            return GraspQuality::degenerate("a contact point or normal is NaN, infinite or zero".into(), pts.len())
-        }
-        Err(HullError::Flat(rank)) => {
-            return GraspQuality::degenerate(
-                format!("the wrenches span only {rank} of 6 dimensions (e.g. coplanar, frictionless or too few contacts)"),
-                pts.len(),
-            )
-        }
-    };
     let target = task_wrench
         .map(|w| -Wrench::from_column_slice(&w))
         .unwrap_or_else(Wrench::zeros);
-    let depth = hull.depth(&target);
-    let (epsilon, closure) = if depth > 0.0 {
+    let outcome = if with_volume {
+        ConvexHull::new(&pts).map(|h| (h.depth(&target), Some(h.volume)))
+    } else {
+        hull_depth(&pts, &target).map(|d| (d, None))
+    };
+    let (depth, volume) = match outcome {
+        Ok(v) => v,
+        Err(HullError::TooFewPoints(k)) => {
+            return GraspQuality::degenerate(
+                format!("{k} wrenches cannot span 6-D wrench space (need 7)"),
+                k,
+                with_volume,
+            )
+        }
+        Err(HullError::TooManyPoints(k)) => {
+            return GraspQuality::degenerate(
+                format!("{k} wrenches are too many for the hull"),
+                k,
+                with_volume,
+            )
+        }
+        Err(HullError::NotFinite) => {
+            return GraspQuality::degenerate(
+                "a contact point or normal is NaN, infinite or zero".into(),
+                pts.len(),
+                with_volume,
+            )
+        }
+        Err(HullError::Flat(rank)) => {
+            return GraspQuality::degenerate(
+                format!(
+                    "the wrenches span only {rank} of 6 dimensions \
+                     (e.g. coplanar, frictionless or too few contacts)"
+                ),
+                pts.len(),
+                with_volume,
+            )
+        }
+    };
+    let (epsilon, closure) = if depth > CLOSURE_TOLERANCE {
         (depth, Closure::ForceClosed)
     } else {
         (0.0, Closure::NotForceClosed)
     };
     GraspQuality {
         epsilon,
-        volume: hull.volume,
+        volume,
         closure,
         wrenches: pts.len(),
     }
@@ -266,5 +300,9 @@ pub fn grasp_quality(
     opts: &QualityOptions,
 ) -> Result<GraspQuality> {
     let wrenches = grasp_wrenches(points, normals, centre, max_radius, opts)?;
-    Ok(wrench_space_quality(&wrenches, opts.task_wrench))
+    Ok(wrench_space_quality(
+        &wrenches,
+        opts.task_wrench,
+        opts.volume,
+    ))
 }
