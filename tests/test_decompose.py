@@ -121,3 +121,28 @@ def test_shared_meshes_finer_cuts_fit_better(shared_meshes, capsys):
         assert e6 < e1, rows[-1]
     with capsys.disabled():
         print("\n" + "\n".join(rows))
+
+
+def test_same_tree_with_one_or_two_threads(tmp_path):
+    """RAYON_NUM_THREADS fixes the pool size at start-up, so each count runs in its own process."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import sys, sqgrasp_rs as sg\n"
+        "tree = sg.decompose(sg.sample_object('hourglass'), n=6, seed=2)\n"
+        "fit = sg.fit_superquadric(tree.points, seed=2)\n"
+        "tree.save(sys.argv[1])\n"
+        "open(sys.argv[1] + '.fit', 'w').write(repr(fit.to_dict()))\n"
+    )
+    outputs = []
+    for threads in ("1", "2"):
+        out = tmp_path / f"tree{threads}.json"
+        env = dict(os.environ, RAYON_NUM_THREADS=threads)
+        subprocess.run([sys.executable, "-c", script, str(out)], check=True, env=env)
+        outputs.append(
+            (json.loads(out.read_text()), (tmp_path / f"tree{threads}.json.fit").read_text())
+        )
+    assert outputs[0] == outputs[1]

@@ -54,14 +54,17 @@ fn dense_farthest_points(points: &[Point3<f64>], count: usize, first: usize) -> 
             break;
         }
         let (px, py, pz) = (xs[pick], ys[pick], zs[pick]);
-        for (j, d) in dist.iter_mut().enumerate() {
-            let dd = (xs[j] - px).powi(2) + (ys[j] - py).powi(2) + (zs[j] - pz).powi(2);
-            *d = d.min(dd);
-        }
-        // Farthest remaining point, lowest index on ties (as the heap orders them).
+        // Update and arg-max in one pass; comparisons (not f64::min) keep the loop vectorisable.
         let mut best = 0;
-        for (j, &d) in dist.iter().enumerate() {
-            if d > dist[best] {
+        let mut best_d = f64::NEG_INFINITY;
+        for (j, d) in dist.iter_mut().enumerate() {
+            let dd = (xs[j] - px) * (xs[j] - px)
+                + (ys[j] - py) * (ys[j] - py)
+                + (zs[j] - pz) * (zs[j] - pz);
+            let v = if dd < *d { dd } else { *d };
+            *d = v;
+            if v > best_d {
+                best_d = v;
                 best = j;
             }
         }
