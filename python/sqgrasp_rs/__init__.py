@@ -11,6 +11,7 @@ from . import samples
 from ._core import __version__
 from .decompose import DecompositionTree, DecompositionWarning, TreeNode, decompose
 from .errors import FitError, HandError, InputError, MeshError, PlanError, SqgraspError
+from .hand import Hand
 from .mesh import SUPPORTED_FORMATS, UnitsWarning, load_mesh, sample_surface
 from .quality import (
     STABLE_EPSILON,
@@ -31,6 +32,7 @@ __all__ = [
     "FitError",
     "FitInfo",
     "GraspQuality",
+    "Hand",
     "HandError",
     "InputError",
     "MeshError",

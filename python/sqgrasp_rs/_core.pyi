@@ -2,11 +2,14 @@
 
 import numpy as np
 import numpy.typing as npt
+from typing import final
+
 from typing_extensions import disjoint_base
 
 __all__ = [
     "FitError",
     "HandError",
+    "HandModel",
     "InputError",
     "MeshError",
     "PlanError",
@@ -60,6 +63,34 @@ class Superquadric:
     def __getnewargs__(
         self,
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+
+@final
+class HandModel:
+    def __new__(
+        cls,
+        name: str,
+        link_names: list[str],
+        palm: int,
+        joint_names: list[str],
+        joint_kinds: list[str],
+        joint_links: list[tuple[int, int]],
+        joint_origins: npt.NDArray[np.float64],
+        joint_axes: npt.NDArray[np.float64],
+        joint_limits: npt.NDArray[np.float64],
+        dof_names: list[str],
+        dof_joints: list[list[tuple[int, float]]],
+        dof_closes: list[bool],
+        dof_breakaway: list[bool],
+        dof_defaults: list[float],
+    ) -> HandModel: ...
+    @property
+    def default_dofs(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def dof_limits(self) -> npt.NDArray[np.float64]: ...
+    def joint_values(self, dofs: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]: ...
+    def link_poses(
+        self, pose: npt.NDArray[np.float64], dofs: npt.NDArray[np.float64]
+    ) -> npt.NDArray[np.float64]: ...
 
 def fit_superquadric(
     points: npt.NDArray[np.float64],

@@ -3,6 +3,7 @@
 mod convert;
 mod decompose;
 mod errors;
+mod hand;
 mod quality;
 mod superquadric;
 
@@ -14,6 +15,8 @@ mod _core {
 
     #[pymodule_export]
     use super::decompose::decompose;
+    #[pymodule_export]
+    use super::hand::PyHandModel;
     #[pymodule_export]
     use super::quality::{grasp_quality, grasp_wrenches, wrench_space_quality};
     #[pymodule_export]

@@ -1,0 +1,377 @@
+//! Hands: links, revolute joints with limits, DOFs that drive several joints with fixed ratios
+//! (the Barrett distal = proximal / 3), and forward kinematics in the palm frame.
+//!
+//! The description comes from a URDF plus a grasp spec (parsed in Python); this module owns the
+//! invariants: one tree rooted at the palm, every joint driven by at most one DOF, non-zero
+//! finite ratios, limits that contain the DOF range.
+
+use nalgebra::{Isometry3, Unit, UnitQuaternion, Vector3};
+
+use crate::error::{Error, Result};
+
+/// A link and its parent joint (`None` for the palm).
+#[derive(Debug, Clone)]
+pub struct Link {
+    pub name: String,
+    pub parent_joint: Option<usize>,
+}
+
+/// Kind of joint: revolute about `axis`, or fixed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum JointKind {
+    Revolute,
+    Fixed,
+}
+
+/// A joint between two links. The child frame is `origin · Rot(axis, q)` in the parent frame.
+#[derive(Debug, Clone)]
+pub struct Joint {
+    pub name: String,
+    pub kind: JointKind,
+    pub parent: usize,
+    pub child: usize,
+    pub origin: Isometry3<f64>,
+    pub axis: Unit<Vector3<f64>>,
+    pub lower: f64,
+    pub upper: f64,
+}
+
+/// A degree of freedom: the joints it drives, q_joint = ratio · value.
+#[derive(Debug, Clone)]
+pub struct Dof {
+    pub name: String,
+    pub joints: Vec<(usize, f64)>,
+    /// Closing DOFs advance during a grasp; the others hold their preshape (the spread).
+    pub closes: bool,
+    /// A contact on an earlier link stops only that joint; later joints keep closing.
+    pub breakaway: bool,
+    pub default: f64,
+    /// Range of the DOF value allowed by the limits of all its joints.
+    pub lower: f64,
+    pub upper: f64,
+}
+
+/// A hand: links in topological order (parents first), joints, DOFs.
+#[derive(Debug, Clone)]
+pub struct HandModel {
+    pub name: String,
+    links: Vec<Link>,
+    joints: Vec<Joint>,
+    dofs: Vec<Dof>,
+    /// For each joint, the DOF driving it and the ratio (None: fixed at 0).
+    driver: Vec<Option<(usize, f64)>>,
+    /// Link indices in an order where every parent comes before its children.
+    order: Vec<usize>,
+    palm: usize,
+}
+
+fn hand_err(msg: String) -> Error {
+    Error::Hand(msg)
+}
+
+impl HandModel {
+    /// Builds and checks a hand. `joints` reference links by index; `dofs` reference joints.
+    pub fn new(
+        name: String,
+        link_names: Vec<String>,
+        joints: Vec<Joint>,
+        mut dofs: Vec<Dof>,
+        palm: usize,
+    ) -> Result<Self> {
+        let n = link_names.len();
+        if n == 0 || palm >= n {
+            return Err(hand_err(format!(
+                "{name}: the palm link is not among the links"
+            )));
+        }
+        let mut links: Vec<Link> = link_names
+            .into_iter()
+            .map(|name| Link {
+                name,
+                parent_joint: None,
+            })
+            .collect();
+        for (j, joint) in joints.iter().enumerate() {
+            if joint.parent >= n || joint.child >= n {
+                return Err(hand_err(format!("joint {}: unknown link", joint.name)));
+            }
+            if !(joint.lower.is_finite() && joint.upper.is_finite() && joint.lower <= joint.upper) {
+                return Err(hand_err(format!(
+                    "joint {}: limits [{}, {}] are not a finite interval",
+                    joint.name, joint.lower, joint.upper
+                )));
+            }
+            if links[joint.child].parent_joint.is_some() {
+                return Err(hand_err(format!(
+                    "link {} has two parent joints (a kinematic loop or a duplicated joint)",
+                    links[joint.child].name
+                )));
+            }
+            links[joint.child].parent_joint = Some(j);
+        }
+        if let Some(j) = links[palm].parent_joint {
+            return Err(hand_err(format!(
+                "the palm link {} has a parent joint {}; the palm must be the root",
+                links[palm].name, joints[j].name
+            )));
+        }
+        // Every link must reach the palm through its parents, without cycles.
+        let mut order = Vec::with_capacity(n);
+        let mut depth = vec![usize::MAX; n];
+        depth[palm] = 0;
+        for start in 0..n {
+            let mut chain = vec![start];
+            let mut cur = start;
+            while depth[cur] == usize::MAX {
+                let Some(j) = links[cur].parent_joint else {
+                    return Err(hand_err(format!(
+                        "link {} is not connected to the palm {}",
+                        links[cur].name, links[palm].name
+                    )));
+                };
+                cur = joints[j].parent;
+                if chain.contains(&cur) {
+                    return Err(hand_err(format!(
+                        "the joints form a loop through link {}",
+                        links[cur].name
+                    )));
+                }
+                chain.push(cur);
+            }
+            for (k, &l) in chain.iter().rev().enumerate() {
+                if depth[l] == usize::MAX {
+                    depth[l] = depth[cur] + k;
+                }
+            }
+        }
+        order.extend(0..n);
+        order.sort_by_key(|&l| (depth[l], l));
+        let mut driver = vec![None; joints.len()];
+        for (d, dof) in dofs.iter_mut().enumerate() {
+            if dof.joints.is_empty() {
+                return Err(hand_err(format!("dof {}: drives no joint", dof.name)));
+            }
+            let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+            for &(j, ratio) in &dof.joints {
+                let joint = joints.get(j).ok_or_else(|| {
+                    hand_err(format!("dof {}: unknown joint index {j}", dof.name))
+                })?;
+                if !(ratio.is_finite() && ratio != 0.0) {
+                    return Err(hand_err(format!(
+                        "dof {}: joint {} has ratio {ratio}; ratios must be finite and non-zero",
+                        dof.name, joint.name
+                    )));
+                }
+                if joint.kind == JointKind::Fixed {
+                    return Err(hand_err(format!(
+                        "dof {}: joint {} is fixed and cannot be driven",
+                        dof.name, joint.name
+                    )));
+                }
+                if driver[j].is_some() {
+                    return Err(hand_err(format!(
+                        "joint {} is driven by two dofs",
+                        joint.name
+                    )));
+                }
+                driver[j] = Some((d, ratio));
+                let (a, b) = (joint.lower / ratio, joint.upper / ratio);
+                lo = lo.max(a.min(b));
+                hi = hi.min(a.max(b));
+            }
+            if lo > hi + 1e-12 {
+                return Err(hand_err(format!(
+                    "dof {}: the joint limits leave no common range",
+                    dof.name
+                )));
+            }
+            dof.lower = lo;
+            dof.upper = hi.max(lo);
+            if !dof.default.is_finite() {
+                return Err(hand_err(format!("dof {}: default is not finite", dof.name)));
+            }
+            dof.default = dof.default.clamp(dof.lower, dof.upper);
+        }
+        Ok(HandModel {
+            name,
+            links,
+            joints,
+            dofs,
+            driver,
+            order,
+            palm,
+        })
+    }
+
+    pub fn links(&self) -> &[Link] {
+        &self.links
+    }
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+    pub fn dofs(&self) -> &[Dof] {
+        &self.dofs
+    }
+    pub fn palm(&self) -> usize {
+        self.palm
+    }
+
+    /// The DOF defaults (the preshape and open fingers).
+    pub fn default_dofs(&self) -> Vec<f64> {
+        self.dofs.iter().map(|d| d.default).collect()
+    }
+
+    /// Joint angles from DOF values (q = ratio · dof; undriven joints at 0, clamped to limits).
+    pub fn joint_values(&self, dofs: &[f64]) -> Result<Vec<f64>> {
+        if dofs.len() != self.dofs.len() {
+            return Err(Error::Input(format!(
+                "{} dof values for a hand with {} dofs ({})",
+                dofs.len(),
+                self.dofs.len(),
+                self.dofs
+                    .iter()
+                    .map(|d| d.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        }
+        if let Some(i) = dofs.iter().position(|v| !v.is_finite()) {
+            return Err(Error::Input(format!(
+                "dof {} is not finite",
+                self.dofs[i].name
+            )));
+        }
+        Ok(self
+            .joints
+            .iter()
+            .zip(&self.driver)
+            .map(|(joint, drive)| match drive {
+                Some((d, ratio)) => (ratio * dofs[*d]).clamp(joint.lower, joint.upper),
+                None => 0.0_f64.clamp(joint.lower, joint.upper),
+            })
+            .collect())
+    }
+
+    /// Poses of every link in the object frame for the palm at `palm_pose`, from joint angles.
+    pub fn link_poses_from_joints(
+        &self,
+        palm_pose: &Isometry3<f64>,
+        q: &[f64],
+    ) -> Vec<Isometry3<f64>> {
+        let mut poses = vec![Isometry3::identity(); self.links.len()];
+        for &l in &self.order {
+            poses[l] = match self.links[l].parent_joint {
+                None => *palm_pose,
+                Some(j) => {
+                    let joint = &self.joints[j];
+                    let turn = match joint.kind {
+                        JointKind::Revolute => UnitQuaternion::from_axis_angle(&joint.axis, q[j]),
+                        JointKind::Fixed => UnitQuaternion::identity(),
+                    };
+                    poses[joint.parent]
+                        * joint.origin
+                        * Isometry3::from_parts(Default::default(), turn)
+                }
+            };
+        }
+        poses
+    }
+
+    /// Poses of every link in the object frame for the palm at `palm_pose` and DOF values.
+    pub fn link_poses(
+        &self,
+        palm_pose: &Isometry3<f64>,
+        dofs: &[f64],
+    ) -> Result<Vec<Isometry3<f64>>> {
+        let q = self.joint_values(dofs)?;
+        Ok(self.link_poses_from_joints(palm_pose, &q))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn joint(name: &str, parent: usize, child: usize, x: f64) -> Joint {
+        Joint {
+            name: name.into(),
+            kind: JointKind::Revolute,
+            parent,
+            child,
+            origin: Isometry3::translation(x, 0.0, 0.0),
+            axis: Vector3::z_axis(),
+            lower: 0.0,
+            upper: 2.0,
+        }
+    }
+
+    fn dof(name: &str, joints: Vec<(usize, f64)>) -> Dof {
+        Dof {
+            name: name.into(),
+            joints,
+            closes: true,
+            breakaway: true,
+            default: 0.0,
+            lower: 0.0,
+            upper: 0.0,
+        }
+    }
+
+    fn names(n: usize) -> Vec<String> {
+        (0..n).map(|i| format!("l{i}")).collect()
+    }
+
+    #[test]
+    fn planar_two_link_chain() {
+        let joints = vec![joint("a", 0, 1, 1.0), joint("b", 1, 2, 1.0)];
+        let hand = HandModel::new(
+            "toy".into(),
+            names(3),
+            joints,
+            vec![dof("d", vec![(0, 1.0), (1, 0.5)])],
+            0,
+        )
+        .unwrap();
+        let poses = hand.link_poses(&Isometry3::identity(), &[1.0]).unwrap();
+        // l2 sits at the end of a unit link turned by 1 rad, then a unit offset turned by 1.5.
+        let p = poses[2].translation.vector;
+        assert!((p - Vector3::new(1.0 + 1.0f64.cos(), 1.0f64.sin(), 0.0)).norm() < 1e-12);
+        let angle = poses[2].rotation.angle();
+        assert!((angle - 1.5).abs() < 1e-12);
+        // The DOF range is what every joint allows: b's limit 2 / 0.5 = 4, a's 2 → [0, 2].
+        assert_eq!((hand.dofs()[0].lower, hand.dofs()[0].upper), (0.0, 2.0));
+        assert!(hand.link_poses(&Isometry3::identity(), &[]).is_err());
+    }
+
+    #[test]
+    fn invalid_structures_are_refused() {
+        let loop_joints = vec![
+            joint("a", 0, 1, 1.0),
+            joint("b", 1, 2, 1.0),
+            joint("c", 2, 1, 1.0),
+        ];
+        assert!(HandModel::new("t".into(), names(3), loop_joints, vec![], 0).is_err());
+        let cycle = vec![joint("a", 1, 2, 1.0), joint("b", 2, 1, 1.0)];
+        assert!(HandModel::new("t".into(), names(3), cycle, vec![], 0).is_err());
+        let ok = vec![joint("a", 0, 1, 1.0)];
+        assert!(HandModel::new(
+            "t".into(),
+            names(2),
+            ok.clone(),
+            vec![dof("d", vec![(0, 0.0)])],
+            0
+        )
+        .is_err());
+        assert!(HandModel::new(
+            "t".into(),
+            names(2),
+            ok.clone(),
+            vec![dof("d", vec![(5, 1.0)])],
+            0
+        )
+        .is_err());
+        let twice = vec![dof("d", vec![(0, 1.0)]), dof("e", vec![(0, 1.0)])];
+        assert!(HandModel::new("t".into(), names(2), ok.clone(), twice, 0).is_err());
+        assert!(HandModel::new("t".into(), names(2), ok, vec![], 1).is_err());
+    }
+}

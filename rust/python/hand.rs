@@ -1,0 +1,171 @@
+//! `_core.HandModel`: the kinematic hand (built from parsed URDF + spec data by the package).
+
+use nalgebra::{
+    Isometry3, Matrix3, Matrix4, Rotation3, Translation3, Unit, UnitQuaternion, Vector3,
+};
+use numpy::ndarray::{Array2, Array3};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3,
+};
+use pyo3::prelude::*;
+
+use super::convert::pose_from;
+use super::errors::guarded;
+use crate::error::Error;
+use crate::hand::{Dof, HandModel, Joint, JointKind};
+
+/// A hand's kinematics: links, joints with limits, DOFs with coupling ratios.
+#[pyclass(
+    name = "HandModel",
+    module = "sqgrasp_rs._core",
+    frozen,
+    skip_from_py_object
+)]
+pub struct PyHandModel {
+    pub(crate) inner: HandModel,
+}
+
+fn rigid(m: &Matrix4<f64>, what: &str) -> crate::Result<Isometry3<f64>> {
+    let r: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into_owned();
+    if (r.transpose() * r - Matrix3::identity()).abs().max() > 1e-6 || r.determinant() < 0.0 {
+        return Err(Error::Hand(format!(
+            "{what}: origin is not a rigid transform"
+        )));
+    }
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
+    Ok(Isometry3::from_parts(
+        Translation3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]),
+        q,
+    ))
+}
+
+#[pymethods]
+impl PyHandModel {
+    #[new]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        name: String,
+        link_names: Vec<String>,
+        palm: usize,
+        joint_names: Vec<String>,
+        joint_kinds: Vec<String>,
+        joint_links: Vec<(usize, usize)>,
+        joint_origins: PyReadonlyArray3<'_, f64>,
+        joint_axes: PyReadonlyArray2<'_, f64>,
+        joint_limits: PyReadonlyArray2<'_, f64>,
+        dof_names: Vec<String>,
+        dof_joints: Vec<Vec<(usize, f64)>>,
+        dof_closes: Vec<bool>,
+        dof_breakaway: Vec<bool>,
+        dof_defaults: Vec<f64>,
+    ) -> PyResult<Self> {
+        guarded(|| {
+            let nj = joint_names.len();
+            let (origins, axes, limits) = (
+                joint_origins.as_array(),
+                joint_axes.as_array(),
+                joint_limits.as_array(),
+            );
+            if joint_kinds.len() != nj
+                || joint_links.len() != nj
+                || origins.shape() != [nj, 4, 4]
+                || axes.shape() != [nj, 3]
+                || limits.shape() != [nj, 2]
+            {
+                return Err(Error::Hand("joint arrays disagree in length".into()));
+            }
+            let mut joints = Vec::with_capacity(nj);
+            for j in 0..nj {
+                let name = joint_names[j].clone();
+                let kind = match joint_kinds[j].as_str() {
+                    "revolute" => JointKind::Revolute,
+                    "fixed" => JointKind::Fixed,
+                    other => {
+                        return Err(Error::Hand(format!(
+                            "joint {name}: unsupported type {other:?}"
+                        )))
+                    }
+                };
+                let m = Matrix4::from_fn(|r, c| origins[[j, r, c]]);
+                let axis = Vector3::new(axes[[j, 0]], axes[[j, 1]], axes[[j, 2]]);
+                let axis = Unit::try_new(axis, 1e-12)
+                    .ok_or_else(|| Error::Hand(format!("joint {name}: zero axis")))?;
+                joints.push(Joint {
+                    origin: rigid(&m, &format!("joint {name}"))?,
+                    kind,
+                    parent: joint_links[j].0,
+                    child: joint_links[j].1,
+                    axis,
+                    lower: limits[[j, 0]],
+                    upper: limits[[j, 1]],
+                    name,
+                });
+            }
+            let nd = dof_names.len();
+            if dof_joints.len() != nd
+                || dof_closes.len() != nd
+                || dof_breakaway.len() != nd
+                || dof_defaults.len() != nd
+            {
+                return Err(Error::Hand("dof arrays disagree in length".into()));
+            }
+            let dofs = (0..nd)
+                .map(|d| Dof {
+                    name: dof_names[d].clone(),
+                    joints: dof_joints[d].clone(),
+                    closes: dof_closes[d],
+                    breakaway: dof_breakaway[d],
+                    default: dof_defaults[d],
+                    lower: 0.0,
+                    upper: 0.0,
+                })
+                .collect();
+            Ok(PyHandModel {
+                inner: HandModel::new(name, link_names, joints, dofs, palm)?,
+            })
+        })
+    }
+
+    /// (D,) DOF defaults.
+    #[getter]
+    fn default_dofs<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.inner.default_dofs().into_pyarray(py)
+    }
+
+    /// (D, 2) DOF ranges implied by the joint limits.
+    #[getter]
+    fn dof_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let d = self.inner.dofs();
+        Array2::from_shape_fn(
+            (d.len(), 2),
+            |(i, k)| if k == 0 { d[i].lower } else { d[i].upper },
+        )
+        .into_pyarray(py)
+    }
+
+    /// (J,) joint angles for DOF values.
+    fn joint_values<'py>(
+        &self,
+        py: Python<'py>,
+        dofs: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let v = dofs.as_array().to_vec();
+        Ok(guarded(|| self.inner.joint_values(&v))?.into_pyarray(py))
+    }
+
+    /// (L, 4, 4) link poses in the object frame for the palm at `pose` and DOF values.
+    fn link_poses<'py>(
+        &self,
+        py: Python<'py>,
+        pose: PyReadonlyArray2<'py, f64>,
+        dofs: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let palm = guarded(|| pose_from(&pose, "pose"))?;
+        let v = dofs.as_array().to_vec();
+        let poses = guarded(|| self.inner.link_poses(&palm, &v))?;
+        let out = Array3::from_shape_fn((poses.len(), 4, 4), |(l, r, c)| {
+            poses[l].to_homogeneous()[(r, c)]
+        });
+        Ok(out.into_pyarray(py))
+    }
+}

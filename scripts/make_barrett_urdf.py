@@ -1,0 +1,126 @@
+"""Writes python/sqgrasp_rs/hands/barrett_bh8_280.urdf from the published BH8-280 numbers
+(Craig modified DH table, ../shared/reference/barrett-bh8-280.md). Run from the project root:
+python scripts/make_barrett_urdf.py
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+# Kinematics (metres, radians): Craig modified DH, rows RotX(α)·TransX(a)·RotZ(θ)·TransZ(d).
+AW, A1, A2, A3, D3, DW = 0.025, 0.050, 0.070, 0.050, 0.0095, 0.076
+PHI2, PHI3 = 0.0, np.radians(42.0)
+#: The palm face is this far above the DH wrist frame (CAD: proximal axes 3.6 mm below it).
+PALM_FACE = DW + 0.0036
+R = {1: -1.0, 2: 1.0, 3: 0.0}
+J = {1: 1.0, 2: 1.0, 3: -1.0}
+
+
+def rot_x(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1.0]])
+
+
+def rot_z(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+
+
+def trans(x=0.0, y=0.0, z=0.0):
+    t = np.eye(4)
+    t[:3, 3] = (x, y, z)
+    return t
+
+
+def origin(t: np.ndarray) -> str:
+    """URDF <origin> of a transform (rpy = fixed-axis roll, pitch, yaw)."""
+    r = t[:3, :3]
+    pitch = np.arcsin(-np.clip(r[2, 0], -1, 1))
+    roll = np.arctan2(r[2, 1], r[2, 2])
+    yaw = np.arctan2(r[1, 0], r[0, 0])
+    xyz = " ".join(f"{v:.10g}" for v in t[:3, 3])
+    rpy = " ".join(f"{v:.17g}" for v in (roll, pitch, yaw))
+    return f'<origin xyz="{xyz}" rpy="{rpy}"/>'
+
+
+def box(size, centre) -> str:
+    return (
+        f'    <collision><origin xyz="{" ".join(f"{v:.6g}" for v in centre)}" rpy="0 0 0"/>'
+        f'<geometry><box size="{" ".join(f"{v:.6g}" for v in size)}"/></geometry></collision>\n'
+    )
+
+
+def main() -> None:
+    links, joints = [], []
+    links.append(
+        '  <link name="palm">\n'
+        "    <!-- palm body: a 89 mm cylinder reaching 73 mm below the palm face (z = 0) -->\n"
+        '    <collision><origin xyz="0 0 -0.0365" rpy="0 0 0"/>'
+        '<geometry><cylinder radius="0.0445" length="0.073"/></geometry></collision>\n'
+        "  </link>\n"
+    )
+    shift = trans(z=-PALM_FACE)
+    for k in (1, 2, 3):
+        f = f"f{k}"
+        knuckle_origin = shift @ trans(x=R[k] * AW) @ rot_z(-J[k] * np.pi / 2)
+        # The knuckle housing sits just under the palm face, between spread and proximal axes.
+        knuckle_geom = box((0.05, 0.025, 0.016), (0.025, 0.0, DW - 0.0044))
+        links.append(f'  <link name="{f}_knuckle">\n{knuckle_geom}  </link>\n')
+        if R[k] != 0.0:
+            lo, hi = (-np.pi, 0.0) if R[k] < 0 else (0.0, np.pi)
+            joints.append(
+                f'  <joint name="{f}_spread" type="revolute">{origin(knuckle_origin)}'
+                f'<parent link="palm"/><child link="{f}_knuckle"/><axis xyz="0 0 1"/>'
+                f'<limit lower="{lo:.17g}" upper="{hi:.17g}" effort="5" velocity="1"/></joint>\n'
+            )
+        else:
+            joints.append(
+                f'  <joint name="{f}_base" type="fixed">{origin(knuckle_origin)}'
+                f'<parent link="palm"/><child link="{f}_knuckle"/></joint>\n'
+            )
+        prox_origin = trans(z=DW) @ rot_x(np.pi / 2) @ trans(x=A1) @ rot_z(PHI2)
+        links.append(
+            f'  <link name="{f}_proximal">\n'
+            + box((A2, 0.021, 0.026), (A2 / 2, 0.0, 0.0))
+            + "  </link>\n"
+        )
+        joints.append(
+            f'  <joint name="{f}_proximal" type="revolute">{origin(prox_origin)}'
+            f'<parent link="{f}_knuckle"/><child link="{f}_proximal"/><axis xyz="0 0 1"/>'
+            f'<limit lower="0" upper="{np.radians(140):.17g}" effort="5" velocity="1"/></joint>\n'
+        )
+        dist_origin = trans(x=A2) @ rot_z(PHI3)
+        links.append(
+            f'  <link name="{f}_distal">\n'
+            + box((0.059, 0.0215, 0.023), (0.0295, 0.00075, 0.0))
+            + "  </link>\n"
+        )
+        joints.append(
+            f'  <joint name="{f}_distal" type="revolute">{origin(dist_origin)}'
+            f'<parent link="{f}_proximal"/><child link="{f}_distal"/><axis xyz="0 0 1"/>'
+            f'<limit lower="0" upper="{np.radians(48):.17g}" effort="5" velocity="1"/></joint>\n'
+        )
+        tip_origin = rot_x(-np.pi / 2) @ trans(x=A3) @ trans(z=D3)
+        links.append(f'  <link name="{f}_tip"/>\n')
+        joints.append(
+            f'  <joint name="{f}_tip" type="fixed">{origin(tip_origin)}'
+            f'<parent link="{f}_distal"/><child link="{f}_tip"/></joint>\n'
+        )
+    text = (
+        '<?xml version="1.0"?>\n'
+        "<!-- Barrett BH8-280, written by sqgrasp_rs from the published kinematics (Craig DH:\n"
+        "     Aw 25, A1 50, A2 70, A3 50, D3 9.5, Dw 76 mm; distal pre-bend 42 deg) with box and\n"
+        "     cylinder collision pieces at the published dimensions. The palm frame is at the\n"
+        "     centre of the palm face, +z the approach direction; F3 (the thumb) lies on +y.\n"
+        "     Generated by scripts/make_barrett_urdf.py. -->\n"
+        '<robot name="barrett_bh8_280">\n' + "".join(links) + "".join(joints) + "</robot>\n"
+    )
+    out = Path("python/sqgrasp_rs/hands/barrett_bh8_280.urdf")
+    out.write_text(text)
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,222 @@
+"""Hand descriptions and kinematics: the shipped Barrett against the published DH table, the
+real CAD-derived URDF, and every kind of bad hand input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import sqgrasp_rs as sg
+from conftest import SHARED
+
+# Published BH8-280 kinematics (reference/barrett-bh8-280.md), metres.
+AW, A1, A2, A3, D3, DW = 0.025, 0.050, 0.070, 0.050, 0.0095, 0.076
+PHI3 = np.radians(42.0)
+#: The shipped hand's palm frame sits on the palm face, 3.6 mm above the proximal axes.
+PALM_FACE = DW + 0.0036
+
+
+def rx(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1.0]])
+
+
+def rz(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+
+
+def tr(x=0.0, y=0.0, z=0.0):
+    t = np.eye(4)
+    t[:3, 3] = (x, y, z)
+    return t
+
+
+def dh_row(a, alpha, d, theta):
+    return rx(alpha) @ tr(x=a) @ rz(theta) @ tr(z=d)
+
+
+def dh_fingertip(finger, spread, proximal, distal):
+    """Fingertip frame from the Craig modified DH table, in the shipped palm frame."""
+    r = {1: -1.0, 2: 1.0, 3: 0.0}[finger]
+    j = {1: 1.0, 2: 1.0, 3: -1.0}[finger]
+    t = tr(z=-PALM_FACE)
+    t = t @ dh_row(r * AW, 0.0, DW, r * spread - j * np.pi / 2)
+    t = t @ dh_row(A1, np.pi / 2, 0.0, proximal)
+    t = t @ dh_row(A2, 0.0, 0.0, distal + PHI3)
+    return t @ dh_row(A3, -np.pi / 2, D3, 0.0)
+
+
+@pytest.fixture(scope="module")
+def barrett():
+    return sg.Hand.barrett()
+
+
+def test_barrett_description(barrett):
+    assert barrett.dof_names == ["spread", "f1", "f2", "f3"]
+    assert barrett.default_dofs[0] == pytest.approx(np.radians(60))
+    np.testing.assert_allclose(barrett.dof_limits[0], [0, np.pi])
+    np.testing.assert_allclose(barrett.dof_limits[1], [0, np.radians(140)])
+    assert barrett.palm_link == "palm" and barrett.friction == 1.0
+    np.testing.assert_allclose(barrett.approach, [0, 0, 1])
+    joints = barrett.joints([0.5, 1.2, 0.3, 0.9])
+    assert joints["f1_spread"] == pytest.approx(-0.5) and joints["f2_spread"] == pytest.approx(0.5)
+    assert joints["f1_distal"] == pytest.approx(0.4) and joints["f3_proximal"] == pytest.approx(0.9)
+
+
+@pytest.mark.parametrize(("spread", "flex"), [(0, 0), (60, 70), (90, 140)])
+def test_barrett_forward_kinematics_matches_the_dh_table(barrett, spread, flex):
+    s, f = np.radians(spread), np.radians(flex)
+    rng = np.random.default_rng(spread)
+    pose = np.eye(4)
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    pose[:3, :3] = q * np.sign(np.linalg.det(q))
+    pose[:3, 3] = rng.uniform(-0.5, 0.5, 3)
+    poses = barrett.link_poses(pose, [s, f, f, f])
+    for finger in (1, 2, 3):
+        expected = pose @ dh_fingertip(finger, s, f, f / 3)
+        got = poses[f"f{finger}_tip"]
+        assert np.linalg.norm(got[:3, 3] - expected[:3, 3]) < 1e-3
+        np.testing.assert_allclose(got[:3, :3], expected[:3, :3], atol=1e-9)
+    np.testing.assert_allclose(poses["palm"], pose)
+
+
+def test_open_span_and_spread_geometry(barrett):
+    tips = barrett.link_poses(None, [0, 0, 0, 0])
+    span = np.linalg.norm(tips["f1_tip"][:3, 3] - tips["f3_tip"][:3, 3])
+    assert 0.28 < span < 0.32  # "fingers fully open span about 0.3 m"
+    # At 60 degrees spread the three finger bases are roughly 120 degrees apart around z.
+    poses = barrett.link_poses(None, [np.radians(60), 0, 0, 0])
+    angles = [np.arctan2(*poses[f"f{k}_proximal"][[1, 0], 3]) for k in (1, 2, 3)]
+    ordered = sorted(angles)
+    gaps = sorted(np.degrees(np.diff([*ordered, ordered[0] + 2 * np.pi])))
+    assert gaps[0] > 95 and gaps[-1] < 145
+
+
+JHU = SHARED / "data" / "hands" / "barrett_bh8_280_jhu"
+
+JHU_SPEC = """
+[hand]
+name = "BH8-280 (JHU CAD)"
+palm_link = "base_link"
+[packages]
+bhand_model = "{root}"
+[[dof]]
+name = "spread"
+joints = {{ finger_1_prox_joint = -1.0, finger_2_prox_joint = 1.0 }}
+closes = false
+default = 1.047
+[[dof]]
+name = "f1"
+joints = {{ finger_1_med_joint = -1.0, finger_1_dist_joint = -0.3333 }}
+breakaway = true
+[[dof]]
+name = "f2"
+joints = {{ finger_2_med_joint = -1.0, finger_2_dist_joint = -0.3333 }}
+breakaway = true
+[[dof]]
+name = "f3"
+joints = {{ finger_3_med_joint = -1.0, finger_3_dist_joint = -0.3333 }}
+breakaway = true
+"""
+
+
+def test_the_real_cad_urdf_loads_with_a_coupling_spec(tmp_path):
+    if not JHU.is_dir():
+        pytest.skip("../shared/data/hands is not present")
+    spec = tmp_path / "jhu.toml"
+    spec.write_text(JHU_SPEC.format(root=JHU))
+    hand = sg.Hand.from_urdf(JHU / "robots" / "bhand_model.URDF", spec=spec)
+    assert len(hand.link_names) == 9 and len(hand.joint_names) == 8
+    # package:// meshes resolved and turned into convex hulls.
+    assert all(
+        s.kind == "mesh" and len(s.vertices) >= 4
+        for s in hand.collision_shapes["finger_1_dist_link"]
+    )
+    # Per-finger limit signs: the spec's negative ratios map positive DOFs into [-2.44, 0].
+    np.testing.assert_allclose(hand.dof_limits[1], [0, 2.356], atol=0.1)
+    joints = hand.joints([0.5, 1.0, 1.0, 1.0])
+    assert joints["finger_1_prox_joint"] == pytest.approx(-0.5)
+    assert joints["finger_2_prox_joint"] == pytest.approx(0.5)
+    assert joints["finger_3_med_joint"] == pytest.approx(-1.0)
+    assert joints["finger_3_dist_joint"] == pytest.approx(-0.3333)
+
+
+URDF = """<?xml version="1.0"?>
+<robot name="toy">
+  <link name="palm"><collision><geometry><box size="0.1 0.1 0.02"/></geometry></collision></link>
+  <link name="finger">{finger_geometry}</link>
+  <joint name="j1" type="revolute">
+    <origin xyz="0.05 0 0" rpy="0 0 0"/><parent link="palm"/><child link="finger"/>
+    <axis xyz="0 1 0"/><limit lower="0" upper="1.5" effort="1" velocity="1"/>
+  </joint>
+  {extra}
+</robot>
+"""
+
+SPEC = """
+[hand]
+palm_link = "palm"
+[[dof]]
+name = "close"
+joints = {{ {joint} = {ratio} }}
+"""
+
+
+def _toy(tmp_path, finger_geometry="", extra="", joint="j1", ratio="1.0", spec=None):
+    urdf = tmp_path / "toy.urdf"
+    urdf.write_text(URDF.format(finger_geometry=finger_geometry, extra=extra))
+    toml = tmp_path / "toy.toml"
+    toml.write_text(spec if spec is not None else SPEC.format(joint=joint, ratio=ratio))
+    return urdf, toml
+
+
+def test_a_toy_hand_loads(tmp_path):
+    hand = sg.Hand.from_urdf(*_toy(tmp_path))
+    poses = hand.link_poses(None, [1.0])
+    np.testing.assert_allclose(poses["finger"][:3, 3], [0.05, 0, 0])
+    assert poses["finger"][0, 2] == pytest.approx(np.sin(1.0))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"joint": "j9"}, "j9"),
+        ({"ratio": "0.0"}, "ratio"),
+        (
+            {
+                "finger_geometry": '<collision><geometry><mesh filename="missing.stl"/></geometry></collision>'
+            },
+            "missing.stl",
+        ),
+        (
+            {
+                "extra": '<link name="other"/><joint name="j2" type="fixed"><parent link="finger"/>'
+                '<child link="palm"/></joint>'
+            },
+            "palm",
+        ),
+        ({"spec": "[hand\npalm_link = 1"}, "TOML"),
+        ({"spec": "[hand]\npalm_link = 'nope'\n[[dof]]\nname='a'\njoints={j1=1.0}"}, "nope"),
+    ],
+    ids=["unknown-joint", "zero-ratio", "missing-mesh", "joint-loop", "bad-toml", "bad-palm"],
+)
+def test_bad_hand_input_raises_hand_error(tmp_path, kwargs, match):
+    urdf, toml = _toy(tmp_path, **kwargs)
+    with pytest.raises(sg.HandError, match=match) as err:
+        sg.Hand.from_urdf(urdf, spec=toml)
+    assert "toy" in str(err.value)
+
+
+def test_malformed_xml(tmp_path):
+    urdf = tmp_path / "toy.urdf"
+    urdf.write_text("<robot name='x'><link name='a'></robot>")
+    toml = tmp_path / "toy.toml"
+    toml.write_text(SPEC.format(joint="j1", ratio=1))
+    with pytest.raises(sg.HandError, match=r"toy\.urdf"):
+        sg.Hand.from_urdf(urdf, spec=toml)
+
+
+def test_wrong_dof_count(barrett):
+    with pytest.raises(sg.HandError):
+        barrett.link_poses(None, [0.0, 0.0])
