@@ -1,9 +1,9 @@
 """Type stubs of the Rust extension module (checked against the build with mypy.stubtest)."""
 
-import numpy as np
-import numpy.typing as npt
 from typing import final
 
+import numpy as np
+import numpy.typing as npt
 from typing_extensions import disjoint_base
 
 __all__ = [
