@@ -7,6 +7,7 @@
 pub mod decompose;
 pub mod error;
 pub mod geometry;
+pub mod grasp;
 pub mod hand;
 pub mod quality;
 pub mod superquadric;

@@ -11,6 +11,7 @@ from . import samples
 from ._core import __version__
 from .decompose import DecompositionTree, DecompositionWarning, TreeNode, decompose
 from .errors import FitError, HandError, InputError, MeshError, PlanError, SqgraspError
+from .grasp import Grasp, Plane, simulate_grasp
 from .hand import Hand
 from .mesh import SUPPORTED_FORMATS, UnitsWarning, load_mesh, sample_surface
 from .quality import (
@@ -31,12 +32,14 @@ __all__ = [
     "DecompositionWarning",
     "FitError",
     "FitInfo",
+    "Grasp",
     "GraspQuality",
     "Hand",
     "HandError",
     "InputError",
     "MeshError",
     "PlanError",
+    "Plane",
     "SqgraspError",
     "Superquadric",
     "TreeNode",
@@ -51,5 +54,6 @@ __all__ = [
     "sample_object",
     "sample_surface",
     "samples",
+    "simulate_grasp",
     "wrench_space_quality",
 ]

@@ -245,6 +245,17 @@ class Hand:
             [d.closes for d in self.dofs],
             [d.breakaway for d in self.dofs],
             [d.default for d in self.dofs],
+            [
+                (
+                    self.link_names.index(link),
+                    shape.kind,
+                    np.ascontiguousarray(shape.origin, dtype=float),
+                    list(shape.params),
+                    None if shape.vertices is None else np.ascontiguousarray(shape.vertices, float),
+                )
+                for link, shapes in self.collision_shapes.items()
+                for shape in shapes
+            ],
         )
 
     # -- construction ----------------------------------------------------------------------

@@ -26,6 +26,20 @@ pub(crate) fn points_from(arr: &PyReadonlyArray2<'_, f64>, name: &str) -> Result
         .collect())
 }
 
+/// A rigid transform from a 4x4 matrix, or `None` if it is not one.
+pub(crate) fn isometry_from_matrix(m: &Matrix4<f64>) -> Option<Isometry3<f64>> {
+    let r: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into_owned();
+    let ok = m.iter().all(|v| v.is_finite())
+        && (r.transpose() * r - Matrix3::identity()).abs().max() <= ROTATION_TOLERANCE
+        && r.determinant() > 0.0
+        && (m[(3, 0)].abs() + m[(3, 1)].abs() + m[(3, 2)].abs()) < ROTATION_TOLERANCE
+        && (m[(3, 3)] - 1.0).abs() < ROTATION_TOLERANCE;
+    ok.then(|| {
+        let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
+        Isometry3::from_parts(Translation3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]), rotation)
+    })
+}
+
 pub(crate) fn pose_from(arr: &PyReadonlyArray2<'_, f64>, name: &str) -> Result<Isometry3<f64>> {
     let a = arr.as_array();
     if a.shape() != [4, 4] {

@@ -23,6 +23,7 @@ use crate::hand::{Dof, HandModel, Joint, JointKind};
 )]
 pub struct PyHandModel {
     pub(crate) inner: HandModel,
+    pub(crate) geometry: crate::grasp::HandGeometry,
 }
 
 fn rigid(m: &Matrix4<f64>, what: &str) -> crate::Result<Isometry3<f64>> {
@@ -58,6 +59,13 @@ impl PyHandModel {
         dof_closes: Vec<bool>,
         dof_breakaway: Vec<bool>,
         dof_defaults: Vec<f64>,
+        pieces: Vec<(
+            usize,
+            String,
+            PyReadonlyArray2<'_, f64>,
+            Vec<f64>,
+            Option<PyReadonlyArray2<'_, f64>>,
+        )>,
     ) -> PyResult<Self> {
         guarded(|| {
             let nj = joint_names.len();
@@ -120,9 +128,10 @@ impl PyHandModel {
                     upper: 0.0,
                 })
                 .collect();
-            Ok(PyHandModel {
-                inner: HandModel::new(name, link_names, joints, dofs, palm)?,
-            })
+            let links = link_names.len();
+            let inner = HandModel::new(name, link_names, joints, dofs, palm)?;
+            let geometry = super::grasp::pieces_from(links, pieces)?;
+            Ok(PyHandModel { inner, geometry })
         })
     }
 

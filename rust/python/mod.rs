@@ -3,6 +3,7 @@
 mod convert;
 mod decompose;
 mod errors;
+mod grasp;
 mod hand;
 mod quality;
 mod superquadric;
@@ -15,6 +16,8 @@ mod _core {
 
     #[pymodule_export]
     use super::decompose::decompose;
+    #[pymodule_export]
+    use super::grasp::{simulate_grasp, PyScene};
     #[pymodule_export]
     use super::hand::PyHandModel;
     #[pymodule_export]

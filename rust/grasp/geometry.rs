@@ -1,0 +1,229 @@
+//! Collision geometry in parry terms: convex link pieces, the object mesh, obstacles.
+
+use nalgebra::{Isometry3, Point3, Vector3};
+use parry::math::{Pose, Rot3, Vector};
+use parry::query::PointQuery;
+use parry::shape::{Ball, ConvexPolyhedron, FeatureId, Shape, SupportMap, TriMesh, TriMeshFlags};
+use rapier3d_f64::parry;
+
+use crate::error::{Error, Result};
+
+pub(crate) fn to_pose(iso: &Isometry3<f64>) -> Pose {
+    let t = iso.translation.vector;
+    let q = iso.rotation.quaternion();
+    Pose::from_parts(
+        Vector::new(t.x, t.y, t.z),
+        Rot3::from_xyzw(q.i, q.j, q.k, q.w),
+    )
+}
+
+pub(crate) fn to_vec(p: &Point3<f64>) -> Vector {
+    Vector::new(p.x, p.y, p.z)
+}
+
+pub(crate) fn from_vec(v: Vector) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, v.z)
+}
+
+/// A convex collision piece of a link.
+#[derive(Clone)]
+pub enum ConvexPiece {
+    Polyhedron(ConvexPolyhedron),
+    Ball(Ball),
+}
+
+impl ConvexPiece {
+    /// The convex hull of `points` (link frame).
+    pub fn hull(points: &[Point3<f64>]) -> Result<Self> {
+        let pts: Vec<Vector> = points.iter().map(to_vec).collect();
+        ConvexPolyhedron::from_convex_hull(&pts)
+            .map(ConvexPiece::Polyhedron)
+            .ok_or_else(|| {
+                Error::Hand(format!(
+                    "a collision piece of {} points is flat",
+                    points.len()
+                ))
+            })
+    }
+
+    /// A box of the given full size, centred on the origin.
+    pub fn cuboid(size: [f64; 3]) -> Result<Self> {
+        let h = size.map(|s| 0.5 * s);
+        let mut corners = Vec::with_capacity(8);
+        for sx in [-1.0, 1.0] {
+            for sy in [-1.0, 1.0] {
+                for sz in [-1.0, 1.0] {
+                    corners.push(Point3::new(sx * h[0], sy * h[1], sz * h[2]));
+                }
+            }
+        }
+        Self::hull(&corners)
+    }
+
+    /// A cylinder along z (URDF convention) as a 24-sided prism.
+    pub fn cylinder(radius: f64, length: f64) -> Result<Self> {
+        let mut pts = Vec::with_capacity(48);
+        for k in 0..24 {
+            let a = 2.0 * std::f64::consts::PI * k as f64 / 24.0;
+            for z in [-0.5 * length, 0.5 * length] {
+                pts.push(Point3::new(radius * a.cos(), radius * a.sin(), z));
+            }
+        }
+        Self::hull(&pts)
+    }
+
+    pub fn ball(radius: f64) -> Self {
+        ConvexPiece::Ball(Ball::new(radius))
+    }
+
+    pub(crate) fn shape(&self) -> &dyn Shape {
+        match self {
+            ConvexPiece::Polyhedron(p) => p,
+            ConvexPiece::Ball(b) => b,
+        }
+    }
+
+    fn support(&self, pose: &Pose, dir: Vector) -> Vector {
+        match self {
+            ConvexPiece::Polyhedron(p) => p.support_point(pose, dir),
+            ConvexPiece::Ball(b) => b.support_point(pose, dir),
+        }
+    }
+
+    /// Points of the piece used as contact candidates (vertices; a ball's 6 poles), link frame.
+    pub(crate) fn probe_points(&self) -> Vec<Vector> {
+        match self {
+            ConvexPiece::Polyhedron(p) => p.points().to_vec(),
+            ConvexPiece::Ball(b) => {
+                let r = b.radius;
+                vec![
+                    Vector::new(r, 0.0, 0.0),
+                    Vector::new(-r, 0.0, 0.0),
+                    Vector::new(0.0, r, 0.0),
+                    Vector::new(0.0, -r, 0.0),
+                    Vector::new(0.0, 0.0, r),
+                    Vector::new(0.0, 0.0, -r),
+                ]
+            }
+        }
+    }
+
+    /// Radius of a ball about the piece origin that contains it.
+    pub(crate) fn radius(&self) -> f64 {
+        self.probe_points()
+            .iter()
+            .map(|p| p.length())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Per link: its convex pieces with their poses in the link frame.
+#[derive(Clone, Default)]
+pub struct HandGeometry {
+    pub pieces: Vec<Vec<(Isometry3<f64>, ConvexPiece)>>,
+}
+
+/// Something the hand must not pass through.
+#[derive(Clone)]
+pub enum Obstacle {
+    /// A plane through `point` whose `normal` side is free (a table).
+    Plane {
+        point: Point3<f64>,
+        normal: Vector3<f64>,
+    },
+    /// A closed or open triangle mesh.
+    Mesh(TriMesh),
+}
+
+/// The object (a triangle mesh in its own frame) and the obstacles around it.
+pub struct Scene {
+    pub object: TriMesh,
+    pub obstacles: Vec<Obstacle>,
+    /// Whether inside tests on the object are meaningful (a closed, oriented mesh).
+    pub closed: bool,
+}
+
+/// Builds a parry mesh, cleaning what real files need cleaned.
+pub fn trimesh(vertices: &[Point3<f64>], faces: &[[u32; 3]], closed: bool) -> Result<TriMesh> {
+    let verts: Vec<Vector> = vertices.iter().map(to_vec).collect();
+    let mut flags =
+        TriMeshFlags::MERGE_DUPLICATE_VERTICES | TriMeshFlags::DELETE_DEGENERATE_TRIANGLES;
+    if closed {
+        flags |= TriMeshFlags::ORIENTED | TriMeshFlags::FIX_INTERNAL_EDGES;
+    }
+    TriMesh::with_flags(verts, faces.to_vec(), flags).map_err(|e| {
+        Error::Mesh(format!(
+            "the mesh cannot be used for collision queries: {e:?}"
+        ))
+    })
+}
+
+impl Scene {
+    /// Gap between a posed piece and the object (0 when touching or overlapping; a piece
+    /// swallowed by a closed object also counts as overlapping).
+    pub(crate) fn object_gap(&self, pose: &Pose, piece: &ConvexPiece) -> f64 {
+        let d = parry::query::distance(pose, piece.shape(), &Pose::IDENTITY, &self.object)
+            .map(|d| d.distance)
+            .unwrap_or(0.0);
+        if d > 0.0
+            && self.closed
+            && self
+                .object
+                .contains_point(&Pose::IDENTITY, pose.translation)
+        {
+            return 0.0;
+        }
+        d
+    }
+
+    /// Gap between a posed piece and the nearest obstacle (∞ without obstacles); negative when
+    /// it crosses a plane.
+    pub(crate) fn obstacle_gap(&self, pose: &Pose, piece: &ConvexPiece) -> f64 {
+        self.obstacles
+            .iter()
+            .map(|o| match o {
+                Obstacle::Plane { point, normal } => {
+                    let n = normal.normalize();
+                    let dir = Vector::new(-n.x, -n.y, -n.z);
+                    let lowest = from_vec(piece.support(pose, dir));
+                    n.dot(&(lowest - point.coords))
+                }
+                Obstacle::Mesh(mesh) => {
+                    parry::query::distance(pose, piece.shape(), &Pose::IDENTITY, mesh)
+                        .map(|d| d.distance)
+                        .unwrap_or(0.0)
+                }
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The projection of `x` on the object surface and the outward surface normal there.
+    pub(crate) fn surface_point(&self, x: Vector) -> (Vector3<f64>, Vector3<f64>, bool) {
+        let (proj, feature) = self
+            .object
+            .project_point_and_get_feature(&Pose::IDENTITY, x);
+        let y = from_vec(proj.point);
+        let normal = match feature {
+            FeatureId::Face(i) => {
+                let n_tri = self.object.num_triangles() as u32;
+                let (tri, flip) = if i >= n_tri {
+                    (i - n_tri, -1.0)
+                } else {
+                    (i, 1.0)
+                };
+                self.object
+                    .triangle(tri)
+                    .normal()
+                    .map(|n| from_vec(n) * flip)
+                    .unwrap_or_else(|| (from_vec(x) - y).normalize())
+            }
+            // On an edge or vertex the surface normal is not unique: use the direction from the
+            // surface to the probe (outward for a probe outside).
+            _ => {
+                let d = from_vec(x) - y;
+                if proj.is_inside { -d } else { d }.normalize()
+            }
+        };
+        (y, normal, proj.is_inside)
+    }
+}

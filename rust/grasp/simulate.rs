@@ -1,0 +1,369 @@
+//! Approach, closing and contacts for one candidate grasp.
+
+use nalgebra::{Isometry3, Point3, Translation3, Vector3};
+use parry::math::Pose;
+use parry::query::ClosestPoints;
+use rapier3d_f64::parry;
+
+use super::geometry::{from_vec, to_pose, HandGeometry, Scene};
+use super::{CONTACT_MERGE_DISTANCE, CONTACT_THRESHOLD, MAX_APPROACH};
+use crate::error::{input_err, Result};
+use crate::hand::HandModel;
+use crate::quality::{grasp_quality, GraspQuality, QualityOptions};
+
+/// Conservative-advancement steps before a motion is declared converged regardless.
+const MAX_STEPS: usize = 400;
+
+/// What happened to a candidate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GraspStatus {
+    /// The hand closed on the object and touches it.
+    Ok,
+    /// The hand already overlaps the object or an obstacle at the start pose.
+    StartCollision,
+    /// The fingers closed without touching the object (empty space, or blocked elsewhere).
+    NoContact,
+}
+
+impl GraspStatus {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            GraspStatus::Ok => "ok",
+            GraspStatus::StartCollision => "start_collision",
+            GraspStatus::NoContact => "no_contact",
+        }
+    }
+}
+
+/// A contact on the object surface: normal **into** the object (the push direction).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Contact {
+    pub point: Point3<f64>,
+    pub normal: Vector3<f64>,
+    pub link: usize,
+}
+
+/// Knobs of [`simulate_grasp`].
+#[derive(Debug, Clone)]
+pub struct SimulateOptions {
+    /// Bodies closer than this touch (GraspIt!'s 0.1 mm by default).
+    pub threshold: f64,
+    /// Longest approach along the palm's approach axis (GraspIt!'s 1 m).
+    pub max_approach: f64,
+    pub friction: f64,
+    /// Object centre of mass and largest centre-to-vertex distance, for the quality.
+    pub centre: Point3<f64>,
+    pub max_radius: f64,
+    /// Compute the GWS volume as well as ε.
+    pub volume: bool,
+}
+
+impl Default for SimulateOptions {
+    fn default() -> Self {
+        SimulateOptions {
+            threshold: CONTACT_THRESHOLD,
+            max_approach: MAX_APPROACH,
+            friction: 1.0,
+            centre: Point3::origin(),
+            max_radius: 1.0,
+            volume: true,
+        }
+    }
+}
+
+/// The simulated grasp.
+#[derive(Debug, Clone)]
+pub struct GraspOutcome {
+    pub status: GraspStatus,
+    pub start_pose: Isometry3<f64>,
+    /// Palm pose after the approach.
+    pub pose: Isometry3<f64>,
+    /// DOF values after closing (a breakaway finger reports its first joint's value).
+    pub dofs: Vec<f64>,
+    pub joints: Vec<f64>,
+    pub contacts: Vec<Contact>,
+    pub quality: Option<GraspQuality>,
+}
+
+struct Posed<'a> {
+    geometry: &'a HandGeometry,
+    scene: &'a Scene,
+}
+
+impl Posed<'_> {
+    /// Smallest object gap and smallest obstacle gap of link `l` at link pose `pose`.
+    fn link_gaps(&self, l: usize, pose: &Isometry3<f64>) -> (f64, f64) {
+        let mut obj = f64::INFINITY;
+        let mut obs = f64::INFINITY;
+        for (local, piece) in &self.geometry.pieces[l] {
+            let p = to_pose(&(pose * local));
+            obj = obj.min(self.scene.object_gap(&p, piece));
+            obs = obs.min(self.scene.obstacle_gap(&p, piece));
+        }
+        (obj, obs)
+    }
+
+    fn hand_gap(&self, poses: &[Isometry3<f64>]) -> (f64, f64) {
+        (0..poses.len()).fold((f64::INFINITY, f64::INFINITY), |(a, b), l| {
+            let (x, y) = self.link_gaps(l, &poses[l]);
+            (a.min(x), b.min(y))
+        })
+    }
+
+    /// Bounding radius of link `l` about its frame origin.
+    fn link_radius(&self, l: usize) -> f64 {
+        self.geometry.pieces[l]
+            .iter()
+            .map(|(local, piece)| local.translation.vector.norm() + piece.radius())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Simulates one grasp: see the module documentation and [`GraspOutcome`].
+pub fn simulate_grasp(
+    hand: &HandModel,
+    geometry: &HandGeometry,
+    scene: &Scene,
+    start: &Isometry3<f64>,
+    preshape: &[f64],
+    approach: &Vector3<f64>,
+    opts: &SimulateOptions,
+) -> Result<GraspOutcome> {
+    if geometry.pieces.len() != hand.links().len() {
+        return Err(input_err!(
+            "hand geometry has {} links, the hand {}",
+            geometry.pieces.len(),
+            hand.links().len()
+        ));
+    }
+    if !(opts.threshold.is_finite() && opts.threshold > 0.0) {
+        return Err(input_err!(
+            "contact threshold must be positive, got {}",
+            opts.threshold
+        ));
+    }
+    if !(opts.max_approach.is_finite() && opts.max_approach >= 0.0) {
+        return Err(input_err!(
+            "max approach must be non-negative, got {}",
+            opts.max_approach
+        ));
+    }
+    let world = Posed { geometry, scene };
+    let target = 0.5 * opts.threshold;
+    let converged = 1e-3 * opts.threshold;
+    let mut q = hand.joint_values(preshape)?;
+    let mut dofs = preshape.to_vec();
+    let outcome = |status, pose, dofs: Vec<f64>, q: Vec<f64>| GraspOutcome {
+        status,
+        start_pose: *start,
+        pose,
+        dofs,
+        joints: q,
+        contacts: Vec::new(),
+        quality: None,
+    };
+    let poses = hand.link_poses_from_joints(start, &q);
+    let (obj, obs) = world.hand_gap(&poses);
+    if obj <= 0.0 || obs <= 0.0 {
+        return Ok(outcome(GraspStatus::StartCollision, *start, dofs, q));
+    }
+    // Approach: every point moves with the palm, so a step of (gap − target) cannot tunnel.
+    let dir = start.rotation * approach.normalize();
+    let mut travel = 0.0;
+    let mut palm = *start;
+    for _ in 0..MAX_STEPS {
+        palm = Translation3::from(dir * travel) * start;
+        let poses = hand.link_poses_from_joints(&palm, &q);
+        let (obj, obs) = world.hand_gap(&poses);
+        let gap = obj.min(obs) - target;
+        if gap <= converged || travel >= opts.max_approach {
+            break;
+        }
+        travel = (travel + gap).min(opts.max_approach);
+    }
+    // Closing, one DOF at a time (fingers do not touch each other's paths).
+    for (d, dof) in hand.dofs().iter().enumerate() {
+        if !dof.closes {
+            continue;
+        }
+        let driven: Vec<(usize, f64)> = dof.joints.clone();
+        let mut frozen = vec![false; driven.len()];
+        // For each link, which of this DOF's joints move it.
+        let movers: Vec<Vec<usize>> = (0..hand.links().len())
+            .map(|l| {
+                let mut out = Vec::new();
+                let mut cur = l;
+                while let Some(j) = hand.links()[cur].parent_joint {
+                    if let Some(k) = driven.iter().position(|&(dj, _)| dj == j) {
+                        out.push(k);
+                    }
+                    cur = hand.joints()[j].parent;
+                }
+                out
+            })
+            .collect();
+        for _ in 0..MAX_STEPS {
+            let at_limit = |k: usize, q: &[f64]| {
+                let (j, r) = driven[k];
+                let joint = &hand.joints()[j];
+                if r > 0.0 {
+                    q[j] >= joint.upper
+                } else {
+                    q[j] <= joint.lower
+                }
+            };
+            let active: Vec<usize> = (0..driven.len())
+                .filter(|&k| !frozen[k] && !at_limit(k, &q))
+                .collect();
+            if active.is_empty() {
+                break;
+            }
+            let poses = hand.link_poses_from_joints(&palm, &q);
+            let mut step = f64::INFINITY;
+            let mut touched = None;
+            for (l, m) in movers.iter().enumerate() {
+                let moving: Vec<usize> = m.iter().copied().filter(|k| active.contains(k)).collect();
+                if moving.is_empty() || geometry.pieces[l].is_empty() {
+                    continue;
+                }
+                let (obj, obs) = world.link_gaps(l, &poses[l]);
+                let gap = obj.min(obs) - target;
+                if gap <= converged {
+                    touched = Some(l);
+                    break;
+                }
+                // Largest speed of a point of link l per unit DOF: Σ |ratio| · lever arm.
+                let centre = poses[l].translation.vector;
+                let reach = world.link_radius(l);
+                let speed: f64 = moving
+                    .iter()
+                    .map(|&k| {
+                        let (j, r) = driven[k];
+                        let axis_origin = poses[hand.joints()[j].child].translation.vector;
+                        r.abs() * ((centre - axis_origin).norm() + reach)
+                    })
+                    .sum();
+                step = step.min(gap / speed.max(1e-12));
+            }
+            if let Some(l) = touched {
+                // Breakaway: a contact stops the joints that move the touching link; the
+                // joints beyond it keep closing. Without breakaway the finger stops.
+                if dof.breakaway {
+                    for &k in &movers[l] {
+                        frozen[k] = true;
+                    }
+                } else {
+                    frozen.iter_mut().for_each(|f| *f = true);
+                }
+                continue;
+            }
+            // Do not step past a joint limit.
+            for &k in &active {
+                let (j, r) = driven[k];
+                let joint = &hand.joints()[j];
+                let room = if r > 0.0 {
+                    joint.upper - q[j]
+                } else {
+                    q[j] - joint.lower
+                };
+                step = step.min(room / r.abs());
+            }
+            if !step.is_finite() {
+                break;
+            }
+            for &k in &active {
+                let (j, r) = driven[k];
+                let joint = &hand.joints()[j];
+                q[j] = (q[j] + r * step).clamp(joint.lower, joint.upper);
+            }
+        }
+        let (j0, r0) = driven[0];
+        dofs[d] = q[j0] / r0;
+    }
+    let poses = hand.link_poses_from_joints(&palm, &q);
+    let contacts = collect_contacts(&world, &poses, opts.threshold);
+    let status = if contacts.is_empty() {
+        GraspStatus::NoContact
+    } else {
+        GraspStatus::Ok
+    };
+    let quality = if contacts.is_empty() {
+        None
+    } else {
+        let pts: Vec<Point3<f64>> = contacts.iter().map(|c| c.point).collect();
+        let nrm: Vec<Vector3<f64>> = contacts.iter().map(|c| c.normal).collect();
+        let qopts = QualityOptions {
+            friction: opts.friction,
+            volume: opts.volume,
+            ..QualityOptions::default()
+        };
+        Some(grasp_quality(
+            &pts,
+            &nrm,
+            &opts.centre,
+            opts.max_radius,
+            &qopts,
+        )?)
+    };
+    Ok(GraspOutcome {
+        status,
+        start_pose: *start,
+        pose: palm,
+        dofs,
+        joints: q,
+        contacts,
+        quality,
+    })
+}
+
+/// Contacts between the posed links and the object: the closest point of every touching piece
+/// plus its vertices that lie on the surface (a flat pad gives several), merged within 3 mm.
+fn collect_contacts(world: &Posed, poses: &[Isometry3<f64>], threshold: f64) -> Vec<Contact> {
+    let reach = 2.0 * threshold;
+    let mut out: Vec<Contact> = Vec::new();
+    for (l, pose) in poses.iter().enumerate() {
+        let mut mine: Vec<Contact> = Vec::new();
+        for (local, piece) in &world.geometry.pieces[l] {
+            let p: Pose = to_pose(&(pose * local));
+            if world.scene.object_gap(&p, piece) > reach {
+                continue;
+            }
+            let mut probes = Vec::new();
+            if let Ok(ClosestPoints::WithinMargin(a, _)) = parry::query::closest_points(
+                &p,
+                piece.shape(),
+                &Pose::IDENTITY,
+                &world.scene.object,
+                reach,
+            ) {
+                probes.push(a);
+            }
+            probes.extend(
+                piece
+                    .probe_points()
+                    .into_iter()
+                    .map(|v| p.transform_point(v)),
+            );
+            for x in probes {
+                let (y, outward, inside) = world.scene.surface_point(x);
+                if !inside && (from_vec(x) - y).norm() > reach {
+                    continue;
+                }
+                let point = Point3::from(y);
+                if mine
+                    .iter()
+                    .any(|c| (c.point - point).norm() < CONTACT_MERGE_DISTANCE)
+                {
+                    continue;
+                }
+                mine.push(Contact {
+                    point,
+                    normal: -outward,
+                    link: l,
+                });
+            }
+        }
+        out.extend(mine);
+    }
+    out
+}
