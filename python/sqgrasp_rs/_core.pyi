@@ -13,6 +13,7 @@ __all__ = [
     "InputError",
     "MeshError",
     "PlanError",
+    "Scene",
     "SqgraspError",
     "Superquadric",
     "__version__",
@@ -21,6 +22,7 @@ __all__ = [
     "fit_superquadric",
     "grasp_quality",
     "grasp_wrenches",
+    "simulate_grasp",
     "wrench_space_quality",
 ]
 
@@ -82,6 +84,9 @@ class HandModel:
         dof_closes: list[bool],
         dof_breakaway: list[bool],
         dof_defaults: list[float],
+        pieces: list[
+            tuple[int, str, npt.NDArray[np.float64], list[float], npt.NDArray[np.float64] | None]
+        ],
     ) -> HandModel: ...
     @property
     def default_dofs(self) -> npt.NDArray[np.float64]: ...
@@ -144,5 +149,30 @@ def grasp_wrenches(
 def wrench_space_quality(
     wrenches: npt.NDArray[np.float64],
     task_wrench: npt.NDArray[np.float64] | None = None,
+    volume: bool = True,
+) -> dict[str, object]: ...
+
+@final
+class Scene:
+    def __new__(
+        cls,
+        vertices: npt.NDArray[np.float64],
+        faces: npt.NDArray[np.int64],
+        closed: bool,
+        planes: list[tuple[tuple[float, float, float], tuple[float, float, float]]] = ...,
+        meshes: list[tuple[npt.NDArray[np.float64], npt.NDArray[np.int64]]] = ...,
+    ) -> Scene: ...
+
+def simulate_grasp(
+    hand: HandModel,
+    scene: Scene,
+    pose: npt.NDArray[np.float64],
+    dofs: npt.NDArray[np.float64],
+    approach: tuple[float, float, float],
+    centre: tuple[float, float, float],
+    max_radius: float,
+    friction: float = 1.0,
+    threshold: float = ...,
+    max_approach: float = ...,
     volume: bool = True,
 ) -> dict[str, object]: ...

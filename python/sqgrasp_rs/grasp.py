@@ -118,8 +118,8 @@ def simulate_grasp(
             raise InputError(f"hand {hand.name!r} has no 'spread' dof")
         preshape[hand.dof_names.index("spread")] = float(spread)
     mu = hand.friction if friction is None else float(friction)
-    centre, radius = object_frame(mesh)
     scene = make_scene(mesh, obstacles) if scene is None else scene
+    centre, radius = object_frame(mesh)
     out = _core.simulate_grasp(
         hand._model,
         scene,

@@ -3,7 +3,7 @@
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry::math::{Pose, Rot3, Vector};
 use parry::query::PointQuery;
-use parry::shape::{Ball, ConvexPolyhedron, FeatureId, Shape, SupportMap, TriMesh, TriMeshFlags};
+use parry::shape::{Ball, ConvexPolyhedron, Shape, SupportMap, TriMesh, TriMeshFlags};
 use rapier3d_f64::parry;
 
 use crate::error::{Error, Result};
@@ -132,7 +132,7 @@ pub enum Obstacle {
         normal: Vector3<f64>,
     },
     /// A closed or open triangle mesh.
-    Mesh(TriMesh),
+    Mesh(Box<TriMesh>),
 }
 
 /// The object (a triangle mesh in its own frame) and the obstacles around it.
@@ -181,49 +181,43 @@ impl Scene {
     pub(crate) fn obstacle_gap(&self, pose: &Pose, piece: &ConvexPiece) -> f64 {
         self.obstacles
             .iter()
-            .map(|o| match o {
-                Obstacle::Plane { point, normal } => {
-                    let n = normal.normalize();
-                    let dir = Vector::new(-n.x, -n.y, -n.z);
-                    let lowest = from_vec(piece.support(pose, dir));
-                    n.dot(&(lowest - point.coords))
-                }
-                Obstacle::Mesh(mesh) => {
-                    parry::query::distance(pose, piece.shape(), &Pose::IDENTITY, mesh)
-                        .map(|d| d.distance)
-                        .unwrap_or(0.0)
-                }
-            })
+            .map(|o| Self::gap_to(o, pose, piece))
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// The projection of `x` on the object surface and the outward surface normal there.
+    /// Gap between a posed piece and one obstacle (negative across a plane).
+    pub(crate) fn gap_to(obstacle: &Obstacle, pose: &Pose, piece: &ConvexPiece) -> f64 {
+        match obstacle {
+            Obstacle::Plane { point, normal } => {
+                let n = normal.normalize();
+                let lowest = from_vec(piece.support(pose, Vector::new(-n.x, -n.y, -n.z)));
+                n.dot(&(lowest - point.coords))
+            }
+            Obstacle::Mesh(mesh) => {
+                parry::query::distance(pose, piece.shape(), &Pose::IDENTITY, mesh.as_ref())
+                    .map(|d| d.distance)
+                    .unwrap_or(0.0)
+            }
+        }
+    }
+
+    /// The projection of `x` on the object surface and the outward surface normal there: the
+    /// normal of the triangle the projection lands on (a surface normal, not the noisy vector
+    /// between closest points), and whether `x` is inside the object.
     pub(crate) fn surface_point(&self, x: Vector) -> (Vector3<f64>, Vector3<f64>, bool) {
-        let (proj, feature) = self
+        let (proj, _feature) = self
             .object
             .project_point_and_get_feature(&Pose::IDENTITY, x);
         let y = from_vec(proj.point);
-        let normal = match feature {
-            FeatureId::Face(i) => {
-                let n_tri = self.object.num_triangles() as u32;
-                let (tri, flip) = if i >= n_tri {
-                    (i - n_tri, -1.0)
-                } else {
-                    (i, 1.0)
-                };
-                self.object
-                    .triangle(tri)
-                    .normal()
-                    .map(|n| from_vec(n) * flip)
-                    .unwrap_or_else(|| (from_vec(x) - y).normalize())
-            }
-            // On an edge or vertex the surface normal is not unique: use the direction from the
-            // surface to the probe (outward for a probe outside).
-            _ => {
+        let tri = proj.subshape;
+        let normal = (tri < self.object.num_triangles() as u32)
+            .then(|| self.object.triangle(tri).normal())
+            .flatten()
+            .map(from_vec)
+            .unwrap_or_else(|| {
                 let d = from_vec(x) - y;
                 if proj.is_inside { -d } else { d }.normalize()
-            }
-        };
+            });
         (y, normal, proj.is_inside)
     }
 }

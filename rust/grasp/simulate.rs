@@ -2,10 +2,10 @@
 
 use nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use parry::math::Pose;
-use parry::query::ClosestPoints;
+use parry::query::{ClosestPoints, ShapeCastOptions};
 use rapier3d_f64::parry;
 
-use super::geometry::{from_vec, to_pose, HandGeometry, Scene};
+use super::geometry::{from_vec, to_pose, HandGeometry, Obstacle, Scene};
 use super::{CONTACT_MERGE_DISTANCE, CONTACT_THRESHOLD, MAX_APPROACH};
 use crate::error::{input_err, Result};
 use crate::hand::HandModel;
@@ -150,7 +150,9 @@ pub fn simulate_grasp(
     }
     let world = Posed { geometry, scene };
     let target = 0.5 * opts.threshold;
-    let converged = 1e-3 * opts.threshold;
+    // Motions stop once the gap is within a quarter threshold above the target (half the
+    // threshold): inside the contact band, and joint values stable to ~1e-4 rad.
+    let converged = 0.25 * opts.threshold;
     let mut q = hand.joint_values(preshape)?;
     let mut dofs = preshape.to_vec();
     let outcome = |status, pose, dofs: Vec<f64>, q: Vec<f64>| GraspOutcome {
@@ -167,20 +169,11 @@ pub fn simulate_grasp(
     if obj <= 0.0 || obs <= 0.0 {
         return Ok(outcome(GraspStatus::StartCollision, *start, dofs, q));
     }
-    // Approach: every point moves with the palm, so a step of (gap − target) cannot tunnel.
+    // Approach: one exact linear sweep per piece (parry shape casts against the object and the
+    // mesh obstacles, closed form against planes), stopping at half the contact threshold.
     let dir = start.rotation * approach.normalize();
-    let mut travel = 0.0;
-    let mut palm = *start;
-    for _ in 0..MAX_STEPS {
-        palm = Translation3::from(dir * travel) * start;
-        let poses = hand.link_poses_from_joints(&palm, &q);
-        let (obj, obs) = world.hand_gap(&poses);
-        let gap = obj.min(obs) - target;
-        if gap <= converged || travel >= opts.max_approach {
-            break;
-        }
-        travel = (travel + gap).min(opts.max_approach);
-    }
+    let travel = approach_travel(&world, &poses, &dir, target, opts.max_approach);
+    let palm = Translation3::from(dir * travel) * start;
     // Closing, one DOF at a time (fingers do not touch each other's paths).
     for (d, dof) in hand.dofs().iter().enumerate() {
         if !dof.closes {
@@ -212,6 +205,13 @@ pub fn simulate_grasp(
                     q[j] <= joint.lower
                 }
             };
+            // While the joints move together (nothing frozen yet) the DOF stops when any of
+            // them reaches its limit, as a coupled motor does; after a breakaway the joints
+            // beyond the contact run on to their own limits.
+            let coupled = !frozen.iter().any(|&f| f);
+            if coupled && (0..driven.len()).any(|k| at_limit(k, &q)) {
+                break;
+            }
             let active: Vec<usize> = (0..driven.len())
                 .filter(|&k| !frozen[k] && !at_limit(k, &q))
                 .collect();
@@ -314,6 +314,60 @@ pub fn simulate_grasp(
         contacts,
         quality,
     })
+}
+
+/// How far the hand at `poses` can move along `dir` before some piece comes within `target`
+/// of the object or an obstacle (at most `max_travel`).
+fn approach_travel(
+    world: &Posed,
+    poses: &[Isometry3<f64>],
+    dir: &Vector3<f64>,
+    target: f64,
+    max_travel: f64,
+) -> f64 {
+    let vel = parry::math::Vector::new(dir.x, dir.y, dir.z);
+    let zero = parry::math::Vector::ZERO;
+    let options = ShapeCastOptions {
+        max_time_of_impact: max_travel,
+        target_distance: target,
+        stop_at_penetration: true,
+        compute_impact_geometry_on_penetration: false,
+    };
+    let mut travel = max_travel;
+    for (l, pose) in poses.iter().enumerate() {
+        for (local, piece) in &world.geometry.pieces[l] {
+            let p = to_pose(&(pose * local));
+            let toi = |mesh: &parry::shape::TriMesh| {
+                parry::query::cast_shapes(
+                    &p,
+                    vel,
+                    piece.shape(),
+                    &Pose::IDENTITY,
+                    zero,
+                    mesh,
+                    options,
+                )
+                .ok()
+                .flatten()
+                .map_or(f64::INFINITY, |h| h.time_of_impact)
+            };
+            travel = travel.min(toi(&world.scene.object));
+            for ob in &world.scene.obstacles {
+                match ob {
+                    Obstacle::Mesh(m) => travel = travel.min(toi(m.as_ref())),
+                    Obstacle::Plane { normal, .. } => {
+                        let n = normal.normalize();
+                        let closing = -n.dot(dir);
+                        if closing > 0.0 {
+                            let gap = Scene::gap_to(ob, &p, piece);
+                            travel = travel.min(((gap - target) / closing).max(0.0));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    travel.max(0.0)
 }
 
 /// Contacts between the posed links and the object: the closest point of every touching piece

@@ -76,7 +76,7 @@ impl PyScene {
             for (mv, mf) in &meshes {
                 let v = points_from(mv, "obstacle vertices")?;
                 let f = faces_from(mf, v.len())?;
-                obstacles.push(Obstacle::Mesh(grasp::trimesh(&v, &f, false)?));
+                obstacles.push(Obstacle::Mesh(Box::new(grasp::trimesh(&v, &f, false)?)));
             }
             Ok(PyScene {
                 inner: Scene {

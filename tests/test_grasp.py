@@ -1,0 +1,162 @@
+"""Simulated grasps with the shipped Barrett against geometric truth."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+import sqgrasp_rs as sg
+
+THRESHOLD = sg.grasp.CONTACT_THRESHOLD
+
+
+def palm_down(height: float, x: float = 0.0, y: float = 0.0, yaw: float = 0.0) -> np.ndarray:
+    """Palm at (x, y, height), approach (palm +z) pointing down the world z axis."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    pose = np.eye(4)
+    pose[:3, :3] = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]]) @ np.diag([1.0, -1.0, -1.0])
+    pose[:3, 3] = (x, y, height)
+    return pose
+
+
+@pytest.fixture(scope="module")
+def barrett():
+    return sg.Hand.barrett()
+
+
+@pytest.fixture(scope="module")
+def sphere():
+    return trimesh.creation.icosphere(subdivisions=5, radius=0.04)
+
+
+def posed_link_meshes(hand, grasp):
+    """The hand's collision pieces posed by trimesh from the grasp's joints (independent of
+    the core's geometry code)."""
+    # Breakaway leaves joints off the coupling: pose the links from the joint values (yourdfpy).
+    poses = _poses_from_joints(hand, grasp)
+    meshes = {}
+    for link, shapes in hand.collision_shapes.items():
+        for shape in shapes:
+            if shape.kind == "box":
+                m = trimesh.creation.box(extents=shape.params)
+            elif shape.kind == "cylinder":
+                m = trimesh.creation.cylinder(
+                    radius=shape.params[0], height=shape.params[1], sections=24
+                )
+            else:
+                continue
+            m.apply_transform(poses[link] @ shape.origin)
+            meshes.setdefault(link, []).append(m)
+    return meshes
+
+
+def _poses_from_joints(hand, grasp):
+    import yourdfpy
+
+    urdf = yourdfpy.URDF.load(str(sg.hand.BARRETT_URDF), build_scene_graph=True, load_meshes=False)
+    cfg = {name: float(v) for name, v in grasp.joints.items() if name in urdf.actuated_joint_names}
+    urdf.update_cfg(cfg)
+    return {link: grasp.pose @ urdf.get_transform(link, "palm") for link in hand.link_names}
+
+
+def test_sphere_from_above_three_fingers_touch_symmetrically(barrett, sphere):
+    g = sg.simulate_grasp(barrett, sphere, palm_down(0.2), spread=np.radians(60))
+    assert g.status == "ok"
+    touching = {link.split("_")[0] for link in g.contact_links if link.startswith("f")}
+    assert touching == {"f1", "f2", "f3"}
+    radii = np.linalg.norm(g.contact_points, axis=1)
+    assert np.all(np.abs(radii - 0.04) < 5e-4)
+    np.testing.assert_allclose(np.linalg.norm(g.contact_normals, axis=1), 1.0)
+    assert np.all(np.einsum("ij,ij->i", g.contact_normals, g.contact_points) < 0)  # into the object
+    # F1 and F2 mirror each other about the palm's x = 0 plane.
+    f1 = g.contact_points[[link == "f1_distal" for link in g.contact_links]]
+    f2 = g.contact_points[[link == "f2_distal" for link in g.contact_links]]
+    assert len(f1) and len(f2)
+    assert abs(np.abs(f1[:, 0]).mean() - np.abs(f2[:, 0]).mean()) < 1e-3
+    assert abs(f1[:, 1].mean() - f2[:, 1].mean()) < 1e-3
+    assert g.joints["f1_proximal"] == pytest.approx(g.joints["f2_proximal"], abs=1e-3)
+    assert g.quality is not None and g.quality.force_closure
+
+
+def test_no_link_penetrates_the_object(barrett, sphere):
+    g = sg.simulate_grasp(barrett, sphere, palm_down(0.2), spread=np.radians(60))
+    probe = trimesh.proximity.ProximityQuery(sphere)
+    for link, meshes in posed_link_meshes(barrett, g).items():
+        for m in meshes:
+            samples = np.vstack([m.vertices, trimesh.sample.sample_surface(m, 400, seed=1)[0]])
+            depth = probe.signed_distance(samples)  # positive inside
+            assert depth.max() < THRESHOLD, f"{link} is {depth.max() * 1e3:.3f} mm inside"
+
+
+def test_thin_cylinder_triggers_breakaway(barrett):
+    # A thin rod across the open F1 and F2 fingers (which point along world +y with the palm
+    # facing down): the proximal links land on it during the approach, so they stop at once
+    # and only the distal joints keep closing.
+    rod = trimesh.creation.cylinder(radius=0.006, height=0.3, sections=48)
+    rod.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))
+    rod.apply_translation([0.0, 0.085, 0.0])
+    g = sg.simulate_grasp(barrett, rod, palm_down(0.1), spread=0.0)
+    assert g.status == "ok"
+    j = g.joints
+    for k in (1, 2):
+        assert j[f"f{k}_distal"] > j[f"f{k}_proximal"] / 3 + 0.1, f"no breakaway: {j}"
+        assert f"f{k}_proximal" in g.contact_links
+    # F3 meets nothing and closes to its coupled limit.
+    assert j["f3_proximal"] == pytest.approx(np.radians(140))
+
+
+def test_empty_space_closes_to_the_limits(barrett, sphere):
+    far = palm_down(0.2, x=1.0)
+    g = sg.simulate_grasp(barrett, sphere, far, max_approach=0.05)
+    assert g.status == "no_contact" and len(g.contact_points) == 0
+    for k in (1, 2, 3):
+        assert g.joints[f"f{k}_proximal"] == pytest.approx(np.radians(140))
+        assert g.joints[f"f{k}_distal"] == pytest.approx(np.radians(140) / 3)
+
+
+def test_start_inside_the_object_is_a_start_collision(barrett, sphere):
+    g = sg.simulate_grasp(barrett, sphere, palm_down(0.0))
+    assert g.status == "start_collision"
+    np.testing.assert_allclose(g.pose, palm_down(0.0))
+
+
+def test_a_table_blocks_fingers_that_would_pass_below_it(barrett):
+    box = trimesh.creation.box(extents=(0.03, 0.03, 0.03))
+    box.apply_translation([0, 0, 0.015])  # a small cube standing on the table z = 0
+    table = sg.Plane(point=(0, 0, 0), normal=(0, 0, 1))
+
+    def lowest(grasp):
+        return min(
+            m.vertices[:, 2].min()
+            for meshes in posed_link_meshes(barrett, grasp).values()
+            for m in meshes
+        )
+
+    free = sg.simulate_grasp(barrett, box, palm_down(0.2), spread=np.radians(60))
+    assert lowest(free) < -0.005  # without the table the fingers sweep below z = 0
+    blocked = sg.simulate_grasp(
+        barrett, box, palm_down(0.2), spread=np.radians(60), obstacles=[table]
+    )
+    assert lowest(blocked) > -THRESHOLD
+    assert blocked.status in ("ok", "no_contact")
+
+
+def test_deterministic_and_smooth_on_smooth_shapes(barrett, sphere):
+    a = sg.simulate_grasp(barrett, sphere, palm_down(0.2, yaw=0.3), spread=np.radians(60))
+    b = sg.simulate_grasp(barrett, sphere, palm_down(0.2, yaw=0.3), spread=np.radians(60))
+    assert a.joints == b.joints and np.array_equal(a.contact_points, b.contact_points)
+    moved = sg.simulate_grasp(
+        barrett, sphere, palm_down(0.2, x=1e-6, yaw=0.3), spread=np.radians(60)
+    )
+    diffs = [abs(moved.joints[n] - a.joints[n]) for n in a.joints]
+    assert max(diffs) < 1e-3
+
+
+def test_bad_input(barrett, sphere):
+    with pytest.raises(sg.InputError):
+        sg.simulate_grasp(barrett, sphere, np.eye(3))
+    with pytest.raises(sg.MeshError):
+        sg.simulate_grasp(barrett, trimesh.Trimesh(), palm_down(0.2))
+    with pytest.raises(sg.InputError):
+        sg.simulate_grasp(barrett, sphere, palm_down(0.2), obstacles=["table"])
