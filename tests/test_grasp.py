@@ -160,3 +160,19 @@ def test_bad_input(barrett, sphere):
         sg.simulate_grasp(barrett, trimesh.Trimesh(), palm_down(0.2))
     with pytest.raises(sg.InputError):
         sg.simulate_grasp(barrett, sphere, palm_down(0.2), obstacles=["table"])
+
+
+def test_many_threads_at_once_give_the_same_grasps(barrett, sphere):
+    from concurrent.futures import ThreadPoolExecutor
+
+    from sqgrasp_rs.grasp import make_scene
+
+    scene = make_scene(sphere)
+    poses = [palm_down(0.2, x=0.01 * k, yaw=0.2 * k) for k in range(6)]
+    serial = [sg.simulate_grasp(barrett, sphere, p, scene=scene) for p in poses]
+    with ThreadPoolExecutor(max_workers=3) as pool:
+        threaded = list(
+            pool.map(lambda p: sg.simulate_grasp(barrett, sphere, p, scene=scene), poses)
+        )
+    for a, b in zip(serial, threaded, strict=True):
+        assert a.joints == b.joints and np.array_equal(a.contact_points, b.contact_points)
