@@ -169,7 +169,8 @@ impl Scene {
             && self.closed
             && self
                 .object
-                .contains_point(&Pose::IDENTITY, pose.translation)
+                .project_point(&Pose::IDENTITY, pose.translation, true)
+                .is_inside
         {
             return 0.0;
         }
