@@ -138,10 +138,17 @@ pub enum Obstacle {
 /// The object (a triangle mesh in its own frame) and the obstacles around it.
 pub struct Scene {
     pub object: TriMesh,
+    /// Convex hull of the object: its distance is a cheap lower bound on the mesh distance.
+    hull: Option<ConvexPolyhedron>,
     pub obstacles: Vec<Obstacle>,
     /// Whether inside tests on the object are meaningful (a closed, oriented mesh).
     pub closed: bool,
 }
+
+/// Beyond this distance from the object's convex hull a piece uses the hull distance (a lower
+/// bound of the mesh distance, enough for a safe step) instead of an exact mesh query, whose
+/// cost grows with the number of triangles at similar distances.
+const HULL_GATE: f64 = 2e-3;
 
 /// Builds a parry mesh, cleaning what real files need cleaned.
 pub fn trimesh(vertices: &[Point3<f64>], faces: &[[u32; 3]], closed: bool) -> Result<TriMesh> {
@@ -159,9 +166,60 @@ pub fn trimesh(vertices: &[Point3<f64>], faces: &[[u32; 3]], closed: bool) -> Re
 }
 
 impl Scene {
+    pub fn new(object: TriMesh, obstacles: Vec<Obstacle>, closed: bool) -> Self {
+        let hull = ConvexPolyhedron::from_convex_hull(object.vertices());
+        Scene {
+            object,
+            hull,
+            obstacles,
+            closed,
+        }
+    }
+
+    /// Time of impact of a piece moving at `vel` with the object's convex hull (a lower bound of
+    /// the impact with the mesh); `None` if it misses (so it misses the mesh too).
+    pub(crate) fn hull_cast(
+        &self,
+        pose: &Pose,
+        vel: Vector,
+        piece: &ConvexPiece,
+        options: parry::query::ShapeCastOptions,
+    ) -> Option<f64> {
+        match &self.hull {
+            None => Some(0.0),
+            Some(h) => parry::query::cast_shapes(
+                pose,
+                vel,
+                piece.shape(),
+                &Pose::IDENTITY,
+                Vector::ZERO,
+                h,
+                options,
+            )
+            .ok()
+            .flatten()
+            .map(|hit| hit.time_of_impact),
+        }
+    }
+
+    /// A lower bound of the distance from a posed piece to the object: the distance to its
+    /// convex hull (0 if unknown).
+    pub(crate) fn hull_gap(&self, pose: &Pose, piece: &ConvexPiece) -> f64 {
+        self.hull.as_ref().map_or(0.0, |h| {
+            parry::query::distance(pose, piece.shape(), &Pose::IDENTITY, h)
+                .map(|d| d.distance)
+                .unwrap_or(0.0)
+        })
+    }
+
     /// Gap between a posed piece and the object (0 when touching or overlapping; a piece
-    /// swallowed by a closed object also counts as overlapping).
+    /// swallowed by a closed object also counts as overlapping). Far from the object this is
+    /// the hull distance, a lower bound: motions stay conservative and only get slower.
     pub(crate) fn object_gap(&self, pose: &Pose, piece: &ConvexPiece) -> f64 {
+        let bound = self.hull_gap(pose, piece);
+        if bound > HULL_GATE {
+            return bound;
+        }
         let d = parry::query::distance(pose, piece.shape(), &Pose::IDENTITY, &self.object)
             .map(|d| d.distance)
             .unwrap_or(0.0);

@@ -351,7 +351,31 @@ fn approach_travel(
                 .flatten()
                 .map_or(f64::INFINITY, |h| h.time_of_impact)
             };
-            travel = travel.min(toi(&world.scene.object));
+            // Sweep against the hull first (cheap); the exact mesh sweep then starts just short
+            // of where the hull is hit, so it only meets the triangles that matter.
+            let skip = world
+                .scene
+                .hull_cast(&p, vel, piece, options)
+                .map_or(max_travel, |t| (t - 2.0 * target).max(0.0));
+            if skip < travel {
+                let ahead = Pose::from_parts(p.translation + vel * skip, p.rotation);
+                let rest = parry::query::cast_shapes(
+                    &ahead,
+                    vel,
+                    piece.shape(),
+                    &Pose::IDENTITY,
+                    zero,
+                    &world.scene.object,
+                    ShapeCastOptions {
+                        max_time_of_impact: max_travel - skip,
+                        ..options
+                    },
+                )
+                .ok()
+                .flatten()
+                .map_or(f64::INFINITY, |h| skip + h.time_of_impact);
+                travel = travel.min(rest);
+            }
             for ob in &world.scene.obstacles {
                 match ob {
                     Obstacle::Mesh(m) => travel = travel.min(toi(m.as_ref())),

@@ -79,11 +79,7 @@ impl PyScene {
                 obstacles.push(Obstacle::Mesh(Box::new(grasp::trimesh(&v, &f, false)?)));
             }
             Ok(PyScene {
-                inner: Scene {
-                    object,
-                    obstacles,
-                    closed,
-                },
+                inner: Scene::new(object, obstacles, closed),
             })
         })
     }
