@@ -9,6 +9,7 @@ pub mod error;
 pub mod geometry;
 pub mod grasp;
 pub mod hand;
+pub mod plan;
 pub mod quality;
 pub mod superquadric;
 

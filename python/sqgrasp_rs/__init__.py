@@ -14,6 +14,7 @@ from .errors import FitError, HandError, InputError, MeshError, PlanError, Sqgra
 from .grasp import Grasp, Plane, simulate_grasp
 from .hand import Hand
 from .mesh import SUPPORTED_FORMATS, UnitsWarning, load_mesh, sample_surface
+from .plan import GraspPlan, load_plan, plan_grasps
 from .quality import (
     STABLE_EPSILON,
     GraspQuality,
@@ -33,6 +34,7 @@ __all__ = [
     "FitError",
     "FitInfo",
     "Grasp",
+    "GraspPlan",
     "GraspQuality",
     "Hand",
     "HandError",
@@ -50,7 +52,9 @@ __all__ = [
     "grasp_quality",
     "grasp_wrenches",
     "load_mesh",
+    "load_plan",
     "object_frame",
+    "plan_grasps",
     "sample_object",
     "sample_surface",
     "samples",

@@ -23,6 +23,9 @@ __all__ = [
     "grasp_quality",
     "grasp_wrenches",
     "simulate_grasp",
+    "simulate_grasps",
+    "superquadric_candidates",
+    "surface_candidates",
     "wrench_space_quality",
 ]
 
@@ -176,3 +179,31 @@ def simulate_grasp(
     max_approach: float = ...,
     volume: bool = True,
 ) -> dict[str, object]: ...
+def simulate_grasps(
+    hand: HandModel,
+    scene: Scene,
+    poses: npt.NDArray[np.float64],
+    dofs: npt.NDArray[np.float64],
+    approach: tuple[float, float, float],
+    centre: tuple[float, float, float],
+    max_radius: float,
+    friction: float = 1.0,
+    threshold: float = ...,
+    max_approach: float = ...,
+    volume: bool = True,
+) -> list[dict[str, object]]: ...
+def superquadric_candidates(
+    superquadrics: list[Superquadric],
+    spacing: float,
+    standoff: float,
+    approach: tuple[float, float, float],
+    thumb: tuple[float, float, float],
+) -> list[npt.NDArray[np.float64]]: ...
+def surface_candidates(
+    points: npt.NDArray[np.float64],
+    normals: npt.NDArray[np.float64],
+    axes: npt.NDArray[np.float64],
+    standoff: float,
+    approach: tuple[float, float, float],
+    thumb: tuple[float, float, float],
+) -> npt.NDArray[np.float64]: ...

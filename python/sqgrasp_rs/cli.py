@@ -73,6 +73,38 @@ def _decompose(args: argparse.Namespace) -> int:
     return 0
 
 
+def _plan(args: argparse.Namespace) -> int:
+    from .hand import Hand
+    from .mesh import load_mesh
+    from .plan import plan_grasps
+    from .samples import sample_object
+
+    mesh = sample_object(args.object) if args.mesh is None else load_mesh(args.mesh, args.units)
+    source = mesh.metadata.get("sqgrasp", {}).get("source", args.mesh)
+    hand = Hand.barrett() if args.hand in (None, "barrett") else Hand.from_urdf(spec=args.hand)
+    print(f"object   {source}  ({len(mesh.faces)} faces, extents {mesh.extents.round(4)} m)")
+    print(f"hand     {hand.name}; planning ({args.strategy}, n = {args.n}) ...", flush=True)
+    plan = plan_grasps(
+        mesh, hand, n=args.n, strategy=args.strategy, seed=args.seed, level=args.level
+    )
+    st = plan.stats
+    print(
+        f"plan     {st['candidates']} candidates, {st['touched']} touched, "
+        f"{st['force_closed']} force-closed, {st['stable']} with eps >= {st['threshold']}, "
+        f"{st['seconds']:.2f} s"
+    )
+    print("rank  eps     volume     level  node  contacts")
+    for k, g in enumerate(plan.distinct(args.top), 1):
+        lvl = "-" if g.level is None else str(g.level)
+        node = "-" if g.node is None else str(g.node)
+        print(
+            f"{k:4d}  {g.epsilon:.3f}  {g.volume:.3e}  {lvl:>5}  {node:>4}  {len(g.contact_points)}"
+        )
+    if args.out:
+        print(f"saved    {plan.save(args.out)}")
+    return 0
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sqgrasp", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -92,13 +124,32 @@ def _parser() -> argparse.ArgumentParser:
     dec.add_argument("--render", type=Path, help="write a PNG of the mesh and the cuts 1..n")
     dec.set_defaults(run=_decompose, object=None)
 
+    plan = sub.add_parser("plan", help="plan grasps on a mesh")
+    plan.add_argument("mesh", type=Path)
+    _tree_options(plan)
+    plan.add_argument("--hand", default="barrett", help="barrett or a grasp spec (TOML)")
+    plan.add_argument("--strategy", default="tree", help="tree, greedy, level or uniform")
+    plan.add_argument("--level", type=int, default=None, help="the level for --strategy level")
+    plan.add_argument("--top", type=int, default=3, help="distinct grasps to list")
+    plan.add_argument("--out", type=Path, help="write the plan as JSON")
+    plan.set_defaults(run=_plan, object=None)
+
     demo = sub.add_parser("demo", help="run on a sample object shipped with the package")
     demo.add_argument("--object", default="flask", help="flask, bottle, hourglass or mug")
     _tree_options(demo)
     demo.add_argument("--out", type=Path, help="write the tree as JSON")
     demo.add_argument("--render", type=Path, default=Path("sqgrasp_demo.png"))
-    demo.set_defaults(run=_decompose, mesh=None, units="m")
+    demo.add_argument("--no-plan", action="store_true", help="only decompose")
+    demo.set_defaults(run=_demo, mesh=None, units="m")
     return parser
+
+
+def _demo(args: argparse.Namespace) -> int:
+    _decompose(args)
+    if args.no_plan:
+        return 0
+    args.hand, args.strategy, args.level, args.top, args.out = "barrett", "tree", None, 3, None
+    return _plan(args)
 
 
 def _tree_options(parser: argparse.ArgumentParser) -> None:

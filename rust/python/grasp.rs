@@ -2,7 +2,8 @@
 
 use nalgebra::{Isometry3, Matrix4, Point3, Vector3};
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::ndarray::Array3;
+use numpy::{IntoPyArray, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -10,8 +11,10 @@ use super::convert::{points_from, pose_from};
 use super::errors::guarded;
 use super::hand::PyHandModel;
 use super::quality::quality_dict;
+use super::superquadric::PySuperquadric;
 use crate::error::{input_err, Error};
 use crate::grasp::{self, ConvexPiece, Obstacle, Scene, SimulateOptions};
+use crate::plan;
 
 /// The object (a triangle mesh) and its obstacles, built once and reused for many grasps.
 #[pyclass(
@@ -191,6 +194,10 @@ pub fn simulate_grasp<'py>(
             )
         })
     })?;
+    outcome_dict(py, &out)
+}
+
+fn outcome_dict<'py>(py: Python<'py>, out: &grasp::GraspOutcome) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("status", out.status.as_str())?;
     d.set_item(
@@ -221,4 +228,135 @@ pub fn simulate_grasp<'py>(
         None => d.set_item("quality", py.None())?,
     }
     Ok(d)
+}
+
+fn poses_from(arr: &PyReadonlyArray3<'_, f64>) -> crate::Result<Vec<Isometry3<f64>>> {
+    let a = arr.as_array();
+    if a.ndim() != 3 || a.shape()[1..] != [4, 4] {
+        return Err(input_err!(
+            "poses must have shape (N, 4, 4), got {:?}",
+            a.shape()
+        ));
+    }
+    (0..a.shape()[0])
+        .map(|i| {
+            let m = Matrix4::from_fn(|r, c| a[[i, r, c]]);
+            super::convert::isometry_from_matrix(&m)
+                .ok_or_else(|| input_err!("pose {i} is not a rigid transform"))
+        })
+        .collect()
+}
+
+fn poses_to_py<'py>(py: Python<'py>, poses: &[Isometry3<f64>]) -> Bound<'py, PyArray3<f64>> {
+    let mats: Vec<Matrix4<f64>> = poses.iter().map(|p| p.to_homogeneous()).collect();
+    Array3::from_shape_fn((mats.len(), 4, 4), |(i, r, c)| mats[i][(r, c)]).into_pyarray(py)
+}
+
+/// Candidate palm poses on each superquadric: a list of (N_i, 4, 4) arrays.
+#[pyfunction]
+#[pyo3(signature = (superquadrics, spacing, standoff, approach, thumb))]
+pub fn superquadric_candidates<'py>(
+    py: Python<'py>,
+    superquadrics: Vec<PySuperquadric>,
+    spacing: f64,
+    standoff: f64,
+    approach: [f64; 3],
+    thumb: [f64; 3],
+) -> PyResult<Vec<Bound<'py, PyArray3<f64>>>> {
+    let (a, t) = (Vector3::from(approach), Vector3::from(thumb));
+    let sets = py.detach(|| {
+        guarded(|| {
+            superquadrics
+                .iter()
+                .map(|sq| plan::superquadric_candidates(&sq.inner, spacing, standoff, &a, &t))
+                .collect::<crate::Result<Vec<_>>>()
+        })
+    })?;
+    Ok(sets.iter().map(|s| poses_to_py(py, s)).collect())
+}
+
+/// Candidate palm poses from surface points, outward normals and reference axes.
+#[pyfunction]
+pub fn surface_candidates<'py>(
+    py: Python<'py>,
+    points: PyReadonlyArray2<'py, f64>,
+    normals: PyReadonlyArray2<'py, f64>,
+    axes: PyReadonlyArray2<'py, f64>,
+    standoff: f64,
+    approach: [f64; 3],
+    thumb: [f64; 3],
+) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    let p = guarded(|| points_from(&points, "points"))?;
+    let n: Vec<Vector3<f64>> = guarded(|| points_from(&normals, "normals"))?
+        .iter()
+        .map(|q| q.coords)
+        .collect();
+    let e: Vec<Vector3<f64>> = guarded(|| points_from(&axes, "axes"))?
+        .iter()
+        .map(|q| q.coords)
+        .collect();
+    if p.len() != n.len() {
+        return Err(super::errors::to_py_err(input_err!(
+            "{} points but {} normals",
+            p.len(),
+            n.len()
+        )));
+    }
+    let poses = plan::surface_candidates(
+        &p,
+        &n,
+        &e,
+        standoff,
+        &Vector3::from(approach),
+        &Vector3::from(thumb),
+    );
+    Ok(poses_to_py(py, &poses))
+}
+
+/// Simulates many candidates in parallel (GIL released); a list of result dicts in order.
+#[pyfunction]
+#[pyo3(signature = (hand, scene, poses, dofs, approach, centre, max_radius, friction=1.0,
+                    threshold=grasp::CONTACT_THRESHOLD, max_approach=grasp::MAX_APPROACH, volume=true))]
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_grasps<'py>(
+    py: Python<'py>,
+    hand: &PyHandModel,
+    scene: &PyScene,
+    poses: PyReadonlyArray3<'py, f64>,
+    dofs: PyReadonlyArray1<'py, f64>,
+    approach: [f64; 3],
+    centre: [f64; 3],
+    max_radius: f64,
+    friction: f64,
+    threshold: f64,
+    max_approach: f64,
+    volume: bool,
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let starts = guarded(|| poses_from(&poses))?;
+    let preshape = dofs.as_array().to_vec();
+    let opts = SimulateOptions {
+        threshold,
+        max_approach,
+        friction,
+        centre: Point3::from(centre),
+        max_radius,
+        volume,
+    };
+    let approach = Vector3::from(approach);
+    let outs = py.detach(|| {
+        guarded(|| {
+            plan::evaluate_candidates(
+                &hand.inner,
+                &hand.geometry,
+                &scene.inner,
+                &starts,
+                &preshape,
+                &approach,
+                &opts,
+            )
+            .into_iter()
+            .collect::<crate::Result<Vec<_>>>()
+        })
+    })?;
+    outs.iter().map(|o| outcome_dict(py, o)).collect()
 }

@@ -1,0 +1,142 @@
+"""The planner end to end on shipped sample objects (and the shared meshes when present)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+import sqgrasp_rs as sg
+
+
+@pytest.fixture(scope="module")
+def barrett():
+    return sg.Hand.barrett()
+
+
+@pytest.fixture(scope="module")
+def bottle_plan(barrett):
+    return sg.plan_grasps(sg.sample_object("bottle"), barrett, n=4, seed=0)
+
+
+def test_plan_finds_stable_grasps_with_their_tree_origin(bottle_plan):
+    plan = bottle_plan
+    assert plan.grasps and plan.grasps[0].epsilon >= 0.1
+    eps = [g.epsilon for g in plan.grasps]
+    assert eps == sorted(eps, reverse=True)
+    st = plan.stats
+    assert st["simulated"] == st["candidates"] > 0
+    assert st["touched"] == len(plan.grasps)
+    assert st["touched"] + sum(st["rejected"].values()) == st["simulated"]
+    assert st["stable"] == sum(g.epsilon >= 0.1 for g in plan.grasps)
+    assert all(g.node is not None and 1 <= g.level <= 4 for g in plan.grasps)
+    assert {"decompose", "candidates", "simulate"} <= set(st["stage_seconds"])
+
+
+def test_returned_grasps_resimulate_to_the_same_epsilon(barrett, bottle_plan):
+    mesh = sg.sample_object("bottle")
+    for g in bottle_plan.distinct(5):
+        again = sg.simulate_grasp(barrett, mesh, g.start_pose)
+        assert again.epsilon == pytest.approx(g.epsilon, rel=1e-9, abs=1e-12)
+        np.testing.assert_allclose(again.pose, g.pose)
+
+
+def test_distinct_grasps_differ(bottle_plan):
+    best = bottle_plan.distinct(3)
+    assert len(best) == 3
+    for i, a in enumerate(best):
+        for b in best[:i]:
+            far = np.linalg.norm(a.pose[:3, 3] - b.pose[:3, 3]) > sg.plan.DISTINCT_POSITION
+            turned = (
+                np.arccos(np.clip(a.pose[:3, 2] @ b.pose[:3, 2], -1, 1)) > sg.plan.DISTINCT_ANGLE
+            )
+            assert far or turned
+
+
+def test_save_and_load(bottle_plan, tmp_path):
+    path = bottle_plan.save(tmp_path / "plan.json")
+    back = sg.load_plan(path)
+    assert len(back.grasps) == len(bottle_plan.grasps)
+    a, b = bottle_plan.grasps[0], back.grasps[0]
+    np.testing.assert_array_equal(a.pose, b.pose)
+    np.testing.assert_array_equal(a.contact_points, b.contact_points)
+    assert (a.epsilon, a.node, a.level, a.contact_links) == (
+        b.epsilon,
+        b.node,
+        b.level,
+        b.contact_links,
+    )
+    (tmp_path / "bad.json").write_text("{}")
+    with pytest.raises(sg.PlanError):
+        sg.load_plan(tmp_path / "bad.json")
+
+
+def test_strategies(barrett):
+    mesh = sg.sample_object("hourglass")
+    greedy = sg.plan_grasps(mesh, barrett, n=4, strategy="greedy")
+    level = sg.plan_grasps(mesh, barrett, n=4, strategy="level", level=2)
+    uniform = sg.plan_grasps(mesh, barrett, strategy="uniform")
+    assert greedy.stats["levels_planned"] >= 1 and greedy.grasps[0].epsilon >= 0.1
+    assert {g.level for g in level.grasps} == {2}
+    assert uniform.grasps and all(g.node is None for g in uniform.grasps)
+
+
+def test_table_keeps_every_link_above_it(barrett):
+    mesh = sg.sample_object("bottle")  # stands on z = 0
+    table = sg.Plane(point=(0, 0, 0), normal=(0, 0, 1))
+    plan = sg.plan_grasps(mesh, barrett, n=2, obstacles=(table,))
+    assert plan.grasps
+    for g in plan.grasps[:40]:
+        poses = _poses_from_joints(barrett, g)
+        for link, shapes in barrett.collision_shapes.items():
+            for s in shapes:
+                if s.kind != "box":
+                    continue
+                corners = (
+                    np.array(np.meshgrid(*[[-v / 2, v / 2] for v in s.params])).reshape(3, -1).T
+                )
+                world = (poses[link] @ s.origin)[:3, :3] @ corners.T + (poses[link] @ s.origin)[
+                    :3, 3:4
+                ]
+                assert world[2].min() > -sg.grasp.CONTACT_THRESHOLD, link
+
+
+def _poses_from_joints(hand, grasp):
+    import yourdfpy
+
+    urdf = yourdfpy.URDF.load(str(sg.hand.BARRETT_URDF), build_scene_graph=True, load_meshes=False)
+    urdf.update_cfg(
+        {n: float(v) for n, v in grasp.joints.items() if n in urdf.actuated_joint_names}
+    )
+    return {link: grasp.pose @ urdf.get_transform(link, "palm") for link in hand.link_names}
+
+
+@pytest.mark.parametrize(
+    ("make", "kwargs"),
+    [
+        (lambda: trimesh.creation.box(extents=(100.0, 100.0, 100.0)), {}),
+        (lambda: trimesh.Trimesh(), {}),
+        (lambda: sg.sample_object("bottle"), {"n": 0}),
+        (lambda: sg.sample_object("bottle"), {"spacing": 0.0}),
+        (lambda: sg.sample_object("bottle"), {"strategy": "best"}),
+        (lambda: sg.sample_object("bottle"), {"strategy": "level", "level": 9}),
+    ],
+    ids=["100m", "empty", "n0", "spacing0", "strategy", "level"],
+)
+def test_bad_input_is_a_plan_error(make, kwargs):
+    with pytest.raises(sg.PlanError):
+        sg.plan_grasps(make(), **kwargs)
+
+
+def test_shared_meshes_have_a_stable_grasp(shared_meshes, barrett, capsys):
+    rows = []
+    for path in shared_meshes:
+        mesh = sg.load_mesh(path)
+        plan = sg.plan_grasps(mesh, barrett, n=6, strategy="greedy")
+        best = plan.grasps[0].epsilon if plan.grasps else 0.0
+        rows.append(
+            f"{path.name}: best eps {best:.3f}, {plan.stats['candidates']} candidates, {plan.stats['seconds']:.1f} s"
+        )
+        assert best >= 0.1, rows[-1]
+    with capsys.disabled():
+        print("\n" + "\n".join(rows))
