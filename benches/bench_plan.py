@@ -14,17 +14,7 @@ from pathlib import Path
 import numpy as np
 
 import sqgrasp_rs as sg
-
-DEFAULT_MESHES = Path(__file__).resolve().parents[2] / "shared" / "data" / "meshes"
-
-
-def objects(mesh_dir: Path):
-    for name in sg.samples.SAMPLES:
-        yield f"sample:{name}", sg.sample_object(name)
-    if mesh_dir.is_dir():
-        for path in sorted(mesh_dir.glob("*/*")):
-            if path.suffix.lower() in (".obj", ".ply", ".stl"):
-                yield f"{path.parent.name}/{path.stem}", sg.load_mesh(path)
+from objects import DEFAULT_MESHES, objects
 
 
 def main() -> None:

@@ -53,6 +53,26 @@ class Grasp:
     level: int | None = None
     extra: dict[str, Any] = field(default_factory=dict)
 
+    @classmethod
+    def from_core(
+        cls, out: dict[str, Any], hand: Hand, node: int | None = None, level: int | None = None
+    ) -> Grasp:
+        """A grasp from the core's result dict (joint and link indices named by ``hand``)."""
+        quality = None if out["quality"] is None else GraspQuality(**out["quality"])
+        return cls(
+            start_pose=out["start_pose"],
+            pose=out["pose"],
+            dofs=out["dofs"],
+            joints=dict(zip(hand.joint_names, out["joints"].tolist(), strict=True)),
+            contact_points=out["contact_points"],
+            contact_normals=out["contact_normals"],
+            contact_links=[hand.link_names[i] for i in out["contact_links"]],
+            status=out["status"],
+            quality=quality,
+            node=node,
+            level=level,
+        )
+
     @property
     def epsilon(self) -> float:
         return 0.0 if self.quality is None else self.quality.epsilon
@@ -132,15 +152,4 @@ def simulate_grasp(
         threshold=float(threshold),
         max_approach=float(max_approach),
     )
-    quality = None if out["quality"] is None else GraspQuality(**out["quality"])
-    return Grasp(
-        start_pose=out["start_pose"],
-        pose=out["pose"],
-        dofs=out["dofs"],
-        joints=dict(zip(hand.joint_names, out["joints"].tolist(), strict=True)),
-        contact_points=out["contact_points"],
-        contact_normals=out["contact_normals"],
-        contact_links=[hand.link_names[i] for i in out["contact_links"]],
-        status=out["status"],
-        quality=quality,
-    )
+    return Grasp.from_core(out, hand)

@@ -251,24 +251,11 @@ def plan_grasps(
             stats[out["status"]] += 1
             if out["status"] != "ok":
                 continue
-            q = GraspQuality(**out["quality"])
-            stats["force_closed"] += int(q.force_closure)
-            stats["stable"] += int(q.epsilon >= threshold)
-            grasps.append(
-                Grasp(
-                    start_pose=out["start_pose"],
-                    pose=out["pose"],
-                    dofs=out["dofs"],
-                    joints=dict(zip(hand.joint_names, out["joints"].tolist(), strict=True)),
-                    contact_points=out["contact_points"],
-                    contact_normals=out["contact_normals"],
-                    contact_links=[hand.link_names[k] for k in out["contact_links"]],
-                    status="ok",
-                    quality=q,
-                    node=node,
-                    level=lvl,
-                )
-            )
+            g = Grasp.from_core(out, hand, node, lvl)
+            assert g.quality is not None
+            stats["force_closed"] += int(g.quality.force_closure)
+            stats["stable"] += int(g.epsilon >= threshold)
+            grasps.append(g)
 
     if strategy == "greedy":
         assert tree is not None
