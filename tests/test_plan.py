@@ -140,3 +140,31 @@ def test_shared_meshes_have_a_stable_grasp(shared_meshes, barrett, capsys):
         assert best >= 0.1, rows[-1]
     with capsys.disabled():
         print("\n" + "\n".join(rows))
+
+
+def test_render_best_grasps(bottle_plan, barrett, tmp_path):
+    out = bottle_plan.render(tmp_path / "grasps.png", sg.sample_object("bottle"), barrett, k=2)
+    assert out.stat().st_size > 20_000
+
+
+def test_plan_command(tmp_path, capsys):
+    from sqgrasp_rs.cli import main
+
+    mesh_path = tmp_path / "bottle.stl"
+    sg.sample_object("bottle").export(mesh_path)
+    out, picture = tmp_path / "plan.json", tmp_path / "grasps.png"
+    argv = [
+        "plan",
+        str(mesh_path),
+        "--n",
+        "2",
+        "--strategy",
+        "greedy",
+        "--out",
+        str(out),
+        "--render",
+        str(picture),
+    ]
+    assert main(argv) == 0
+    assert sg.load_plan(out).grasps and picture.stat().st_size > 20_000
+    assert "eps" in capsys.readouterr().out

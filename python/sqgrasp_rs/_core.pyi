@@ -99,6 +99,9 @@ class HandModel:
     def link_poses(
         self, pose: npt.NDArray[np.float64], dofs: npt.NDArray[np.float64]
     ) -> npt.NDArray[np.float64]: ...
+    def link_poses_from_joints(
+        self, pose: npt.NDArray[np.float64], joints: npt.NDArray[np.float64]
+    ) -> npt.NDArray[np.float64]: ...
 
 def fit_superquadric(
     points: npt.NDArray[np.float64],

@@ -102,6 +102,8 @@ def _plan(args: argparse.Namespace) -> int:
         )
     if args.out:
         print(f"saved    {plan.save(args.out)}")
+    if getattr(args, "grasp_render", None):
+        print(f"picture  {plan.render(args.grasp_render, mesh, hand)}")
     return 0
 
 
@@ -132,6 +134,7 @@ def _parser() -> argparse.ArgumentParser:
     plan.add_argument("--level", type=int, default=None, help="the level for --strategy level")
     plan.add_argument("--top", type=int, default=3, help="distinct grasps to list")
     plan.add_argument("--out", type=Path, help="write the plan as JSON")
+    plan.add_argument("--render", dest="grasp_render", type=Path, help="PNG of the best grasps")
     plan.set_defaults(run=_plan, object=None)
 
     demo = sub.add_parser("demo", help="run on a sample object shipped with the package")
@@ -149,6 +152,7 @@ def _demo(args: argparse.Namespace) -> int:
     if args.no_plan:
         return 0
     args.hand, args.strategy, args.level, args.top, args.out = "barrett", "tree", None, 3, None
+    args.grasp_render = args.render.with_name(args.render.stem + "_grasps.png")
     return _plan(args)
 
 

@@ -358,5 +358,32 @@ class Hand:
         poses = self._model.link_poses(pose, self._dofs(dofs))
         return dict(zip(self.link_names, poses, strict=True))
 
+    def link_poses_from_joints(self, pose: Any, joints: dict[str, float]) -> dict[str, np.ndarray]:
+        """Link name -> 4x4 pose for the palm at ``pose`` and joint angles by name (missing
+        joints at 0), e.g. ``grasp.joints`` after a breakaway."""
+        q = np.array([float(joints.get(name, 0.0)) for name in self.joint_names])
+        poses = self._model.link_poses_from_joints(as_pose(pose), q)
+        return dict(zip(self.link_names, poses, strict=True))
+
+    def link_meshes(self, pose: Any, joints: dict[str, float]) -> list[Any]:
+        """The collision pieces as posed trimesh meshes (for pictures and checks)."""
+        import trimesh
+
+        poses = self.link_poses_from_joints(pose, joints)
+        out = []
+        for link, shapes in self.collision_shapes.items():
+            for shape in shapes:
+                if shape.kind == "box":
+                    m = trimesh.creation.box(extents=shape.params)
+                elif shape.kind == "cylinder":
+                    m = trimesh.creation.cylinder(radius=shape.params[0], height=shape.params[1])
+                elif shape.kind == "sphere":
+                    m = trimesh.creation.icosphere(radius=shape.params[0], subdivisions=2)
+                else:
+                    m = trimesh.Trimesh(shape.vertices).convex_hull
+                m.apply_transform(poses[link] @ shape.origin)
+                out.append(m)
+        return out
+
     def __repr__(self) -> str:
         return f"Hand({self.name!r}, dofs={self.dof_names}, links={len(self.link_names)})"

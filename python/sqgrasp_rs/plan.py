@@ -63,6 +63,24 @@ class GraspPlan:
                     break
         return chosen
 
+    def render(
+        self, path: str | Path, mesh: trimesh.Trimesh, hand: Hand | None = None, k: int = 3
+    ) -> Path:
+        """PNG of the ``k`` best distinct grasps, the posed hand on the object, one panel each,
+        titled with the level and ε (like the paper's Fig. 3). Headless."""
+        from .render import render_panels
+
+        hand = Hand.barrett() if hand is None else hand
+        panels = []
+        for g in self.distinct(k):
+            items = [(mesh, "#BBBBBB", 1.0)]
+            items += [(m, "#0072B2", 1.0) for m in hand.link_meshes(g.pose, g.joints)]
+            level = "uniform" if g.level is None else f"level {g.level}"
+            panels.append((f"{level}, eps {g.epsilon:.3f}", items))
+        if not panels:
+            raise PlanError("the plan holds no grasp to draw")
+        return render_panels(panels, path, elevation=25.0, azimuth=-50.0)
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "format": PLAN_FORMAT,

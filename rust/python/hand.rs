@@ -162,6 +162,27 @@ impl PyHandModel {
         Ok(guarded(|| self.inner.joint_values(&v))?.into_pyarray(py))
     }
 
+    /// (L, 4, 4) link poses for the palm at `pose` and joint angles (J,) in URDF joint order.
+    fn link_poses_from_joints<'py>(
+        &self,
+        py: Python<'py>,
+        pose: PyReadonlyArray2<'py, f64>,
+        joints: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let palm = guarded(|| pose_from(&pose, "pose"))?;
+        let q = joints.as_array().to_vec();
+        if q.len() != self.inner.joints().len() || q.iter().any(|v| !v.is_finite()) {
+            return Err(super::errors::to_py_err(crate::error::Error::Input(format!(
+                "need {} finite joint values, got {}",
+                self.inner.joints().len(),
+                q.len()
+            ))));
+        }
+        let poses = self.inner.link_poses_from_joints(&palm, &q);
+        let mats: Vec<Matrix4<f64>> = poses.iter().map(|p| p.to_homogeneous()).collect();
+        Ok(Array3::from_shape_fn((mats.len(), 4, 4), |(l, r, c)| mats[l][(r, c)]).into_pyarray(py))
+    }
+
     /// (L, 4, 4) link poses in the object frame for the palm at `pose` and DOF values.
     fn link_poses<'py>(
         &self,
