@@ -172,11 +172,13 @@ impl PyHandModel {
         let palm = guarded(|| pose_from(&pose, "pose"))?;
         let q = joints.as_array().to_vec();
         if q.len() != self.inner.joints().len() || q.iter().any(|v| !v.is_finite()) {
-            return Err(super::errors::to_py_err(crate::error::Error::Input(format!(
-                "need {} finite joint values, got {}",
-                self.inner.joints().len(),
-                q.len()
-            ))));
+            return Err(super::errors::to_py_err(crate::error::Error::Input(
+                format!(
+                    "need {} finite joint values, got {}",
+                    self.inner.joints().len(),
+                    q.len()
+                ),
+            )));
         }
         let poses = self.inner.link_poses_from_joints(&palm, &q);
         let mats: Vec<Matrix4<f64>> = poses.iter().map(|p| p.to_homogeneous()).collect();
