@@ -44,9 +44,12 @@ def render_panels(
     elevation: float = 20.0,
     azimuth: float = -60.0,
     panel_size: float = 3.2,
+    columns: int | None = None,
+    shared_bounds: bool = True,
 ) -> Path:
     """Draw one 3-D panel per ``(title, [(trimesh or (N, 3) points, colour, alpha), ...])`` in a
-    row and save a PNG at ``path``. All panels share the bounds of everything drawn, so sizes compare."""
+    row (or rows of ``columns``) and save a PNG at ``path``. With ``shared_bounds`` all panels
+    share the bounds of everything drawn, so sizes compare; otherwise each panel fits its own."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -61,12 +64,20 @@ def render_panels(
     drawn = [bounds(m) for _, items in panels for (m, _, _) in items]
     if not drawn:
         raise ValueError("nothing to draw")
-    lo = np.min([b[0] for b in drawn], axis=0)
-    hi = np.max([b[1] for b in drawn], axis=0)
-    centre, half = (lo + hi) / 2, float(np.max(hi - lo)) / 2 * 1.05
-    fig = plt.figure(figsize=(panel_size * len(panels), panel_size + 0.3))
+    cols = len(panels) if columns is None else max(1, min(int(columns), len(panels)))
+    rows = -(-len(panels) // cols)
+
+    def frame(boxes: list[np.ndarray]) -> tuple[np.ndarray, float]:
+        lo = np.min([b[0] for b in boxes], axis=0)
+        hi = np.max([b[1] for b in boxes], axis=0)
+        return (lo + hi) / 2, float(np.max(hi - lo)) / 2 * 1.05
+
+    centre, half = frame(drawn)
+    fig = plt.figure(figsize=(panel_size * cols, (panel_size + 0.3) * rows))
     for k, (title, items) in enumerate(panels):
-        ax = fig.add_subplot(1, len(panels), k + 1, projection="3d")
+        ax = fig.add_subplot(rows, cols, k + 1, projection="3d")
+        if not shared_bounds:
+            centre, half = frame([bounds(m) for (m, _, _) in items])
         for mesh, color, alpha in items:
             if isinstance(mesh, np.ndarray):  # a point cloud
                 ax.scatter(*mesh.T, s=0.5, c=color, alpha=alpha, depthshade=False)

@@ -1,0 +1,143 @@
+"""The paper's experiments (Goldfeder et al. 2007, §IV), reproducible in one command:
+
+(a) Fig. 3: per object the 3 best distinct grasps of the tree planner (n = 6), their level and ε:
+    a table and one PNG;
+(b) Fig. 4: the multi-level tree against the best single level (strategy "level" for m = 1..n,
+    keeping the level with the best grasp, which needs a priori knowledge): ε of the k-th best
+    distinct grasp for k = 1..10 and the run time of each: a table and a plot;
+(c) yield: stable grasps (ε ≥ 0.1) per 100 simulated candidates, tree against the uniform baseline.
+
+Run:  python benches/paper_experiments.py [--meshes DIR] [--out DIR] [--only flask,mug]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+import sqgrasp_rs as sg
+from objects import DEFAULT_MESHES, objects
+from sqgrasp_rs.render import render_panels
+
+K_BEST = 10
+
+
+def kth_best(plan: sg.GraspPlan, k: int = K_BEST) -> list[float]:
+    eps = [g.epsilon for g in plan.distinct(k)]
+    return eps + [0.0] * (k - len(eps))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--meshes", type=Path, default=DEFAULT_MESHES)
+    parser.add_argument("--out", type=Path, default=Path("paper_experiments"))
+    parser.add_argument("--n", type=int, default=6)
+    parser.add_argument("--only", default="", help="comma-separated name fragments to keep")
+    args = parser.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    hand = sg.Hand.barrett()
+    keep = [s for s in args.only.split(",") if s]
+    fig3_panels, fig3_rows, fig4_rows, yield_rows = [], [], [], []
+    curves = {}
+    for name, mesh in objects(args.meshes):
+        if keep and not any(s in name for s in keep):
+            continue
+        t0 = time.perf_counter()
+        tree = sg.plan_grasps(mesh, hand, n=args.n, strategy="tree")
+        t_tree = time.perf_counter() - t0
+        best = tree.distinct(3)
+        fig3_rows.append(
+            f"| {name} | " + " | ".join(f"level {g.level}, ε {g.epsilon:.3f}" for g in best) + " |"
+        )
+        fig3_panels.append((name, [(mesh, "#BBBBBB", 1.0)]))
+        for g in best:
+            items = [(mesh, "#BBBBBB", 1.0)]
+            items += [(m, "#0072B2", 1.0) for m in hand.link_meshes(g.pose, g.joints)]
+            fig3_panels.append((f"level {g.level}, ε {g.epsilon:.3f}", items))
+        fig3_panels += [("", [(mesh, "#FFFFFF", 0.0)])] * (3 - len(best))
+        # Fig. 4: every single level, keep the one with the best grasp.
+        levels = []
+        for m in range(1, args.n + 1):
+            t0 = time.perf_counter()
+            plan = sg.plan_grasps(mesh, hand, n=args.n, strategy="level", level=m)
+            levels.append((kth_best(plan), time.perf_counter() - t0, m))
+        single, t_single, m_best = max(levels, key=lambda x: (x[0][0], -x[2]))
+        multi = kth_best(tree)
+        curves[name] = (multi, single)
+        fig4_rows.append(
+            f"| {name} | {m_best} | "
+            + " | ".join(f"{a:.3f} / {b:.3f}" for a, b in zip(multi, single, strict=True))
+            + f" | {t_tree:.1f} s / {t_single:.1f} s |"
+        )
+        uniform = sg.plan_grasps(mesh, hand, strategy="uniform")
+
+        def yld(p: sg.GraspPlan) -> float:
+            return 100.0 * p.stats["stable"] / max(1, p.stats["simulated"])
+
+        yield_rows.append(
+            f"| {name} | {yld(tree):.1f} ({tree.stats['simulated']}) | "
+            f"{yld(uniform):.1f} ({uniform.stats['simulated']}) |"
+        )
+        print(f"done {name}", flush=True)
+    header = f"# {platform.machine()}, {os.cpu_count()} cores; Barrett, n = {args.n}"
+    lines = [
+        header,
+        "",
+        "## (a) Fig. 3: the 3 best distinct grasps",
+        "",
+        "| object | 1st | 2nd | 3rd |",
+        "|---|---|---|---|",
+        *fig3_rows,
+        "",
+        "## (b) Fig. 4: ε of the k-th best distinct grasp, tree / best single level",
+        "",
+        "| object | best level | "
+        + " | ".join(f"k={k}" for k in range(1, K_BEST + 1))
+        + " | time tree / level |",
+        "|---|---|" + "---|" * K_BEST + "---|",
+        *fig4_rows,
+        "",
+        "## (c) yield: stable grasps per 100 simulated (candidates)",
+        "",
+        "| object | tree | uniform |",
+        "|---|---|---|",
+        *yield_rows,
+    ]
+    report = "\n".join(lines) + "\n"
+    (args.out / "paper_experiments.md").write_text(report)
+    print(report)
+    if fig3_panels:
+        render_panels(
+            fig3_panels,
+            args.out / "fig3_best_grasps.png",
+            columns=4,
+            shared_bounds=False,
+            panel_size=2.6,
+        )
+    if curves:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, axes = plt.subplots(1, len(curves), figsize=(2.6 * len(curves), 2.6), squeeze=False)
+        for ax, (name, (multi, single)) in zip(axes[0], curves.items(), strict=True):
+            k = np.arange(1, K_BEST + 1)
+            ax.plot(k, multi, "o-", label="tree")
+            ax.plot(k, single, "s--", label="best level")
+            ax.set_title(name, fontsize=8)
+            ax.set_xlabel("k-th best grasp", fontsize=7)
+            ax.set_ylim(bottom=0)
+        axes[0][0].set_ylabel("ε")
+        axes[0][0].legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(args.out / "fig4_tree_vs_level.png", dpi=110)
+
+
+if __name__ == "__main__":
+    main()
