@@ -125,8 +125,12 @@ def main() -> None:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        fig, axes = plt.subplots(1, len(curves), figsize=(2.6 * len(curves), 2.6), squeeze=False)
-        for ax, (name, (multi, single)) in zip(axes[0], curves.items(), strict=True):
+        cols = min(5, len(curves))
+        rows = -(-len(curves) // cols)
+        fig, axes = plt.subplots(rows, cols, figsize=(2.6 * cols, 2.4 * rows), squeeze=False)
+        for ax in axes.flat[len(curves) :]:
+            ax.set_axis_off()
+        for ax, (name, (multi, single)) in zip(axes.flat, curves.items(), strict=False):
             k = np.arange(1, K_BEST + 1)
             ax.plot(k, multi, "o-", label="tree")
             ax.plot(k, single, "s--", label="best level")
