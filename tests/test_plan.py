@@ -168,3 +168,10 @@ def test_plan_command(tmp_path, capsys):
     assert main(argv) == 0
     assert sg.load_plan(out).grasps and picture.stat().st_size > 20_000
     assert "eps" in capsys.readouterr().out
+
+
+def test_a_hand_that_cannot_reach_around_the_object_gives_a_reason(barrett):
+    crate = trimesh.creation.box(extents=(1.6, 1.6, 1.6))
+    plan = sg.plan_grasps(crate, barrett, n=1, spacing=0.5)
+    assert plan.stats["stable"] == 0
+    assert "reach around" in plan.stats["reason"]

@@ -172,6 +172,27 @@ def _check(mesh: Any, n: int, spacing: float, strategy: str, level: int | None) 
         raise PlanError(f'strategy "level" needs level=m with 1 <= m <= n, got {level}')
 
 
+def _no_grasp_reason(summary: dict[str, Any], mesh: trimesh.Trimesh, hand: Hand) -> str:
+    """Why a plan holds no stable grasp, in words a user can act on."""
+    if summary["candidates"] == 0:
+        return "no candidate could be generated (spacing larger than the superquadrics?)"
+    if summary["touched"] == 0:
+        return (
+            f"every candidate collided at its start pose or closed on nothing "
+            f"({summary['rejected']})"
+        )
+    span = max(
+        np.linalg.norm(p[:3, 3]) for p in hand.link_poses(None, np.zeros(len(hand.dofs))).values()
+    )
+    size = float(np.max(mesh.extents))
+    if size > 2 * span:
+        return (
+            f"the object ({size:.2f} m) is much larger than the open hand ({2 * span:.2f} m): "
+            "the fingers cannot reach around it"
+        )
+    return f"no grasp reached eps >= {summary['threshold']} (best touched grasps are kept)"
+
+
 def plan_grasps(
     mesh: trimesh.Trimesh,
     hand: Hand | None = None,
@@ -310,4 +331,6 @@ def plan_grasps(
     }
     if "levels_planned" in stats:
         summary["levels_planned"] = stats["levels_planned"]
+    if not stats["stable"]:
+        summary["reason"] = _no_grasp_reason(summary, mesh, hand)
     return GraspPlan(grasps, summary, hand.name, tree)
