@@ -22,7 +22,6 @@ __all__ = [
     "fit_superquadric",
     "grasp_quality",
     "grasp_wrenches",
-    "simulate_grasp",
     "simulate_grasps",
     "superquadric_candidates",
     "surface_candidates",
@@ -169,19 +168,6 @@ class Scene:
         meshes: list[tuple[npt.NDArray[np.float64], npt.NDArray[np.int64]]] = ...,
     ) -> Scene: ...
 
-def simulate_grasp(
-    hand: HandModel,
-    scene: Scene,
-    pose: npt.NDArray[np.float64],
-    dofs: npt.NDArray[np.float64],
-    approach: tuple[float, float, float],
-    centre: tuple[float, float, float],
-    max_radius: float,
-    friction: float = 1.0,
-    threshold: float = ...,
-    max_approach: float = ...,
-    volume: bool = True,
-) -> dict[str, object]: ...
 def simulate_grasps(
     hand: HandModel,
     scene: Scene,

@@ -140,10 +140,11 @@ def simulate_grasp(
     mu = hand.friction if friction is None else float(friction)
     scene = make_scene(mesh, obstacles) if scene is None else scene
     centre, radius = object_frame(mesh)
-    out = _core.simulate_grasp(
+    # One candidate through the same batch path the planner uses.
+    (out,) = _core.simulate_grasps(
         hand._model,
         scene,
-        start,
+        start[None],
         np.ascontiguousarray(preshape, dtype=np.float64),
         tuple(hand.approach),
         tuple(centre),

@@ -52,19 +52,12 @@ pub(crate) fn pose_from(arr: &PyReadonlyArray2<'_, f64>, name: &str) -> Result<I
         return Err(input_err!("{name} has NaN or infinite entries"));
     }
     let m = Matrix4::from_fn(|r, c| a[[r, c]]);
-    let bottom_ok = (m[(3, 0)].abs() + m[(3, 1)].abs() + m[(3, 2)].abs()) < ROTATION_TOLERANCE
-        && (m[(3, 3)] - 1.0).abs() < ROTATION_TOLERANCE;
-    let r: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into_owned();
-    let orth = (r.transpose() * r - Matrix3::identity()).abs().max();
-    if !bottom_ok || orth > ROTATION_TOLERANCE || r.determinant() < 0.0 {
-        return Err(input_err!(
+    isometry_from_matrix(&m).ok_or_else(|| {
+        input_err!(
             "{name} must be a rigid transform: rotation block orthonormal with determinant +1, \
              last row [0, 0, 0, 1]"
-        ));
-    }
-    let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
-    let t = Vector3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]);
-    Ok(Isometry3::from_parts(Translation3::from(t), rotation))
+        )
+    })
 }
 
 pub(crate) fn matrix4_to_py<'py>(py: Python<'py>, m: &Matrix4<f64>) -> Bound<'py, PyArray2<f64>> {

@@ -7,7 +7,7 @@ use numpy::{IntoPyArray, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyReadonl
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::convert::{points_from, pose_from};
+use super::convert::points_from;
 use super::errors::guarded;
 use super::hand::PyHandModel;
 use super::quality::quality_dict;
@@ -149,52 +149,6 @@ pub(crate) fn pieces_from(
         geometry.pieces[link].push((iso, piece));
     }
     Ok(geometry)
-}
-
-/// Simulates one grasp; returns a dict (status, poses, dofs, joints, contacts, quality).
-#[pyfunction]
-#[pyo3(signature = (hand, scene, pose, dofs, approach, centre, max_radius, friction=1.0,
-                    threshold=grasp::CONTACT_THRESHOLD, max_approach=grasp::MAX_APPROACH, volume=true))]
-#[allow(clippy::too_many_arguments)]
-pub fn simulate_grasp<'py>(
-    py: Python<'py>,
-    hand: &PyHandModel,
-    scene: &PyScene,
-    pose: PyReadonlyArray2<'py, f64>,
-    dofs: PyReadonlyArray1<'py, f64>,
-    approach: [f64; 3],
-    centre: [f64; 3],
-    max_radius: f64,
-    friction: f64,
-    threshold: f64,
-    max_approach: f64,
-    volume: bool,
-) -> PyResult<Bound<'py, PyDict>> {
-    let start = guarded(|| pose_from(&pose, "pose"))?;
-    let preshape = dofs.as_array().to_vec();
-    let opts = SimulateOptions {
-        threshold,
-        max_approach,
-        friction,
-        centre: Point3::from(centre),
-        max_radius,
-        volume,
-    };
-    let approach = Vector3::from(approach);
-    let out = py.detach(|| {
-        guarded(|| {
-            grasp::simulate_grasp(
-                &hand.inner,
-                &hand.geometry,
-                &scene.inner,
-                &start,
-                &preshape,
-                &approach,
-                &opts,
-            )
-        })
-    })?;
-    outcome_dict(py, &out)
 }
 
 fn outcome_dict<'py>(py: Python<'py>, out: &grasp::GraspOutcome) -> PyResult<Bound<'py, PyDict>> {

@@ -1,8 +1,6 @@
 //! `_core.HandModel`: the kinematic hand (built from parsed URDF + spec data by the package).
 
-use nalgebra::{
-    Isometry3, Matrix3, Matrix4, Rotation3, Translation3, Unit, UnitQuaternion, Vector3,
-};
+use nalgebra::{Matrix4, Unit, Vector3};
 use numpy::ndarray::{Array2, Array3};
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3,
@@ -24,20 +22,6 @@ use crate::hand::{Dof, HandModel, Joint, JointKind};
 pub struct PyHandModel {
     pub(crate) inner: HandModel,
     pub(crate) geometry: crate::grasp::HandGeometry,
-}
-
-fn rigid(m: &Matrix4<f64>, what: &str) -> crate::Result<Isometry3<f64>> {
-    let r: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into_owned();
-    if (r.transpose() * r - Matrix3::identity()).abs().max() > 1e-6 || r.determinant() < 0.0 {
-        return Err(Error::Hand(format!(
-            "{what}: origin is not a rigid transform"
-        )));
-    }
-    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
-    Ok(Isometry3::from_parts(
-        Translation3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]),
-        q,
-    ))
 }
 
 #[pymethods]
@@ -99,7 +83,9 @@ impl PyHandModel {
                 let axis = Unit::try_new(axis, 1e-12)
                     .ok_or_else(|| Error::Hand(format!("joint {name}: zero axis")))?;
                 joints.push(Joint {
-                    origin: rigid(&m, &format!("joint {name}"))?,
+                    origin: super::convert::isometry_from_matrix(&m).ok_or_else(|| {
+                        Error::Hand(format!("joint {name}: origin is not a rigid transform"))
+                    })?,
                     kind,
                     parent: joint_links[j].0,
                     child: joint_links[j].1,

@@ -17,9 +17,7 @@ mod _core {
     #[pymodule_export]
     use super::decompose::decompose;
     #[pymodule_export]
-    use super::grasp::{
-        simulate_grasp, simulate_grasps, superquadric_candidates, surface_candidates, PyScene,
-    };
+    use super::grasp::{simulate_grasps, superquadric_candidates, surface_candidates, PyScene};
     #[pymodule_export]
     use super::hand::PyHandModel;
     #[pymodule_export]
