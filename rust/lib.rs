@@ -1,4 +1,5 @@
-//! sqgrasp_rs core: superquadric fitting, decomposition trees, hand closing and grasp quality.
+//! sqgrasp_rs core: superquadric fitting, decomposition trees, hand closing, grasp quality and
+//! dynamic validation.
 //!
 //! Everything here is plain Rust over nalgebra types and slices; the PyO3 bindings live in the
 //! `python` module behind the `python` cargo feature, so `cargo test` and `cargo bench` need no
@@ -12,6 +13,7 @@ pub mod hand;
 pub mod plan;
 pub mod quality;
 pub mod superquadric;
+pub mod validate;
 
 #[cfg(feature = "python")]
 mod python;

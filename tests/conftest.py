@@ -54,3 +54,12 @@ def surface_error(fit, truth) -> float:
     a = fit.radial_distance(on_truth).mean()
     b = truth.radial_distance(on_fit).mean()
     return float(0.5 * (a + b) / truth.scale.mean())
+
+
+def palm_down(height: float, x: float = 0.0, y: float = 0.0, yaw: float = 0.0) -> np.ndarray:
+    """Palm at (x, y, height), approach (palm +z) pointing down the world z axis."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    pose = np.eye(4)
+    pose[:3, :3] = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]]) @ np.diag([1.0, -1.0, -1.0])
+    pose[:3, 3] = (x, y, height)
+    return pose

@@ -7,17 +7,9 @@ import pytest
 import trimesh
 
 import sqgrasp_rs as sg
+from conftest import palm_down
 
 THRESHOLD = sg.grasp.CONTACT_THRESHOLD
-
-
-def palm_down(height: float, x: float = 0.0, y: float = 0.0, yaw: float = 0.0) -> np.ndarray:
-    """Palm at (x, y, height), approach (palm +z) pointing down the world z axis."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    pose = np.eye(4)
-    pose[:3, :3] = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]]) @ np.diag([1.0, -1.0, -1.0])
-    pose[:3, 3] = (x, y, height)
-    return pose
 
 
 @pytest.fixture(scope="module")

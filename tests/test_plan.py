@@ -53,22 +53,60 @@ def test_distinct_grasps_differ(bottle_plan):
             assert far or turned
 
 
-def test_save_and_load(bottle_plan, tmp_path):
-    path = bottle_plan.save(tmp_path / "plan.json")
+@pytest.mark.parametrize("suffix", [".json", ".npz"])
+def test_save_and_load(bottle_plan, tmp_path, suffix):
+    path = bottle_plan.save(tmp_path / f"plan{suffix}")
     back = sg.load_plan(path)
     assert len(back.grasps) == len(bottle_plan.grasps)
-    a, b = bottle_plan.grasps[0], back.grasps[0]
-    np.testing.assert_array_equal(a.pose, b.pose)
-    np.testing.assert_array_equal(a.contact_points, b.contact_points)
-    assert (a.epsilon, a.node, a.level, a.contact_links) == (
-        b.epsilon,
-        b.node,
-        b.level,
-        b.contact_links,
-    )
+    assert back.stats == bottle_plan.stats and back.hand_name == bottle_plan.hand_name
+    for a, b in zip(bottle_plan.grasps, back.grasps, strict=True):
+        np.testing.assert_array_equal(a.pose, b.pose)
+        np.testing.assert_array_equal(a.start_pose, b.start_pose)
+        np.testing.assert_array_equal(a.dofs, b.dofs)
+        np.testing.assert_array_equal(a.contact_points, b.contact_points)
+        np.testing.assert_array_equal(a.contact_normals, b.contact_normals)
+        assert a.joints == b.joints
+        assert (a.epsilon, a.volume, a.node, a.level, a.contact_links, a.status) == (
+            b.epsilon,
+            b.volume,
+            b.node,
+            b.level,
+            b.contact_links,
+            b.status,
+        )
     (tmp_path / "bad.json").write_text("{}")
-    with pytest.raises(sg.PlanError):
-        sg.load_plan(tmp_path / "bad.json")
+    (tmp_path / "bad.npz").write_bytes(b"not a zip")
+    for bad in ("bad.json", "bad.npz", "missing.json"):
+        with pytest.raises(sg.PlanError):
+            sg.load_plan(tmp_path / bad)
+
+
+def test_validated_plan_records_the_shake_test(barrett, tmp_path):
+    mesh = sg.sample_object("bottle")
+    calls = []
+    plan = sg.plan_grasps(
+        mesh,
+        barrett,
+        n=2,
+        strategy="level",
+        level=1,
+        validate=True,
+        progress=lambda stage, done, total: calls.append((stage, done, total)),
+    )
+    st = plan.stats
+    assert st["validated"] == len(plan.grasps) > 0
+    assert all(g.validation is not None for g in plan.grasps)
+    assert st["held"] == sum(g.validation.held for g in plan.grasps)
+    assert 0 <= st["stable_held"] <= min(st["stable"], st["held"])
+    assert "validate" in st["stage_seconds"]
+    assert calls[-1][0] == "validate" and calls[-1][1] == calls[-1][2] == len(plan.grasps)
+    assert any(stage == "simulate" for stage, _, _ in calls)
+    # The same grasp validated again on its own gives the same verdict.
+    g = plan.grasps[0]
+    assert sg.validate_grasp(barrett, mesh, g) == g.validation
+    for suffix in (".json", ".npz"):
+        back = sg.load_plan(plan.save(tmp_path / f"v{suffix}"))
+        assert [b.validation for b in back.grasps] == [g.validation for g in plan.grasps]
 
 
 def test_strategies(barrett):
@@ -168,6 +206,12 @@ def test_plan_command(tmp_path, capsys):
     assert main(argv) == 0
     assert sg.load_plan(out).grasps and picture.stat().st_size > 20_000
     assert "eps" in capsys.readouterr().out
+    npz = tmp_path / "plan.npz"
+    argv = ["plan", str(mesh_path), "--n", "1", "--strategy", "greedy", "--validate"]
+    assert main([*argv, "--out", str(npz)]) == 0
+    captured = capsys.readouterr()
+    assert "held" in captured.out and "validate" in captured.err
+    assert all(g.validation is not None for g in sg.load_plan(npz).grasps)
 
 
 def test_a_hand_that_cannot_reach_around_the_object_gives_a_reason(barrett):

@@ -5,6 +5,7 @@
 >>> pts, nrm = sg.sample_surface(mesh, count=4000, seed=0)
 >>> sq = sg.fit_superquadric(pts, seed=0)               # sg.Superquadric
 >>> tree = sg.decompose(mesh, n=6, seed=0)              # sg.DecompositionTree, 2n - 1 nodes
+>>> plan = sg.plan_grasps(mesh, validate=True)          # sg.GraspPlan, shake-tested grasps
 """
 
 from . import samples
@@ -25,6 +26,7 @@ from .quality import (
 )
 from .samples import sample_object
 from .superquadric import FitInfo, Superquadric, fit_superquadric
+from .validate import Validation, validate_grasp, validate_grasps
 
 __all__ = [
     "STABLE_EPSILON",
@@ -46,6 +48,7 @@ __all__ = [
     "Superquadric",
     "TreeNode",
     "UnitsWarning",
+    "Validation",
     "__version__",
     "decompose",
     "fit_superquadric",
@@ -59,5 +62,7 @@ __all__ = [
     "sample_surface",
     "samples",
     "simulate_grasp",
+    "validate_grasp",
+    "validate_grasps",
     "wrench_space_quality",
 ]

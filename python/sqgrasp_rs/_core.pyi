@@ -7,6 +7,7 @@ import numpy.typing as npt
 from typing_extensions import disjoint_base
 
 __all__ = [
+    "DynamicObject",
     "FitError",
     "HandError",
     "HandModel",
@@ -25,6 +26,7 @@ __all__ = [
     "simulate_grasps",
     "superquadric_candidates",
     "surface_candidates",
+    "validate_grasps",
     "wrench_space_quality",
 ]
 
@@ -86,6 +88,7 @@ class HandModel:
         dof_closes: list[bool],
         dof_breakaway: list[bool],
         dof_defaults: list[float],
+        dof_forces: list[float],
         pieces: list[
             tuple[int, str, npt.NDArray[np.float64], list[float], npt.NDArray[np.float64] | None]
         ],
@@ -196,3 +199,31 @@ def surface_candidates(
     approach: tuple[float, float, float],
     thumb: tuple[float, float, float],
 ) -> npt.NDArray[np.float64]: ...
+
+@final
+class DynamicObject:
+    def __new__(cls, scene: Scene) -> DynamicObject: ...
+    @property
+    def pieces(self) -> int: ...
+    @property
+    def volume(self) -> float: ...
+    @property
+    def centre_of_mass(self) -> list[float]: ...
+
+def validate_grasps(
+    hand: HandModel,
+    object: DynamicObject,
+    poses: npt.NDArray[np.float64],
+    joints: npt.NDArray[np.float64],
+    *,
+    mass: float = 0.2,
+    friction: float = 1.0,
+    seed: int = 0,
+    timestep: float = ...,
+    gravity: tuple[float, float, float] | list[float] = ...,
+    shake_amplitude: float = 0.02,
+    shake_frequency: float = 2.0,
+    shake_rotation: float = 0.25,
+    slip_tolerance: float = 0.02,
+    rotation_tolerance: float = 0.35,
+) -> list[dict[str, object]]: ...

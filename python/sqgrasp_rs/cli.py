@@ -84,27 +84,73 @@ def _plan(args: argparse.Namespace) -> int:
     hand = Hand.barrett() if args.hand in (None, "barrett") else Hand.from_urdf(spec=args.hand)
     print(f"object   {source}  ({len(mesh.faces)} faces, extents {mesh.extents.round(4)} m)")
     print(f"hand     {hand.name}; planning ({args.strategy}, n = {args.n}) ...", flush=True)
+    bar = _ProgressBar()
     plan = plan_grasps(
-        mesh, hand, n=args.n, strategy=args.strategy, seed=args.seed, level=args.level
+        mesh,
+        hand,
+        n=args.n,
+        strategy=args.strategy,
+        seed=args.seed,
+        level=args.level,
+        validate=args.validate,
+        mass=args.mass,
+        progress=bar,
     )
+    bar.close()
     st = plan.stats
     print(
         f"plan     {st['candidates']} candidates, {st['touched']} touched, "
         f"{st['force_closed']} force-closed, {st['stable']} with eps >= {st['threshold']}, "
         f"{st['seconds']:.2f} s"
     )
-    print("rank  eps     volume     level  node  contacts")
+    if args.validate:
+        print(
+            f"shake    {st['held']} of {st['validated']} grasps held ({args.mass} kg); "
+            f"{st['stable_held']} of {st['stable']} with eps >= {st['threshold']}, "
+            f"{st['stage_seconds']['validate']:.2f} s"
+        )
+    print(
+        "rank  eps     volume     level  node  contacts" + ("  held  slip" if args.validate else "")
+    )
     for k, g in enumerate(plan.distinct(args.top), 1):
         lvl = "-" if g.level is None else str(g.level)
         node = "-" if g.node is None else str(g.node)
-        print(
-            f"{k:4d}  {g.epsilon:.3f}  {g.volume:.3e}  {lvl:>5}  {node:>4}  {len(g.contact_points)}"
-        )
+        line = f"{k:4d}  {g.epsilon:.3f}  {g.volume:.3e}  {lvl:>5}  {node:>4}  {len(g.contact_points):8d}"
+        if g.validation is not None:
+            held = "yes" if g.validation.held else "no"
+            line += f"  {held:>4}  {1e3 * g.validation.slip:.1f} mm"
+        print(line)
     if args.out:
         print(f"saved    {plan.save(args.out)}")
     if getattr(args, "grasp_render", None):
         print(f"picture  {plan.render(args.grasp_render, mesh, hand)}")
     return 0
+
+
+class _ProgressBar:
+    """A one-line text bar on stderr for long planning stages (plan_grasps' progress hook)."""
+
+    WIDTH = 30
+
+    def __init__(self) -> None:
+        self.live = sys.stderr.isatty()
+        self.drawn = False
+
+    def __call__(self, stage: str, done: int, total: int) -> None:
+        filled = round(self.WIDTH * done / max(total, 1))
+        bar = "#" * filled + "." * (self.WIDTH - filled)
+        text = f"{stage:9s} [{bar}] {done}/{total}"
+        if self.live:
+            sys.stderr.write("\r" + text)
+        elif done == total:
+            sys.stderr.write(text + "\n")
+        sys.stderr.flush()
+        self.drawn = True
+
+    def close(self) -> None:
+        if self.live and self.drawn:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -133,7 +179,9 @@ def _parser() -> argparse.ArgumentParser:
     plan.add_argument("--strategy", default="tree", help="tree, greedy, level or uniform")
     plan.add_argument("--level", type=int, default=None, help="the level for --strategy level")
     plan.add_argument("--top", type=int, default=3, help="distinct grasps to list")
-    plan.add_argument("--out", type=Path, help="write the plan as JSON")
+    plan.add_argument("--out", type=Path, help="write the plan (.json, or .npz for NumPy)")
+    plan.add_argument("--validate", action="store_true", help="shake-test every grasp")
+    plan.add_argument("--mass", type=float, default=0.2, help="object mass for --validate (kg)")
     plan.add_argument("--render", dest="grasp_render", type=Path, help="PNG of the best grasps")
     plan.set_defaults(run=_plan, object=None)
 
@@ -152,6 +200,7 @@ def _demo(args: argparse.Namespace) -> int:
     if args.no_plan:
         return 0
     args.hand, args.strategy, args.level, args.top, args.out = "barrett", "tree", None, 3, None
+    args.validate, args.mass = False, 0.2
     args.grasp_render = args.render.with_name(args.render.stem + "_grasps.png")
     return _plan(args)
 

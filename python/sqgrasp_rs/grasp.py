@@ -51,6 +51,8 @@ class Grasp:
     quality: GraspQuality | None = None
     node: int | None = None
     level: int | None = None
+    #: Shake-test result (sqgrasp_rs.validate.Validation) when the grasp was validated.
+    validation: Any = None
     extra: dict[str, Any] = field(default_factory=dict)
 
     @classmethod

@@ -20,6 +20,7 @@ Grasp spec format (TOML)::
     closes = true               # advances while grasping (false: holds a preshape)
     breakaway = true            # a contact on an earlier link stops only that joint
     default = 0.0               # preshape / open value (clamped to the joint limits)
+    force = 20.0                # fingertip force limit in newtons (the shake test's motors)
 
 Joint limits come from the URDF; negative ratios handle joints whose limits have the opposite
 sign (a mirrored finger). Errors name the file and the element and raise :class:`HandError`.
@@ -48,6 +49,9 @@ __all__ = ["BARRETT_SPEC", "BARRETT_URDF", "Hand"]
 HANDS_DIR = Path(__file__).resolve().parent / "hands"
 BARRETT_URDF = HANDS_DIR / "barrett_bh8_280.urdf"
 BARRETT_SPEC = HANDS_DIR / "barrett_bh8_280.toml"
+#: Fingertip force limit when a spec gives none: the Barrett's finger load limit (about 2 kg,
+#: 20 N per finger; reference/barrett-bh8-280.md).
+DEFAULT_FINGER_FORCE = 20.0
 
 
 @dataclass(frozen=True)
@@ -68,6 +72,7 @@ class DofSpec:
     closes: bool
     breakaway: bool
     default: float
+    force: float = 20.0
 
 
 @dataclass
@@ -245,6 +250,7 @@ class Hand:
             [d.closes for d in self.dofs],
             [d.breakaway for d in self.dofs],
             [d.default for d in self.dofs],
+            [d.force for d in self.dofs],
             [
                 (
                     self.link_names.index(link),
@@ -302,6 +308,9 @@ class Hand:
             for joint, ratio in d["joints"].items():
                 if not isinstance(ratio, (int, float)) or ratio == 0 or not np.isfinite(ratio):
                     raise HandError(f"{where}: joint {joint!r} ratio must be a non-zero number")
+            force = d.get("force", DEFAULT_FINGER_FORCE)
+            if not isinstance(force, (int, float)) or not (np.isfinite(force) and force > 0):
+                raise HandError(f"{where}: force must be a positive number of newtons")
             dofs.append(
                 DofSpec(
                     name=d["name"],
@@ -309,6 +318,7 @@ class Hand:
                     closes=bool(d.get("closes", True)),
                     breakaway=bool(d.get("breakaway", False)),
                     default=float(d.get("default", 0.0)),
+                    force=float(force),
                 )
             )
         if not dofs:

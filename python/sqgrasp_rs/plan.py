@@ -7,6 +7,7 @@ import json
 import time
 import warnings
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -33,6 +34,8 @@ DISTINCT_POSITION = 0.02
 #: ... and their approach directions differ by less than this (radians, 20 degrees).
 DISTINCT_ANGLE = np.radians(20.0)
 PLAN_FORMAT = "sqgrasp_rs.grasp_plan"
+#: Grasps shake-tested per call into the core (the progress granularity of validate=True).
+VALIDATE_CHUNK = 64
 
 
 @dataclass
@@ -91,18 +94,79 @@ class GraspPlan:
         }
 
     def save(self, path: str | Path) -> Path:
-        """JSON: per grasp the start and final 4x4 poses, DOFs, joint values, contacts
-        (points, normals into the object, links), ε, volume, status, node, level."""
+        """Write the plan: JSON (any suffix but ``.npz``) or NumPy NPZ (``.npz``).
+
+        Per grasp: the start and final 4x4 poses, DOFs, joint values, contacts (points,
+        normals into the object, links), ε, volume, force closure, status, node, level and the
+        shake-test result when validated. JSON holds ``{"format", "version", "hand", "stats",
+        "grasps": [...]}`` with one object per grasp. NPZ holds stacked arrays over the N
+        grasps: ``start_poses``/``poses`` (N, 4, 4), ``dofs`` (N, D), ``joints`` (N, J) with
+        ``joint_names``, ``epsilon``, ``volume``, ``force_closure``, ``status``, ``node`` and
+        ``level`` (−1 for none), contacts concatenated in ``contact_points``/``contact_normals``
+        (M, 3) and ``contact_links`` (M,) with grasp g's rows in
+        ``contact_offsets[g]:contact_offsets[g+1]``, ``validated``, ``held``, ``slip``,
+        ``rotation``, ``time_held``, and ``meta`` (a JSON string with format, version, hand and
+        stats).
+        """
         path = Path(path)
-        path.write_text(json.dumps(self.to_dict()))
+        if path.suffix.lower() == ".npz":
+            np.savez_compressed(path, **self._arrays())
+        else:
+            path.write_text(json.dumps(self.to_dict()))
         return path
+
+    def _arrays(self) -> dict[str, np.ndarray]:
+        gs = self.grasps
+        names = list(gs[0].joints) if gs else []
+        offsets = np.cumsum([0] + [len(g.contact_points) for g in gs])
+        vals = [g.validation for g in gs]
+
+        def stack(rows: list[np.ndarray], shape: tuple[int, ...]) -> np.ndarray:
+            return np.stack(rows) if rows else np.zeros((0, *shape))
+
+        return {
+            "meta": np.array(
+                json.dumps(
+                    {
+                        "format": PLAN_FORMAT,
+                        "version": 1,
+                        "hand": self.hand_name,
+                        "stats": self.stats,
+                    }
+                )
+            ),
+            "start_poses": stack([g.start_pose for g in gs], (4, 4)),
+            "poses": stack([g.pose for g in gs], (4, 4)),
+            "dofs": stack([np.asarray(g.dofs, float) for g in gs], (0,)),
+            "joint_names": np.array(names, dtype=str),
+            "joints": np.array([[g.joints[n] for n in names] for g in gs], float).reshape(
+                len(gs), len(names)
+            ),
+            "epsilon": np.array([g.epsilon for g in gs], float),
+            "volume": np.array([g.volume for g in gs], float),
+            "force_closure": np.array([bool(g.quality and g.quality.force_closure) for g in gs]),
+            "status": np.array([g.status for g in gs], dtype=str),
+            "node": np.array([-1 if g.node is None else g.node for g in gs], int),
+            "level": np.array([-1 if g.level is None else g.level for g in gs], int),
+            "contact_offsets": offsets.astype(int),
+            "contact_points": stack([p for g in gs for p in g.contact_points], (3,)),
+            "contact_normals": stack([n for g in gs for n in g.contact_normals], (3,)),
+            "contact_links": np.array([k for g in gs for k in g.contact_links], dtype=str),
+            "validated": np.array([v is not None for v in vals]),
+            "held": np.array([bool(v and v.held) for v in vals]),
+            "slip": np.array([np.nan if v is None else v.slip for v in vals], float),
+            "rotation": np.array([np.nan if v is None else v.rotation for v in vals], float),
+            "time_held": np.array([np.nan if v is None else v.time_held for v in vals], float),
+            "lost_in": np.array(["" if v is None else (v.lost_in or "") for v in vals], str),
+            "duration": np.array([np.nan if v is None else v.duration for v in vals], float),
+        }
 
 
 def _grasp_to_dict(g: Grasp) -> dict[str, Any]:
     return {
         "start_pose": g.start_pose.tolist(),
         "pose": g.pose.tolist(),
-        "dofs": g.dofs.tolist(),
+        "dofs": np.asarray(g.dofs).tolist(),
         "joints": g.joints,
         "contact_points": g.contact_points.tolist(),
         "contact_normals": g.contact_normals.tolist(),
@@ -113,42 +177,94 @@ def _grasp_to_dict(g: Grasp) -> dict[str, Any]:
         "force_closure": bool(g.quality and g.quality.force_closure),
         "node": g.node,
         "level": g.level,
+        "validation": None if g.validation is None else g.validation.to_dict(),
     }
 
 
+def _grasp_from_dict(d: dict[str, Any]) -> Grasp:
+    from .validate import Validation
+
+    q = GraspQuality(
+        epsilon=float(d["epsilon"]),
+        volume=float(d["volume"]),
+        force_closure=bool(d["force_closure"]),
+        status="force_closed" if d["force_closure"] else "not_force_closed",
+        reason=None,
+        wrenches=0,
+    )
+    v = d.get("validation")
+    return Grasp(
+        start_pose=np.asarray(d["start_pose"], float),
+        pose=np.asarray(d["pose"], float),
+        dofs=np.asarray(d["dofs"], float),
+        joints={str(k): float(x) for k, x in d["joints"].items()},
+        contact_points=np.asarray(d["contact_points"], float).reshape(-1, 3),
+        contact_normals=np.asarray(d["contact_normals"], float).reshape(-1, 3),
+        contact_links=[str(k) for k in d["contact_links"]],
+        status=str(d["status"]),
+        quality=q,
+        node=None if d["node"] is None else int(d["node"]),
+        level=None if d["level"] is None else int(d["level"]),
+        validation=None if v is None else Validation(**v),
+    )
+
+
+def _dicts_from_npz(z: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    meta = json.loads(str(z["meta"]))
+    names = [str(n) for n in z["joint_names"]]
+    off = z["contact_offsets"]
+    out = []
+    for g in range(len(z["epsilon"])):
+        a, b = int(off[g]), int(off[g + 1])
+        validation = None
+        if bool(z["validated"][g]):
+            validation = {
+                "held": bool(z["held"][g]),
+                "slip": float(z["slip"][g]),
+                "rotation": float(z["rotation"][g]),
+                "time_held": float(z["time_held"][g]),
+                "lost_in": str(z["lost_in"][g]) or None,
+                "duration": float(z["duration"][g]),
+            }
+        out.append(
+            {
+                "start_pose": z["start_poses"][g],
+                "pose": z["poses"][g],
+                "dofs": z["dofs"][g],
+                "joints": dict(zip(names, z["joints"][g].tolist(), strict=True)),
+                "contact_points": z["contact_points"][a:b],
+                "contact_normals": z["contact_normals"][a:b],
+                "contact_links": z["contact_links"][a:b].tolist(),
+                "status": str(z["status"][g]),
+                "epsilon": z["epsilon"][g],
+                "volume": z["volume"][g],
+                "force_closure": bool(z["force_closure"][g]),
+                "node": None if z["node"][g] < 0 else int(z["node"][g]),
+                "level": None if z["level"][g] < 0 else int(z["level"][g]),
+                "validation": validation,
+            }
+        )
+    return meta, out
+
+
 def load_plan(path: str | Path) -> GraspPlan:
-    """Read a plan written by :meth:`GraspPlan.save`."""
+    """Read a plan written by :meth:`GraspPlan.save` (JSON or NPZ)."""
+    path = Path(path)
     try:
-        data = json.loads(Path(path).read_text())
-    except (OSError, ValueError) as exc:
+        if path.suffix.lower() == ".npz":
+            with np.load(path, allow_pickle=False) as z:
+                data, grasp_dicts = _dicts_from_npz(z)
+        else:
+            data = json.loads(path.read_text())
+            grasp_dicts = data.get("grasps", [])
+    except (OSError, ValueError, KeyError) as exc:
         raise PlanError(f"{path}: cannot read a grasp plan: {exc}") from exc
-    if data.get("format") != PLAN_FORMAT:
+    if not isinstance(data, dict) or data.get("format") != PLAN_FORMAT:
         raise PlanError(f"{path}: not a grasp plan")
-    grasps = []
-    for d in data["grasps"]:
-        q = GraspQuality(
-            epsilon=d["epsilon"],
-            volume=d["volume"],
-            force_closure=d["force_closure"],
-            status="force_closed" if d["force_closure"] else "not_force_closed",
-            reason=None,
-            wrenches=0,
-        )
-        grasps.append(
-            Grasp(
-                start_pose=np.asarray(d["start_pose"]),
-                pose=np.asarray(d["pose"]),
-                dofs=np.asarray(d["dofs"]),
-                joints=dict(d["joints"]),
-                contact_points=np.asarray(d["contact_points"]).reshape(-1, 3),
-                contact_normals=np.asarray(d["contact_normals"]).reshape(-1, 3),
-                contact_links=list(d["contact_links"]),
-                status=d["status"],
-                quality=q,
-                node=d["node"],
-                level=d["level"],
-            )
-        )
+    try:
+        grasps = [_grasp_from_dict(d) for d in grasp_dicts]
+    except (KeyError, TypeError, ValueError) as exc:
+        raise PlanError(f"{path}: malformed grasp entry: {exc}") from exc
     return GraspPlan(grasps, data["stats"], data.get("hand", ""))
 
 
@@ -207,6 +323,9 @@ def plan_grasps(
     level: int | None = None,
     standoff: float = DEFAULT_STANDOFF,
     spread: float | None = None,
+    validate: bool = False,
+    mass: float = 0.2,
+    progress: Callable[[str, int, int], None] | None = None,
 ) -> GraspPlan:
     """Plan grasps on ``mesh`` (metres) with ``hand`` (default: the shipped Barrett).
 
@@ -215,6 +334,11 @@ def plan_grasps(
     ``"level"`` plans on the single level ``level=m``; ``"uniform"`` approaches along the
     mesh's own normals at the same spacing (no tree). Every candidate is simulated on the
     original mesh (approach, close, contacts, ε) in parallel in the core.
+
+    With ``validate=True`` every returned grasp also gets a rapier shake test
+    (``grasp.validation``, see :mod:`sqgrasp_rs.validate`) with an object of ``mass`` kg.
+    ``progress(stage, done, total)`` is called as the work advances ("simulate" per tree
+    node, "validate" per chunk of grasps); the command line draws a bar with it.
     """
     _check(mesh, n, spacing, strategy, level)
     hand = Hand.barrett() if hand is None else hand
@@ -306,14 +430,36 @@ def plan_grasps(
             run(new)
             for poses, node, lvl in batches:
                 simulate(poses, node, lvl)
+            if progress is not None:
+                progress("simulate", m, tree.n)
             stats["levels_planned"] = m
             if any(g.epsilon >= threshold for g in grasps):
                 break
     else:
-        for poses, node, lvl in batches:
+        for done, (poses, node, lvl) in enumerate(batches, 1):
             simulate(poses, node, lvl)
+            if progress is not None:
+                progress("simulate", done, len(batches))
     timings["simulate"] = t_sim
     grasps.sort(key=lambda g: -g.epsilon)
+    if validate and grasps:
+        from .validate import dynamic_object, validate_grasps
+
+        t = time.perf_counter()
+        body = dynamic_object(mesh, scene)
+        results = []
+        for start in range(0, len(grasps), VALIDATE_CHUNK):
+            chunk = grasps[start : start + VALIDATE_CHUNK]
+            results += validate_grasps(hand, mesh, chunk, mass, friction, seed, obj=body)
+            if progress is not None:
+                progress("validate", len(results), len(grasps))
+        for g, v in zip(grasps, results, strict=True):
+            g.validation = v
+        timings["validate"] = time.perf_counter() - t
+        stats["held"] = sum(v.held for v in results)
+        stats["stable_held"] = sum(
+            v.held for g, v in zip(grasps, results, strict=True) if g.epsilon >= threshold
+        )
     summary: dict[str, Any] = {
         "candidates": stats["candidates"],
         "simulated": stats["simulated"],
@@ -329,6 +475,10 @@ def plan_grasps(
         "seconds": time.perf_counter() - t_start,
         "stage_seconds": timings,
     }
+    if validate:
+        summary["validated"] = len(grasps)
+        summary["held"] = stats["held"]
+        summary["stable_held"] = stats["stable_held"]
     if "levels_planned" in stats:
         summary["levels_planned"] = stats["levels_planned"]
     if not stats["stable"]:

@@ -1,7 +1,9 @@
 //! Small geometric building blocks shared by the pipeline stages: point-cloud validation,
-//! principal axes, a uniform spatial grid, a k-d tree and farthest-point subsampling.
+//! principal axes, a uniform spatial grid, a k-d tree, farthest-point subsampling, and the
+//! nalgebra/glam conversions at the parry and rapier boundary.
 
 mod cloud;
+pub mod glam;
 mod grid;
 mod kdtree;
 mod sampling;

@@ -1,29 +1,13 @@
 //! Collision geometry in parry terms: convex link pieces, the object mesh, obstacles.
 
 use nalgebra::{Isometry3, Point3, Vector3};
-use parry::math::{Pose, Rot3, Vector};
+use parry::math::{Pose, Vector};
 use parry::query::PointQuery;
 use parry::shape::{Ball, ConvexPolyhedron, Shape, SupportMap, TriMesh, TriMeshFlags};
 use rapier3d_f64::parry;
 
 use crate::error::{Error, Result};
-
-pub(crate) fn to_pose(iso: &Isometry3<f64>) -> Pose {
-    let t = iso.translation.vector;
-    let q = iso.rotation.quaternion();
-    Pose::from_parts(
-        Vector::new(t.x, t.y, t.z),
-        Rot3::from_xyzw(q.i, q.j, q.k, q.w),
-    )
-}
-
-pub(crate) fn to_vec(p: &Point3<f64>) -> Vector {
-    Vector::new(p.x, p.y, p.z)
-}
-
-pub(crate) fn from_vec(v: Vector) -> Vector3<f64> {
-    Vector3::new(v.x, v.y, v.z)
-}
+use crate::geometry::glam::{from_vec, to_vec};
 
 /// A convex collision piece of a link.
 #[derive(Clone)]

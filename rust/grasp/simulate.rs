@@ -5,9 +5,10 @@ use parry::math::Pose;
 use parry::query::{ClosestPoints, ShapeCastOptions};
 use rapier3d_f64::parry;
 
-use super::geometry::{from_vec, to_pose, HandGeometry, Obstacle, Scene};
+use super::geometry::{HandGeometry, Obstacle, Scene};
 use super::{CONTACT_MERGE_DISTANCE, CONTACT_THRESHOLD, MAX_APPROACH};
 use crate::error::{input_err, Result};
+use crate::geometry::glam::{from_vec, to_pose};
 use crate::hand::HandModel;
 use crate::quality::{grasp_quality, GraspQuality, QualityOptions};
 

@@ -1,13 +1,17 @@
 //! Hands: links, revolute joints with limits, DOFs that drive several joints with fixed ratios
-//! (the Barrett distal = proximal / 3), and forward kinematics in the palm frame.
+//! (the Barrett distal = proximal / 3), posed by a rapier multibody ([`HandKinematics`]).
 //!
 //! The description comes from a URDF plus a grasp spec (parsed in Python); this module owns the
 //! invariants: one tree rooted at the palm, every joint driven by at most one DOF, non-zero
 //! finite ratios, limits that contain the DOF range.
 
-use nalgebra::{Isometry3, Unit, UnitQuaternion, Vector3};
+mod kinematics;
+
+use nalgebra::{Isometry3, Unit, Vector3};
 
 use crate::error::{Error, Result};
+pub use kinematics::HandKinematics;
+pub(crate) use kinematics::{insert_hand, HandParts};
 
 /// A link and its parent joint (`None` for the palm).
 #[derive(Debug, Clone)]
@@ -46,6 +50,8 @@ pub struct Dof {
     /// A contact on an earlier link stops only that joint; later joints keep closing.
     pub breakaway: bool,
     pub default: f64,
+    /// Largest force the DOF's finger exerts at its tip (N); the shake test's motor limit.
+    pub force: f64,
     /// Range of the DOF value allowed by the limits of all its joints.
     pub lower: f64,
     pub upper: f64,
@@ -63,6 +69,7 @@ pub struct HandModel {
     /// Link indices in an order where every parent comes before its children.
     order: Vec<usize>,
     palm: usize,
+    kinematics: HandKinematics,
 }
 
 fn hand_err(msg: String) -> Error {
@@ -190,8 +197,21 @@ impl HandModel {
             if !dof.default.is_finite() {
                 return Err(hand_err(format!("dof {}: default is not finite", dof.name)));
             }
+            if !(dof.force.is_finite() && dof.force > 0.0) {
+                return Err(hand_err(format!(
+                    "dof {}: force {} must be positive and finite",
+                    dof.name, dof.force
+                )));
+            }
             dof.default = dof.default.clamp(dof.lower, dof.upper);
         }
+        let kinematics = HandKinematics::new(&HandParts {
+            links: &links,
+            joints: &joints,
+            dofs: &dofs,
+            order: &order,
+            palm,
+        })?;
         Ok(HandModel {
             name,
             links,
@@ -200,6 +220,7 @@ impl HandModel {
             driver,
             order,
             palm,
+            kinematics,
         })
     }
 
@@ -214,6 +235,40 @@ impl HandModel {
     }
     pub fn palm(&self) -> usize {
         self.palm
+    }
+    /// The rapier multibody that poses the links.
+    pub fn kinematics(&self) -> &HandKinematics {
+        &self.kinematics
+    }
+    /// The DOF driving joint `j` and its ratio (`None` for an undriven joint).
+    pub fn driver(&self, j: usize) -> Option<(usize, f64)> {
+        self.driver.get(j).copied().flatten()
+    }
+
+    /// Link `l` and every link below it in the tree.
+    pub fn descendants(&self, l: usize) -> impl Iterator<Item = usize> + '_ {
+        self.order.iter().copied().filter(move |&k| {
+            let mut cur = k;
+            loop {
+                if cur == l {
+                    return true;
+                }
+                match self.links[cur].parent_joint {
+                    Some(j) => cur = self.joints[j].parent,
+                    None => return false,
+                }
+            }
+        })
+    }
+
+    pub(crate) fn parts(&self) -> HandParts<'_> {
+        HandParts {
+            links: &self.links,
+            joints: &self.joints,
+            dofs: &self.dofs,
+            order: &self.order,
+            palm: self.palm,
+        }
     }
 
     /// The DOF defaults (the preshape and open fingers).
@@ -252,29 +307,14 @@ impl HandModel {
             .collect())
     }
 
-    /// Poses of every link in the object frame for the palm at `palm_pose`, from joint angles.
+    /// Poses of every link in the object frame for the palm at `palm_pose`, from joint angles
+    /// (forward kinematics of the rapier multibody).
     pub fn link_poses_from_joints(
         &self,
         palm_pose: &Isometry3<f64>,
         q: &[f64],
     ) -> Vec<Isometry3<f64>> {
-        let mut poses = vec![Isometry3::identity(); self.links.len()];
-        for &l in &self.order {
-            poses[l] = match self.links[l].parent_joint {
-                None => *palm_pose,
-                Some(j) => {
-                    let joint = &self.joints[j];
-                    let turn = match joint.kind {
-                        JointKind::Revolute => UnitQuaternion::from_axis_angle(&joint.axis, q[j]),
-                        JointKind::Fixed => UnitQuaternion::identity(),
-                    };
-                    poses[joint.parent]
-                        * joint.origin
-                        * Isometry3::from_parts(Default::default(), turn)
-                }
-            };
-        }
-        poses
+        self.kinematics.link_poses(palm_pose, q)
     }
 
     /// Poses of every link in the object frame for the palm at `palm_pose` and DOF values.
@@ -312,6 +352,7 @@ mod tests {
             closes: true,
             breakaway: true,
             default: 0.0,
+            force: 20.0,
             lower: 0.0,
             upper: 0.0,
         }
@@ -341,6 +382,83 @@ mod tests {
         // The DOF range is what every joint allows: b's limit 2 / 0.5 = 4, a's 2 → [0, 2].
         assert_eq!((hand.dofs()[0].lower, hand.dofs()[0].upper), (0.0, 2.0));
         assert!(hand.link_poses(&Isometry3::identity(), &[]).is_err());
+    }
+
+    #[test]
+    fn multibody_poses_match_urdf_composition_with_tilted_axes() {
+        use nalgebra::UnitQuaternion;
+        // Joints with arbitrary origins and axes: the rapier multibody must give the URDF
+        // composition origin · Rot(axis, q), link by link.
+        let tilted = |name: &str, parent, child, t: [f64; 3], r: [f64; 3], axis: [f64; 3]| Joint {
+            name: name.into(),
+            kind: JointKind::Revolute,
+            parent,
+            child,
+            origin: Isometry3::new(Vector3::from(t), Vector3::from(r)),
+            axis: Unit::new_normalize(Vector3::from(axis)),
+            lower: -3.0,
+            upper: 3.0,
+        };
+        let joints = vec![
+            tilted(
+                "a",
+                0,
+                1,
+                [0.02, 0.0, 0.05],
+                [0.3, -0.2, 0.1],
+                [0.0, 1.0, 0.2],
+            ),
+            tilted(
+                "b",
+                1,
+                2,
+                [0.07, 0.01, 0.0],
+                [0.0, 0.4, 0.0],
+                [1.0, -1.0, 0.5],
+            ),
+            tilted(
+                "c",
+                0,
+                3,
+                [-0.03, 0.0, 0.0],
+                [0.0, 0.0, 2.5],
+                [0.0, 0.0, -1.0],
+            ),
+        ];
+        let hand = HandModel::new(
+            "tilted".into(),
+            names(4),
+            joints.clone(),
+            vec![
+                dof("d", vec![(0, 1.0), (1, 1.0 / 3.0)]),
+                dof("e", vec![(2, -1.0)]),
+            ],
+            0,
+        )
+        .unwrap();
+        let palm = Isometry3::new(Vector3::new(0.1, 0.2, -0.3), Vector3::new(-0.5, 0.7, 0.2));
+        let q = [0.9, 0.3, -1.2];
+        let poses = hand.link_poses_from_joints(&palm, &q);
+        let turn = |j: &Joint, q: f64| {
+            j.origin
+                * Isometry3::from_parts(
+                    Default::default(),
+                    UnitQuaternion::from_axis_angle(&j.axis, q),
+                )
+        };
+        let expected = [
+            palm,
+            palm * turn(&joints[0], q[0]),
+            palm * turn(&joints[0], q[0]) * turn(&joints[1], q[1]),
+            palm * turn(&joints[2], q[2]),
+        ];
+        for (got, want) in poses.iter().zip(&expected) {
+            assert!((got.to_homogeneous() - want.to_homogeneous()).norm() < 1e-12);
+        }
+        // The DOF with two joints is a rapier coupling q_b = (1/3) q_a.
+        let couplings = hand.kinematics().multibody().couplings();
+        assert_eq!(couplings.len(), 1);
+        assert!((couplings[0].coeff - 1.0 / 3.0).abs() < 1e-15);
     }
 
     #[test]

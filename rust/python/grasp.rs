@@ -184,7 +184,7 @@ fn outcome_dict<'py>(py: Python<'py>, out: &grasp::GraspOutcome) -> PyResult<Bou
     Ok(d)
 }
 
-fn poses_from(arr: &PyReadonlyArray3<'_, f64>) -> crate::Result<Vec<Isometry3<f64>>> {
+pub(crate) fn poses_from(arr: &PyReadonlyArray3<'_, f64>) -> crate::Result<Vec<Isometry3<f64>>> {
     let a = arr.as_array();
     if a.ndim() != 3 || a.shape()[1..] != [4, 4] {
         return Err(input_err!(

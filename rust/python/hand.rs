@@ -43,6 +43,7 @@ impl PyHandModel {
         dof_closes: Vec<bool>,
         dof_breakaway: Vec<bool>,
         dof_defaults: Vec<f64>,
+        dof_forces: Vec<f64>,
         pieces: Vec<(
             usize,
             String,
@@ -100,6 +101,7 @@ impl PyHandModel {
                 || dof_closes.len() != nd
                 || dof_breakaway.len() != nd
                 || dof_defaults.len() != nd
+                || dof_forces.len() != nd
             {
                 return Err(Error::Hand("dof arrays disagree in length".into()));
             }
@@ -110,6 +112,7 @@ impl PyHandModel {
                     closes: dof_closes[d],
                     breakaway: dof_breakaway[d],
                     default: dof_defaults[d],
+                    force: dof_forces[d],
                     lower: 0.0,
                     upper: 0.0,
                 })

@@ -7,6 +7,7 @@ mod grasp;
 mod hand;
 mod quality;
 mod superquadric;
+mod validate;
 
 use pyo3::prelude::*;
 
@@ -24,6 +25,8 @@ mod _core {
     use super::quality::{grasp_quality, grasp_wrenches, wrench_space_quality};
     #[pymodule_export]
     use super::superquadric::{farthest_point_sample, fit_superquadric, PySuperquadric};
+    #[pymodule_export]
+    use super::validate::{validate_grasps, PyDynamicObject};
 
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -1,0 +1,142 @@
+"""Dynamic validation: a rapier shake test for planned grasps (computed in Rust).
+
+A static ε says the contacts could resist wrenches; the shake test checks that the fingers
+keep hold of an object with mass while the hand moves. The palm is kinematic at the grasp
+pose; the finger links are dynamic on the hand's multibody joints, driven by force-limited
+position motors that squeeze ``SQUEEZE_OVERSHOOT`` radians past the grasp's joint angles (the
+torque limit is each DOF's fingertip ``force`` from the hand spec, 20 N for the Barrett, times
+the finger's reach); the object is dynamic, with a convex decomposition of the mesh (V-HACD,
+pieces hulled from the original triangles), its mass spread uniformly over the mesh volume.
+
+Phases (time step 1/240 s):
+
+1. squeeze, 0.25 s, no gravity;
+2. gravity on (``gravity``, object frame, default −9.81 m/s² along z), 0.5 s, palm still;
+3. shake: the palm moves ±2 cm along the object-frame x, y and z axes in turn, one 2 Hz sine
+   cycle each, then turns ±0.25 rad (14°) about a random axis through the palm origin (the
+   axis drawn from ``seed``), one cycle. 2.75 s in all.
+
+The object is **held** when its centre of mass stays within ``slip_tolerance`` (2 cm) of
+where it started in the palm frame and its rotation relative to the palm within
+``rotation_tolerance`` (0.35 rad, 20°) for the whole test. Obstacles are not part of the test
+(the hand is lifting the object away from them).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import trimesh
+
+from . import _core
+from ._arrays import as_vector
+from .errors import InputError
+from .grasp import Grasp, make_scene
+from .hand import Hand
+
+__all__ = [
+    "ROTATION_TOLERANCE",
+    "SLIP_TOLERANCE",
+    "Validation",
+    "dynamic_object",
+    "validate_grasp",
+    "validate_grasps",
+]
+
+#: Held means the object's centre of mass moved less than this in the palm frame (m) ...
+SLIP_TOLERANCE = 0.02
+#: ... and it turned less than this relative to the palm (rad).
+ROTATION_TOLERANCE = 0.35
+#: The closing motors aim this far past the grasp's joint angles (rad).
+SQUEEZE_OVERSHOOT = 0.1
+
+
+@dataclass(frozen=True)
+class Validation:
+    """Result of a shake test."""
+
+    held: bool
+    #: Largest displacement of the object's centre of mass in the palm frame (m).
+    slip: float
+    #: Largest rotation of the object relative to the palm (rad).
+    rotation: float
+    #: Simulated seconds until the object left the tolerance (the whole test when held).
+    time_held: float
+    #: Phase in which the object was lost: "squeeze", "gravity" or "shake" (None when held).
+    lost_in: str | None
+    #: Length of the whole test (s).
+    duration: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "held": self.held,
+            "slip": self.slip,
+            "rotation": self.rotation,
+            "time_held": self.time_held,
+            "lost_in": self.lost_in,
+            "duration": self.duration,
+        }
+
+
+def dynamic_object(mesh: trimesh.Trimesh, scene: _core.Scene | None = None) -> _core.DynamicObject:
+    """The shake-test body of ``mesh`` (convex decomposition + mass properties); build it once
+    per object and pass it to :func:`validate_grasps` as ``obj``."""
+    return _core.DynamicObject(make_scene(mesh) if scene is None else scene)
+
+
+def validate_grasps(
+    hand: Hand,
+    mesh: trimesh.Trimesh,
+    grasps: Sequence[Grasp],
+    mass: float = 0.2,
+    friction: float | None = None,
+    seed: int = 0,
+    *,
+    obj: _core.DynamicObject | None = None,
+    gravity: Any = (0.0, 0.0, -9.81),
+    slip_tolerance: float = SLIP_TOLERANCE,
+    rotation_tolerance: float = ROTATION_TOLERANCE,
+) -> list[Validation]:
+    """Shake tests of many grasps, run in parallel in the core (one rapier world each)."""
+    grasps = list(grasps)
+    if not grasps:
+        return []
+    if not all(isinstance(g, Grasp) for g in grasps):
+        raise InputError("validate_grasps needs sg.Grasp objects (from simulate_grasp or a plan)")
+    obj = dynamic_object(mesh) if obj is None else obj
+    poses = np.ascontiguousarray(np.stack([g.pose for g in grasps]), dtype=np.float64)
+    joints = np.ascontiguousarray(
+        [[g.joints[name] for name in hand.joint_names] for g in grasps], dtype=np.float64
+    )
+    mu = hand.friction if friction is None else float(friction)
+    outs = _core.validate_grasps(
+        hand._model,
+        obj,
+        poses,
+        joints,
+        mass=float(mass),
+        friction=mu,
+        seed=int(seed),
+        gravity=tuple(as_vector(gravity, 3, "gravity")),
+        slip_tolerance=float(slip_tolerance),
+        rotation_tolerance=float(rotation_tolerance),
+    )
+    return [Validation(**out) for out in outs]
+
+
+def validate_grasp(
+    hand: Hand,
+    mesh: trimesh.Trimesh,
+    grasp: Grasp,
+    mass: float = 0.2,
+    friction: float | None = None,
+    seed: int = 0,
+    **options: Any,
+) -> Validation:
+    """Shake test of one grasp (see the module doc): is the object, of ``mass`` kg, held?
+    ``friction`` defaults to the hand's."""
+    (result,) = validate_grasps(hand, mesh, [grasp], mass, friction, seed, **options)
+    return result

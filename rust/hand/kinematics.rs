@@ -1,0 +1,244 @@
+//! The hand as a rapier multibody: the palm is the root, every URDF joint a multibody joint
+//! (revolute about its axis with its limits, or fixed), every DOF with several joints a set of
+//! rapier DOF couplings (q_k = ratio_k / ratio_0 · q_0). Forward kinematics poses the links
+//! with rapier's own joint transforms; the dynamic shake test builds the same multibody with
+//! colliders and motors in a simulation world.
+
+use nalgebra::Isometry3;
+use rapier3d_f64::dynamics::{
+    GenericJoint, GenericJointBuilder, JointAxesMask, JointAxis, MultibodyDofCoupling,
+    MultibodyIndex, MultibodyJointSet, RigidBody, RigidBodyBuilder, RigidBodyHandle, RigidBodySet,
+};
+use rapier3d_f64::parry::math::{Pose, Rot3, Vector};
+
+use super::{Dof, Joint, JointKind, Link};
+use crate::error::{Error, Result};
+use crate::geometry::glam::{from_pose, to_glam, to_pose};
+
+/// Index of the revolute coordinate (angular X) in a multibody joint's spatial coordinates.
+const REVOLUTE_COORD: usize = 3;
+
+/// The rapier joint of a hand joint. rapier turns a revolute joint about the local X axis of
+/// its frames, so both frames carry the rotation taking X to the joint axis: the child frame is
+/// then `origin · Rot(axis, q)` in the parent frame, the URDF convention.
+pub(crate) fn joint_data(joint: &Joint) -> GenericJoint {
+    let origin = to_pose(&joint.origin);
+    match joint.kind {
+        JointKind::Revolute => {
+            let to_axis = Rot3::from_rotation_arc(Vector::X, to_glam(&joint.axis));
+            GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+                .local_frame1(origin * Pose::from_rotation(to_axis))
+                .local_frame2(Pose::from_rotation(to_axis))
+                .limits(JointAxis::AngX, [joint.lower, joint.upper])
+                .contacts_enabled(false)
+                .build()
+        }
+        JointKind::Fixed => GenericJointBuilder::new(JointAxesMask::LOCKED_FIXED_AXES)
+            .local_frame1(origin)
+            .contacts_enabled(false)
+            .build(),
+    }
+}
+
+/// The parts of a hand the multibody is built from.
+pub(crate) struct HandParts<'a> {
+    pub links: &'a [Link],
+    pub joints: &'a [Joint],
+    pub dofs: &'a [Dof],
+    /// Links with every parent before its children.
+    pub order: &'a [usize],
+    pub palm: usize,
+}
+
+/// A hand multibody inserted into a rapier world.
+pub(crate) struct InsertedHand {
+    /// Rigid body carrying each hand link (a welded link shares its parent's body).
+    pub bodies: Vec<RigidBodyHandle>,
+    /// Pose of each hand link's frame in its body's frame (identity unless welded).
+    pub offsets: Vec<Isometry3<f64>>,
+    pub multibody: MultibodyIndex,
+}
+
+/// Inserts the hand into `bodies` / `multibody_joints`: `palm_body` is the root, `link_body(l)`
+/// makes the (dynamic) body of link `l`, `customise(j, data)` may add motors to joint `j`.
+/// With `couple` the DOF ratios become rapier DOF couplings. With `weld` a link on a fixed
+/// joint becomes part of its parent's body instead of a multibody link of its own (the same
+/// motion, fewer links for the dynamics solver).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn insert_hand(
+    parts: &HandParts,
+    bodies: &mut RigidBodySet,
+    multibody_joints: &mut MultibodyJointSet,
+    palm_body: RigidBody,
+    mut link_body: impl FnMut(usize) -> RigidBody,
+    mut customise: impl FnMut(usize, GenericJoint) -> GenericJoint,
+    couple: bool,
+    weld: bool,
+) -> Result<InsertedHand> {
+    let n = parts.links.len();
+    let mut handles: Vec<Option<RigidBodyHandle>> = vec![None; n];
+    let mut offsets = vec![Isometry3::identity(); n];
+    handles[parts.palm] = Some(bodies.insert(palm_body));
+    for &l in parts.order {
+        let Some(j) = parts.links[l].parent_joint else {
+            continue;
+        };
+        let joint = &parts.joints[j];
+        let parent = handles[joint.parent].ok_or_else(|| {
+            Error::Hand(format!("joint {}: parent link not built yet", joint.name))
+        })?;
+        if weld && joint.kind == JointKind::Fixed {
+            handles[l] = Some(parent);
+            offsets[l] = offsets[joint.parent] * joint.origin;
+            continue;
+        }
+        let child = bodies.insert(link_body(l));
+        handles[l] = Some(child);
+        // The joint frame on the parent side is in the parent *body* frame.
+        let mut data = customise(j, joint_data(joint));
+        data.local_frame1 = to_pose(&offsets[joint.parent]) * data.local_frame1;
+        multibody_joints
+            .insert(parent, child, data, true)
+            .ok_or_else(|| {
+                Error::Hand(format!(
+                    "joint {}: rapier refused it as a multibody joint",
+                    joint.name
+                ))
+            })?;
+    }
+    let bodies_of: Vec<RigidBodyHandle> = handles.into_iter().flatten().collect();
+    if bodies_of.len() != n {
+        return Err(Error::Hand("a link is not connected to the palm".into()));
+    }
+    let root = bodies_of[parts.palm];
+    let multibody = match multibody_joints.rigid_body_link(root) {
+        Some(link) => link.multibody,
+        None => {
+            // A hand that is only a palm: a one-link multibody would not exist in rapier.
+            return Err(Error::Hand("the hand has no joints".into()));
+        }
+    };
+    if couple {
+        let link_id = |j: usize| -> Option<usize> {
+            multibody_joints
+                .rigid_body_link(bodies_of[parts.joints[j].child])
+                .map(|l| l.id)
+        };
+        let mut couplings = Vec::new();
+        for dof in parts.dofs {
+            let (j0, r0) = dof.joints[0];
+            for &(j, r) in &dof.joints[1..] {
+                if let (Some(link1), Some(link2)) = (link_id(j0), link_id(j)) {
+                    couplings.push(MultibodyDofCoupling {
+                        link1,
+                        dof1: 0,
+                        axis1: REVOLUTE_COORD,
+                        link2,
+                        dof2: 0,
+                        axis2: REVOLUTE_COORD,
+                        coeff: r / r0,
+                        offset: 0.0,
+                    });
+                }
+            }
+        }
+        if let Some(mb) = multibody_joints.get_multibody_mut(multibody) {
+            couplings.into_iter().for_each(|c| mb.add_dof_coupling(c));
+        }
+    }
+    Ok(InsertedHand {
+        bodies: bodies_of,
+        offsets,
+        multibody,
+    })
+}
+
+/// The kinematic hand: a rapier multibody with a fixed palm, posed without simulation.
+#[derive(Clone)]
+pub struct HandKinematics {
+    bodies: RigidBodySet,
+    multibody_joints: MultibodyJointSet,
+    multibody: MultibodyIndex,
+    /// Hand link and hand joint of every multibody link, in multibody order (parents first).
+    hand_link: Vec<usize>,
+    hand_joint: Vec<Option<usize>>,
+}
+
+impl std::fmt::Debug for HandKinematics {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("HandKinematics")
+            .field("links", &self.hand_link.len())
+            .finish()
+    }
+}
+
+impl HandKinematics {
+    pub(crate) fn new(parts: &HandParts) -> Result<Self> {
+        let mut bodies = RigidBodySet::new();
+        let mut multibody_joints = MultibodyJointSet::new();
+        let inserted = insert_hand(
+            parts,
+            &mut bodies,
+            &mut multibody_joints,
+            RigidBodyBuilder::fixed().build(),
+            |_| RigidBodyBuilder::dynamic().build(),
+            |_, data| data,
+            true,
+            false,
+        )?;
+        let mb = multibody_joints
+            .get_multibody(inserted.multibody)
+            .ok_or_else(|| Error::Hand("the hand multibody was not built".into()))?;
+        let mut hand_link = vec![0; mb.num_links()];
+        let mut hand_joint = vec![None; mb.num_links()];
+        for (l, &h) in inserted.bodies.iter().enumerate() {
+            if let Some(link) = multibody_joints.rigid_body_link(h) {
+                hand_link[link.id] = l;
+                hand_joint[link.id] = parts.links[l].parent_joint;
+            }
+        }
+        Ok(HandKinematics {
+            bodies,
+            multibody_joints,
+            multibody: inserted.multibody,
+            hand_link,
+            hand_joint,
+        })
+    }
+
+    /// The rapier multibody (palm root, one link per hand link, DOF couplings).
+    pub fn multibody(&self) -> &rapier3d_f64::dynamics::Multibody {
+        self.multibody_joints
+            .get_multibody(self.multibody)
+            .expect("the multibody is built with the kinematics")
+    }
+
+    /// The rigid bodies the multibody's links refer to.
+    pub fn bodies(&self) -> &RigidBodySet {
+        &self.bodies
+    }
+
+    /// Poses of every hand link for the palm at `palm` and joint angles `q` (one per hand
+    /// joint; fixed joints ignore theirs): rapier's joint transforms composed down the tree.
+    pub fn link_poses(&self, palm: &Isometry3<f64>, q: &[f64]) -> Vec<Isometry3<f64>> {
+        let mb = self.multibody();
+        let mut world = vec![Pose::IDENTITY; mb.num_links()];
+        let mut out = vec![*palm; self.hand_link.len()];
+        for (i, link) in mb.links().enumerate() {
+            world[i] = match link.parent_id() {
+                None => to_pose(palm),
+                Some(parent) => {
+                    let mut joint = *link.joint();
+                    if let Some(j) = self.hand_joint[i] {
+                        if joint.ndofs() == 1 {
+                            joint.apply_displacement(&[q[j]]);
+                        }
+                    }
+                    world[parent] * joint.body_to_parent()
+                }
+            };
+            out[self.hand_link[i]] = from_pose(&world[i]);
+        }
+        out
+    }
+}
