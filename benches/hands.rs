@@ -167,23 +167,35 @@ fn approach_and_close(c: &mut Criterion) {
     };
     let preshape = hand.default_dofs();
     let starts: Vec<Isometry3<f64>> = (0..8).map(|k| palm_down(0.2, 0.4 * k as f64)).collect();
-    let mut k = 0;
-    c.bench_function("grasp/approach_close_15k_triangles", |b| {
-        b.iter(|| {
-            k = (k + 1) % starts.len();
-            let out = simulate_grasp(
-                &hand,
-                &geometry,
-                &scene,
-                &starts[k],
-                &preshape,
-                &Vector3::z(),
-                &opts,
-            )
-            .unwrap();
-            black_box(out.contacts.len())
-        })
-    });
+    let variants = [
+        ("grasp/approach_close_15k_triangles", false, false),
+        ("grasp/approach_close_eps_15k_triangles", true, false),
+        ("grasp/approach_close_eps_volume_15k_triangles", true, true),
+    ];
+    for (name, score, volume) in variants {
+        let opts = SimulateOptions {
+            score,
+            volume,
+            ..opts.clone()
+        };
+        let mut k = 0;
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                k = (k + 1) % starts.len();
+                let out = simulate_grasp(
+                    &hand,
+                    &geometry,
+                    &scene,
+                    &starts[k],
+                    &preshape,
+                    &Vector3::z(),
+                    &opts,
+                )
+                .unwrap();
+                black_box(out.contacts.len())
+            })
+        });
+    }
 }
 
 fn shake_test(c: &mut Criterion) {

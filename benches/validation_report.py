@@ -24,7 +24,14 @@ from objects import DEFAULT_MESHES, objects
 from sqgrasp_rs.validate import dynamic_object, validate_grasps
 
 BINS = (0.0, 1e-12, 0.05, 0.1, 0.2, 0.3, np.inf)
-BIN_NAMES = ("0 (no force closure)", "(0, 0.05)", "[0.05, 0.1)", "[0.1, 0.2)", "[0.2, 0.3)", "≥ 0.3")
+BIN_NAMES = (
+    "0 (no force closure)",
+    "(0, 0.05)",
+    "[0.05, 0.1)",
+    "[0.1, 0.2)",
+    "[0.2, 0.3)",
+    "≥ 0.3",
+)
 
 
 def pick(grasps: list[sg.Grasp], cap: int, rng: np.random.Generator) -> list[sg.Grasp]:

@@ -2,17 +2,20 @@
 
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry::math::{Pose, Vector};
-use parry::query::PointQuery;
-use parry::shape::{Ball, ConvexPolyhedron, Shape, SupportMap, TriMesh, TriMeshFlags};
+use parry::query::{ClosestPoints, PointQuery};
+use parry::shape::{Ball, ConvexPolyhedron, Cuboid, Shape, SupportMap, TriMesh, TriMeshFlags};
 use rapier3d_f64::parry;
 
 use crate::error::{Error, Result};
 use crate::geometry::glam::{from_vec, to_vec};
+use crate::geometry::{farthest_point_sampling, StopRule};
 
 /// A convex collision piece of a link.
 #[derive(Clone)]
 pub enum ConvexPiece {
     Polyhedron(ConvexPolyhedron),
+    /// Boxes keep parry's closed-form support map (a box is most finger links).
+    Cuboid(Cuboid),
     Ball(Ball),
 }
 
@@ -32,16 +35,15 @@ impl ConvexPiece {
 
     /// A box of the given full size, centred on the origin.
     pub fn cuboid(size: [f64; 3]) -> Result<Self> {
-        let h = size.map(|s| 0.5 * s);
-        let mut corners = Vec::with_capacity(8);
-        for sx in [-1.0, 1.0] {
-            for sy in [-1.0, 1.0] {
-                for sz in [-1.0, 1.0] {
-                    corners.push(Point3::new(sx * h[0], sy * h[1], sz * h[2]));
-                }
-            }
+        if !size.iter().all(|s| s.is_finite() && *s > 0.0) {
+            return Err(Error::Hand(format!(
+                "a box needs three positive sizes, got {size:?}"
+            )));
         }
-        Self::hull(&corners)
+        let h = size.map(|s| 0.5 * s);
+        Ok(ConvexPiece::Cuboid(Cuboid::new(Vector::new(
+            h[0], h[1], h[2],
+        ))))
     }
 
     /// A cylinder along z (URDF convention) as a 24-sided prism.
@@ -63,6 +65,7 @@ impl ConvexPiece {
     pub(crate) fn shape(&self) -> &dyn Shape {
         match self {
             ConvexPiece::Polyhedron(p) => p,
+            ConvexPiece::Cuboid(c) => c,
             ConvexPiece::Ball(b) => b,
         }
     }
@@ -70,6 +73,7 @@ impl ConvexPiece {
     fn support(&self, pose: &Pose, dir: Vector) -> Vector {
         match self {
             ConvexPiece::Polyhedron(p) => p.support_point(pose, dir),
+            ConvexPiece::Cuboid(c) => c.support_point(pose, dir),
             ConvexPiece::Ball(b) => b.support_point(pose, dir),
         }
     }
@@ -78,6 +82,18 @@ impl ConvexPiece {
     pub(crate) fn probe_points(&self) -> Vec<Vector> {
         match self {
             ConvexPiece::Polyhedron(p) => p.points().to_vec(),
+            ConvexPiece::Cuboid(c) => {
+                let h = c.half_extents;
+                let mut corners = Vec::with_capacity(8);
+                for sx in [-1.0, 1.0] {
+                    for sy in [-1.0, 1.0] {
+                        for sz in [-1.0, 1.0] {
+                            corners.push(Vector::new(sx * h.x, sy * h.y, sz * h.z));
+                        }
+                    }
+                }
+                corners
+            }
             ConvexPiece::Ball(b) => {
                 let r = b.radius;
                 vec![
@@ -92,12 +108,49 @@ impl ConvexPiece {
         }
     }
 
-    /// Radius of a ball about the piece origin that contains it.
-    pub(crate) fn radius(&self) -> f64 {
-        self.probe_points()
-            .iter()
-            .map(|p| p.length())
-            .fold(0.0, f64::max)
+    /// Half the piece's smallest thickness: a motion of no point farther than this cannot carry
+    /// the piece across a surface without overlapping it at the end.
+    pub(crate) fn half_thickness(&self) -> f64 {
+        match self {
+            ConvexPiece::Ball(b) => b.radius,
+            ConvexPiece::Cuboid(c) => c.half_extents.min_element(),
+            // The ball about the centroid that touches the nearest face plane is inside the
+            // piece: its radius is a lower bound of the half thickness.
+            ConvexPiece::Polyhedron(p) => {
+                let pts = p.points();
+                let centroid = pts.iter().fold(Vector::ZERO, |a, &v| a + v) / pts.len() as f64;
+                p.faces()
+                    .iter()
+                    .map(|f| {
+                        let reach = pts.iter().map(|v| v.dot(f.normal)).fold(f64::MIN, f64::max);
+                        reach - centroid.dot(f.normal)
+                    })
+                    .fold(f64::INFINITY, f64::min)
+                    .max(0.0)
+            }
+        }
+    }
+
+    /// Largest distance of a point of the piece, posed at `pose`, from the line through
+    /// `origin` along the unit vector `axis` (a convex function: its maximum is at a vertex).
+    pub(crate) fn reach_from_line(
+        &self,
+        pose: &Isometry3<f64>,
+        origin: &Vector3<f64>,
+        axis: &Vector3<f64>,
+    ) -> f64 {
+        let off_line = |x: Vector3<f64>| {
+            let r = x - origin;
+            (r - axis * axis.dot(&r)).norm()
+        };
+        match self {
+            ConvexPiece::Ball(b) => off_line(pose.translation.vector) + b.radius,
+            _ => self
+                .probe_points()
+                .into_iter()
+                .map(|v| off_line((pose * Point3::new(v.x, v.y, v.z)).coords))
+                .fold(0.0, f64::max),
+        }
     }
 }
 
@@ -105,6 +158,13 @@ impl ConvexPiece {
 #[derive(Clone, Default)]
 pub struct HandGeometry {
     pub pieces: Vec<Vec<(Isometry3<f64>, ConvexPiece)>>,
+}
+
+/// How near a posed piece is to something: the gap (0 when overlapping) and, when computed
+/// exactly, the piece's closest point with the unit direction towards the other shape.
+pub(crate) struct Near {
+    pub gap: f64,
+    pub witness: Option<(Vector3<f64>, Vector3<f64>)>,
 }
 
 /// Something the hand must not pass through.
@@ -119,11 +179,51 @@ pub enum Obstacle {
     Mesh(Box<TriMesh>),
 }
 
+/// A cheap outer bound of the object: the convex hull of a few farthest-point-sampled hull
+/// vertices, inflated by `margin`, the farthest any hull vertex lies outside it. Every point of
+/// the object is within `margin` of `coarse`, so `distance(piece, coarse) − margin` is a lower
+/// bound of the distance to the mesh — at the cost of a few dozen support points instead of the
+/// thousands of a full hull (a convex 15k-triangle mesh is its own hull).
+struct OuterBound {
+    coarse: ConvexPolyhedron,
+    margin: f64,
+}
+
+/// Vertices of the coarse outer hull.
+const OUTER_BOUND_POINTS: usize = 128;
+
+impl OuterBound {
+    fn of(vertices: &[Vector]) -> Option<Self> {
+        let hull = ConvexPolyhedron::from_convex_hull(vertices)?;
+        let points: Vec<Point3<f64>> = hull
+            .points()
+            .iter()
+            .map(|v| Point3::from(from_vec(*v)))
+            .collect();
+        let picked = farthest_point_sampling(&points, StopRule::Count(OUTER_BOUND_POINTS), 0);
+        let chosen: Vec<Vector> = picked.iter().map(|&i| hull.points()[i]).collect();
+        let coarse = ConvexPolyhedron::from_convex_hull(&chosen)?;
+        let margin = hull
+            .points()
+            .iter()
+            .map(|&v| {
+                let proj = coarse.project_point(&Pose::IDENTITY, v, true);
+                if proj.is_inside {
+                    0.0
+                } else {
+                    (proj.point - v).length()
+                }
+            })
+            .fold(0.0, f64::max);
+        Some(OuterBound { coarse, margin })
+    }
+}
+
 /// The object (a triangle mesh in its own frame) and the obstacles around it.
 pub struct Scene {
     pub object: TriMesh,
-    /// Convex hull of the object: its distance is a cheap lower bound on the mesh distance.
-    hull: Option<ConvexPolyhedron>,
+    /// A cheap outer bound of the object: its distance is a lower bound on the mesh distance.
+    hull: Option<OuterBound>,
     pub obstacles: Vec<Obstacle>,
     /// Whether inside tests on the object are meaningful (a closed, oriented mesh).
     pub closed: bool,
@@ -151,7 +251,7 @@ pub fn trimesh(vertices: &[Point3<f64>], faces: &[[u32; 3]], closed: bool) -> Re
 
 impl Scene {
     pub fn new(object: TriMesh, obstacles: Vec<Obstacle>, closed: bool) -> Self {
-        let hull = ConvexPolyhedron::from_convex_hull(object.vertices());
+        let hull = OuterBound::of(object.vertices());
         Scene {
             object,
             hull,
@@ -160,8 +260,9 @@ impl Scene {
         }
     }
 
-    /// Time of impact of a piece moving at `vel` with the object's convex hull (a lower bound of
-    /// the impact with the mesh); `None` if it misses (so it misses the mesh too).
+    /// Time at which a piece moving at `vel` comes within the target distance of the object's
+    /// outer bound (a lower bound of the time it does so with the mesh); `None` if it never
+    /// does (so it misses the mesh too).
     pub(crate) fn hull_cast(
         &self,
         pose: &Pose,
@@ -177,8 +278,11 @@ impl Scene {
                 piece.shape(),
                 &Pose::IDENTITY,
                 Vector::ZERO,
-                h,
-                options,
+                &h.coarse,
+                parry::query::ShapeCastOptions {
+                    target_distance: options.target_distance + h.margin,
+                    ..options
+                },
             )
             .ok()
             .flatten()
@@ -187,36 +291,72 @@ impl Scene {
     }
 
     /// A lower bound of the distance from a posed piece to the object: the distance to its
-    /// convex hull (0 if unknown).
+    /// outer bound (0 if unknown).
     pub(crate) fn hull_gap(&self, pose: &Pose, piece: &ConvexPiece) -> f64 {
         self.hull.as_ref().map_or(0.0, |h| {
-            parry::query::distance(pose, piece.shape(), &Pose::IDENTITY, h)
-                .map(|d| d.distance)
+            parry::query::distance(pose, piece.shape(), &Pose::IDENTITY, &h.coarse)
+                .map(|d| (d.distance - h.margin).max(0.0))
                 .unwrap_or(0.0)
         })
     }
 
     /// Gap between a posed piece and the object (0 when touching or overlapping; a piece
     /// swallowed by a closed object also counts as overlapping). Far from the object this is
-    /// the hull distance, a lower bound: motions stay conservative and only get slower.
+    /// the outer-bound distance, a lower bound: motions stay conservative and only get slower.
     pub(crate) fn object_gap(&self, pose: &Pose, piece: &ConvexPiece) -> f64 {
+        self.object_near(pose, piece).gap
+    }
+
+    /// [`Self::object_gap`] with, when computed exactly, the closest point of the piece and
+    /// the unit direction from it towards the object.
+    pub(crate) fn object_near(&self, pose: &Pose, piece: &ConvexPiece) -> Near {
         let bound = self.hull_gap(pose, piece);
         if bound > HULL_GATE {
-            return bound;
+            return Near {
+                gap: bound,
+                witness: None,
+            };
         }
-        let d = parry::query::distance(pose, piece.shape(), &Pose::IDENTITY, &self.object)
-            .map(|d| d.distance)
-            .unwrap_or(0.0);
-        if d > 0.0
-            && self.closed
+        let overlap = Near {
+            gap: 0.0,
+            witness: None,
+        };
+        // Exact within a margin that covers the gate (the search skips triangles beyond it);
+        // past the margin the gap is at least the margin.
+        let margin = bound + HULL_GATE + 2.0 * self.hull.as_ref().map_or(0.0, |h| h.margin);
+        let near = match parry::query::closest_points(
+            pose,
+            piece.shape(),
+            &Pose::IDENTITY,
+            &self.object,
+            margin,
+        ) {
+            Ok(ClosestPoints::WithinMargin(a, b)) => {
+                let d = from_vec(b) - from_vec(a);
+                let gap = d.norm();
+                if gap <= 0.0 {
+                    return overlap;
+                }
+                Near {
+                    gap,
+                    witness: Some((from_vec(a), d / gap)),
+                }
+            }
+            Ok(ClosestPoints::Disjoint) => Near {
+                gap: margin,
+                witness: None,
+            },
+            _ => return overlap,
+        };
+        if self.closed
             && self
                 .object
                 .project_point(&Pose::IDENTITY, pose.translation, true)
                 .is_inside
         {
-            return 0.0;
+            return overlap;
         }
-        d
+        near
     }
 
     /// Gap between a posed piece and the nearest obstacle (∞ without obstacles); negative when

@@ -5,7 +5,7 @@ use parry::math::Pose;
 use parry::query::{ClosestPoints, ShapeCastOptions};
 use rapier3d_f64::parry;
 
-use super::geometry::{HandGeometry, Obstacle, Scene};
+use super::geometry::{ConvexPiece, HandGeometry, Near, Obstacle, Scene};
 use super::{CONTACT_MERGE_DISTANCE, CONTACT_THRESHOLD, MAX_APPROACH};
 use crate::error::{input_err, Result};
 use crate::geometry::glam::{from_vec, to_pose};
@@ -57,6 +57,8 @@ pub struct SimulateOptions {
     pub max_radius: f64,
     /// Compute the GWS volume as well as ε.
     pub volume: bool,
+    /// Score the contacts at all (false: contacts only, `quality` is `None`).
+    pub score: bool,
 }
 
 impl Default for SimulateOptions {
@@ -68,6 +70,7 @@ impl Default for SimulateOptions {
             centre: Point3::origin(),
             max_radius: 1.0,
             volume: true,
+            score: true,
         }
     }
 }
@@ -104,19 +107,27 @@ impl Posed<'_> {
         (obj, obs)
     }
 
+    /// Gap of one posed piece to the object and the obstacles, with the closest point of the
+    /// piece and the unit direction towards what it is closest to, when known exactly.
+    fn piece_gap(&self, pose: &Isometry3<f64>, piece: &ConvexPiece) -> Near {
+        let p = to_pose(pose);
+        let object = self.scene.object_near(&p, piece);
+        let obstacle = self.scene.obstacle_gap(&p, piece);
+        if obstacle < object.gap {
+            Near {
+                gap: obstacle,
+                witness: None,
+            }
+        } else {
+            object
+        }
+    }
+
     fn hand_gap(&self, poses: &[Isometry3<f64>]) -> (f64, f64) {
         (0..poses.len()).fold((f64::INFINITY, f64::INFINITY), |(a, b), l| {
             let (x, y) = self.link_gaps(l, &poses[l]);
             (a.min(x), b.min(y))
         })
-    }
-
-    /// Bounding radius of link `l` about its frame origin.
-    fn link_radius(&self, l: usize) -> f64 {
-        self.geometry.pieces[l]
-            .iter()
-            .map(|(local, piece)| local.translation.vector.norm() + piece.radius())
-            .fold(0.0, f64::max)
     }
 }
 
@@ -196,6 +207,9 @@ pub fn simulate_grasp(
                 out
             })
             .collect();
+        // Largest step allowed after an overshoot (halved at each one).
+        let mut max_step = f64::INFINITY;
+        let mut last: Option<(Vec<f64>, f64)> = None;
         for _ in 0..MAX_STEPS {
             let at_limit = |k: usize, q: &[f64]| {
                 let (j, r) = driven[k];
@@ -220,31 +234,80 @@ pub fn simulate_grasp(
                 break;
             }
             let poses = hand.link_poses_from_joints(&palm, &q);
-            let mut step = f64::INFINITY;
+            let mut safe = f64::INFINITY;
+            let mut bold = f64::INFINITY;
             let mut touched = None;
+            let mut overlap = false;
             for (l, m) in movers.iter().enumerate() {
                 let moving: Vec<usize> = m.iter().copied().filter(|k| active.contains(k)).collect();
                 if moving.is_empty() || geometry.pieces[l].is_empty() {
                     continue;
                 }
-                let (obj, obs) = world.link_gaps(l, &poses[l]);
-                let gap = obj.min(obs) - target;
-                if gap <= converged {
-                    touched = Some(l);
-                    break;
-                }
-                // Largest speed of a point of link l per unit DOF: Σ |ratio| · lever arm.
-                let centre = poses[l].translation.vector;
-                let reach = world.link_radius(l);
-                let speed: f64 = moving
+                // Joint axes moving this link: (signed ratio, a point on the axis, direction).
+                let axes: Vec<(f64, Vector3<f64>, Vector3<f64>)> = moving
                     .iter()
                     .map(|&k| {
                         let (j, r) = driven[k];
-                        let axis_origin = poses[hand.joints()[j].child].translation.vector;
-                        r.abs() * ((centre - axis_origin).norm() + reach)
+                        let joint = &hand.joints()[j];
+                        let frame = &poses[joint.child];
+                        (
+                            r,
+                            frame.translation.vector,
+                            frame.rotation * joint.axis.into_inner(),
+                        )
                     })
-                    .sum();
-                step = step.min(gap / speed.max(1e-12));
+                    .collect();
+                for (local, piece) in &geometry.pieces[l] {
+                    let pose = poses[l] * local;
+                    let near = world.piece_gap(&pose, piece);
+                    if near.gap <= 0.0 {
+                        overlap = true;
+                        continue;
+                    }
+                    let gap = near.gap - target;
+                    if gap <= converged {
+                        touched.get_or_insert(l);
+                        continue;
+                    }
+                    // Conservative: no point of the piece moves farther than its gap, with the
+                    // largest point speed per unit DOF, Σ |ratio| · distance from the axis line.
+                    let speed: f64 = axes
+                        .iter()
+                        .map(|(r, origin, axis)| {
+                            r.abs() * piece.reach_from_line(&pose, origin, axis)
+                        })
+                        .sum::<f64>()
+                        .max(1e-12);
+                    safe = safe.min(gap / speed);
+                    // Bold: a Newton step on the gap at the closest point (its closing rate
+                    // along the separation), aimed at the middle of the contact band, but no
+                    // point moving farther than half the piece's thickness: a piece cannot
+                    // jump across a surface, so an overshoot shows as an overlap.
+                    let newton = near.witness.map_or(f64::INFINITY, |(x, towards)| {
+                        let rate: f64 = axes
+                            .iter()
+                            .map(|(r, origin, axis)| r * axis.cross(&(x - origin)).dot(&towards))
+                            .sum();
+                        if rate > 1e-12 {
+                            (gap - 0.5 * converged) / rate
+                        } else {
+                            f64::INFINITY
+                        }
+                    });
+                    let cap = gap.max(piece.half_thickness()) / speed;
+                    bold = bold.min(newton.min(cap).max(gap / speed));
+                }
+            }
+            if overlap {
+                // The last bold step overshot: go back and try half of it.
+                match last.take() {
+                    Some((q_prev, step)) => {
+                        q = q_prev;
+                        max_step = 0.5 * step;
+                        continue;
+                    }
+                    None => break,
+                }
             }
             if let Some(l) = touched {
                 // Breakaway: a contact stops the joints that move the touching link; the
@@ -256,8 +319,12 @@ pub fn simulate_grasp(
                 } else {
                     frozen.iter_mut().for_each(|f| *f = true);
                 }
+                last = None;
+                max_step = f64::INFINITY;
                 continue;
             }
+            // The bold step, never below the always-safe one.
+            let mut step = bold.min(max_step).max(safe);
             // Do not step past a joint limit.
             for &k in &active {
                 let (j, r) = driven[k];
@@ -272,6 +339,7 @@ pub fn simulate_grasp(
             if !step.is_finite() {
                 break;
             }
+            last = (step > safe).then(|| (q.clone(), step));
             for &k in &active {
                 let (j, r) = driven[k];
                 let joint = &hand.joints()[j];
@@ -288,7 +356,7 @@ pub fn simulate_grasp(
     } else {
         GraspStatus::Ok
     };
-    let quality = if contacts.is_empty() {
+    let quality = if contacts.is_empty() || !opts.score {
         None
     } else {
         let pts: Vec<Point3<f64>> = contacts.iter().map(|c| c.point).collect();

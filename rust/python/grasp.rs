@@ -295,6 +295,7 @@ pub fn simulate_grasps<'py>(
         centre: Point3::from(centre),
         max_radius,
         volume,
+        score: true,
     };
     let approach = Vector3::from(approach);
     let outs = py.detach(|| {

@@ -205,6 +205,7 @@ fn random_axis(seed: u64) -> Unit<Vector3<f64>> {
 fn piece_shape(piece: &ConvexPiece) -> SharedShape {
     match piece {
         ConvexPiece::Polyhedron(p) => SharedShape::new(p.clone()),
+        ConvexPiece::Cuboid(c) => SharedShape::new(*c),
         ConvexPiece::Ball(b) => SharedShape::ball(b.radius),
     }
 }
