@@ -23,10 +23,8 @@ fn origin(xyz: [f64; 3], rpy: [f64; 3]) -> Isometry3<f64> {
 fn barrett() -> (HandModel, HandGeometry) {
     let mut names = vec!["palm".to_string()];
     let mut joints = Vec::new();
-    let mut geometry = vec![vec![(
-        origin([0.0, 0.0, -0.0365], [0.0; 3]),
-        ConvexPiece::cylinder(0.0445, 0.073).unwrap(),
-    )]];
+    let (frame, palm) = ConvexPiece::cylinder(0.0445, 0.073).unwrap();
+    let mut geometry = vec![vec![(origin([0.0, 0.0, -0.0365], [0.0; 3]) * frame, palm)]];
     let revolute = |name: String, parent, child, o, lower, upper| Joint {
         name,
         kind: JointKind::Revolute,

@@ -1,7 +1,9 @@
-//! The shake test's object body against analytic mass properties, and its option checks.
+//! The shake test: the object body against analytic mass properties, the palm-frame
+//! inertial forces against the motion they stand for, and the option checks.
 
-use _core::grasp::trimesh;
-use _core::validate::{DynamicObject, ShakeOptions};
+use _core::grasp::{trimesh, ConvexPiece, HandGeometry};
+use _core::hand::{Dof, HandModel, Joint, JointKind};
+use _core::validate::{validate_grasp, DynamicObject, Phase, ShakeOptions};
 use _core::Superquadric;
 use nalgebra::{Isometry3, Vector3};
 
@@ -58,4 +60,89 @@ fn default_options_are_the_documented_test() {
     assert_eq!(o.timestep, 1.0 / 240.0);
     assert_eq!((o.shake_amplitude, o.shake_frequency), (0.02, 2.0));
     assert_eq!((o.slip_tolerance, o.mass), (0.02, 0.2));
+}
+
+/// A palm with one finger, far enough above a ball that nothing touches.
+fn toy_hand() -> (HandModel, HandGeometry) {
+    let joint = Joint {
+        name: "finger".into(),
+        kind: JointKind::Revolute,
+        parent: 0,
+        child: 1,
+        origin: Isometry3::translation(0.03, 0.0, 0.0),
+        axis: Vector3::y_axis(),
+        lower: 0.0,
+        upper: 1.5,
+    };
+    let dof = Dof {
+        name: "close".into(),
+        joints: vec![(0, 1.0)],
+        closes: true,
+        breakaway: false,
+        default: 0.0,
+        force: 20.0,
+        lower: 0.0,
+        upper: 0.0,
+    };
+    let hand = HandModel::new(
+        "toy".into(),
+        vec!["palm".into(), "finger".into()],
+        vec![joint],
+        vec![dof],
+        0,
+    )
+    .unwrap();
+    let geometry = HandGeometry {
+        pieces: vec![
+            vec![(
+                Isometry3::identity(),
+                ConvexPiece::cuboid([0.04, 0.04, 0.01]).unwrap(),
+            )],
+            vec![(
+                Isometry3::translation(0.0, 0.0, 0.02),
+                ConvexPiece::cuboid([0.01, 0.01, 0.04]).unwrap(),
+            )],
+        ],
+    };
+    (hand, geometry)
+}
+
+/// Without gravity and without contact the object stays where it is in the world while the
+/// palm shakes, so in the palm frame it traces the palm's motion backwards: a 2A = 4 cm
+/// stroke, and a turn of 2Θ = 0.5 rad. This checks the palm-frame inertial forces.
+#[test]
+fn a_free_object_traces_the_shake_backwards() {
+    let (hand, geometry) = toy_hand();
+    let ball = Superquadric::new([0.02; 3], [1.0, 1.0], Isometry3::identity()).unwrap();
+    let mesh = ball.tessellate(32).unwrap();
+    let object =
+        DynamicObject::from_trimesh(&trimesh(&mesh.vertices, &mesh.faces, true).unwrap(), true)
+            .unwrap();
+    let palm = Isometry3::translation(0.0, 0.0, 0.06);
+    let opts = ShakeOptions {
+        gravity: Vector3::zeros(),
+        ..ShakeOptions::default()
+    };
+    let r = validate_grasp(&hand, &geometry, &object, &palm, &[0.0], &opts).unwrap();
+    assert!(!r.held && r.lost_in == Some(Phase::Shake));
+    assert!(
+        (r.slip - 2.0 * opts.shake_amplitude).abs() < 1e-3,
+        "slip {}",
+        r.slip
+    );
+    assert!(
+        (r.rotation - 2.0 * opts.shake_rotation).abs() < 1e-2,
+        "rotation {}",
+        r.rotation
+    );
+    // Out of tolerance (2 cm) a quarter period into the first stroke.
+    let expected = opts.squeeze_time + opts.gravity_time + 0.25 / opts.shake_frequency;
+    assert!(
+        (r.time_held - expected).abs() < 3.0 * opts.timestep,
+        "{}",
+        r.time_held
+    );
+    // The same test again: the same numbers.
+    let again = validate_grasp(&hand, &geometry, &object, &palm, &[0.0], &opts).unwrap();
+    assert_eq!(r, again);
 }

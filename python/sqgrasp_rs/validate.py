@@ -1,20 +1,24 @@
 """Dynamic validation: a rapier shake test for planned grasps (computed in Rust).
 
 A static ε says the contacts could resist wrenches; the shake test checks that the fingers
-keep hold of an object with mass while the hand moves. The palm is kinematic at the grasp
-pose; the finger links are dynamic on the hand's multibody joints, driven by force-limited
-position motors that squeeze ``SQUEEZE_OVERSHOOT`` radians past the grasp's joint angles (the
-torque limit is each DOF's fingertip ``force`` from the hand spec, 20 N for the Barrett, times
-the finger's reach); the object is dynamic, with a convex decomposition of the mesh (V-HACD,
-pieces hulled from the original triangles), its mass spread uniformly over the mesh volume.
+keep hold of an object with mass while the hand moves. The palm is the fixed root of the
+hand's multibody at the grasp pose; the finger links are dynamic on its revolute joints, driven
+by force-limited position motors that squeeze ``SQUEEZE_OVERSHOOT`` radians past the grasp's
+joint angles (the torque limit is each DOF's fingertip ``force`` from the hand spec, 20 N for
+the Barrett, times the finger's reach; joints that hold a preshape, like the Barrett's
+non-backdrivable spread, are rigid); the object is dynamic, with a convex decomposition of the
+mesh (V-HACD, pieces hulled from the original triangles), its mass spread uniformly over the
+mesh volume. The simulation runs in the palm's frame, the hand's motion entering as the
+inertial forces of that frame (see the Rust docs of ``validate``).
 
 Phases (time step 1/240 s):
 
 1. squeeze, 0.25 s, no gravity;
 2. gravity on (``gravity``, object frame, default −9.81 m/s² along z), 0.5 s, palm still;
-3. shake: the palm moves ±2 cm along the object-frame x, y and z axes in turn, one 2 Hz sine
-   cycle each, then turns ±0.25 rad (14°) about a random axis through the palm origin (the
-   axis drawn from ``seed``), one cycle. 2.75 s in all.
+3. shake: the palm strokes 4 cm out and back (±2 cm about the middle) along the object-frame
+   x, y and z axes in turn, one 2 Hz cycle each starting and ending at rest, then turns 0.5 rad
+   out and back (±0.25 rad) about a random axis through the palm origin (the axis drawn from
+   ``seed``), one cycle. 2.75 s in all.
 
 The object is **held** when its centre of mass stays within ``slip_tolerance`` (2 cm) of
 where it started in the palm frame and its rotation relative to the palm within

@@ -3,7 +3,9 @@
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry::math::{Pose, Vector};
 use parry::query::{ClosestPoints, PointQuery};
-use parry::shape::{Ball, ConvexPolyhedron, Cuboid, Shape, SupportMap, TriMesh, TriMeshFlags};
+use parry::shape::{
+    Ball, ConvexPolyhedron, Cuboid, Cylinder, Shape, SupportMap, TriMesh, TriMeshFlags,
+};
 use rapier3d_f64::parry;
 
 use crate::error::{Error, Result};
@@ -14,8 +16,11 @@ use crate::geometry::{farthest_point_sampling, StopRule};
 #[derive(Clone)]
 pub enum ConvexPiece {
     Polyhedron(ConvexPolyhedron),
-    /// Boxes keep parry's closed-form support map (a box is most finger links).
+    /// Boxes and cylinders keep parry's closed-form support maps (most finger links and
+    /// palms are one of them).
     Cuboid(Cuboid),
+    /// Along its local y axis (parry's convention).
+    Cylinder(Cylinder),
     Ball(Ball),
 }
 
@@ -46,16 +51,20 @@ impl ConvexPiece {
         ))))
     }
 
-    /// A cylinder along z (URDF convention) as a 24-sided prism.
-    pub fn cylinder(radius: f64, length: f64) -> Result<Self> {
-        let mut pts = Vec::with_capacity(48);
-        for k in 0..24 {
-            let a = 2.0 * std::f64::consts::PI * k as f64 / 24.0;
-            for z in [-0.5 * length, 0.5 * length] {
-                pts.push(Point3::new(radius * a.cos(), radius * a.sin(), z));
-            }
+    /// A cylinder along z (URDF convention), centred on the origin. parry's cylinder runs
+    /// along y, so it comes with the rotation that lays it along z: compose that after the
+    /// piece's own origin.
+    pub fn cylinder(radius: f64, length: f64) -> Result<(Isometry3<f64>, Self)> {
+        if !(radius.is_finite() && radius > 0.0 && length.is_finite() && length > 0.0) {
+            return Err(Error::Hand(format!(
+                "a cylinder needs a positive radius and length, got {radius} and {length}"
+            )));
         }
-        Self::hull(&pts)
+        let y_to_z = Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2);
+        Ok((
+            y_to_z,
+            ConvexPiece::Cylinder(Cylinder::new(0.5 * length, radius)),
+        ))
     }
 
     pub fn ball(radius: f64) -> Self {
@@ -66,6 +75,7 @@ impl ConvexPiece {
         match self {
             ConvexPiece::Polyhedron(p) => p,
             ConvexPiece::Cuboid(c) => c,
+            ConvexPiece::Cylinder(c) => c,
             ConvexPiece::Ball(b) => b,
         }
     }
@@ -74,6 +84,7 @@ impl ConvexPiece {
         match self {
             ConvexPiece::Polyhedron(p) => p.support_point(pose, dir),
             ConvexPiece::Cuboid(c) => c.support_point(pose, dir),
+            ConvexPiece::Cylinder(c) => c.support_point(pose, dir),
             ConvexPiece::Ball(b) => b.support_point(pose, dir),
         }
     }
@@ -93,6 +104,18 @@ impl ConvexPiece {
                     }
                 }
                 corners
+            }
+            ConvexPiece::Cylinder(c) => {
+                // The two rims, 16 points each: enough contact candidates for a flat end or a
+                // side line; the exact closest point is added separately.
+                let mut rims = Vec::with_capacity(32);
+                for k in 0..16 {
+                    let a = std::f64::consts::TAU * k as f64 / 16.0;
+                    for y in [-c.half_height, c.half_height] {
+                        rims.push(Vector::new(c.radius * a.cos(), y, c.radius * a.sin()));
+                    }
+                }
+                rims
             }
             ConvexPiece::Ball(b) => {
                 let r = b.radius;
@@ -114,6 +137,7 @@ impl ConvexPiece {
         match self {
             ConvexPiece::Ball(b) => b.radius,
             ConvexPiece::Cuboid(c) => c.half_extents.min_element(),
+            ConvexPiece::Cylinder(c) => c.radius.min(c.half_height),
             // The ball about the centroid that touches the nearest face plane is inside the
             // piece: its radius is a lower bound of the half thickness.
             ConvexPiece::Polyhedron(p) => {
@@ -145,6 +169,11 @@ impl ConvexPiece {
         };
         match self {
             ConvexPiece::Ball(b) => off_line(pose.translation.vector) + b.radius,
+            // Each end disc lies within its centre's distance plus the radius.
+            ConvexPiece::Cylinder(c) => [-c.half_height, c.half_height]
+                .iter()
+                .map(|&y| off_line((pose * Point3::new(0.0, y, 0.0)).coords) + c.radius)
+                .fold(0.0, f64::max),
             _ => self
                 .probe_points()
                 .into_iter()

@@ -4,7 +4,7 @@
 //! with rapier's own joint transforms; the dynamic shake test builds the same multibody with
 //! colliders and motors in a simulation world.
 
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, UnitQuaternion};
 use rapier3d_f64::dynamics::{
     GenericJoint, GenericJointBuilder, JointAxesMask, JointAxis, MultibodyDofCoupling,
     MultibodyIndex, MultibodyJointSet, RigidBody, RigidBodyBuilder, RigidBodyHandle, RigidBodySet,
@@ -61,9 +61,9 @@ pub(crate) struct InsertedHand {
 
 /// Inserts the hand into `bodies` / `multibody_joints`: `palm_body` is the root, `link_body(l)`
 /// makes the (dynamic) body of link `l`, `customise(j, data)` may add motors to joint `j`.
-/// With `couple` the DOF ratios become rapier DOF couplings. With `weld` a link on a fixed
-/// joint becomes part of its parent's body instead of a multibody link of its own (the same
-/// motion, fewer links for the dynamics solver).
+/// With `couple` the DOF ratios become rapier DOF couplings. `weld(j)` returning an angle
+/// makes joint `j` rigid at that angle: its child becomes part of its parent's body instead of
+/// a multibody link of its own (the same motion, fewer links for the dynamics solver).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn insert_hand(
     parts: &HandParts,
@@ -73,7 +73,7 @@ pub(crate) fn insert_hand(
     mut link_body: impl FnMut(usize) -> RigidBody,
     mut customise: impl FnMut(usize, GenericJoint) -> GenericJoint,
     couple: bool,
-    weld: bool,
+    weld: impl Fn(usize) -> Option<f64>,
 ) -> Result<InsertedHand> {
     let n = parts.links.len();
     let mut handles: Vec<Option<RigidBodyHandle>> = vec![None; n];
@@ -87,9 +87,15 @@ pub(crate) fn insert_hand(
         let parent = handles[joint.parent].ok_or_else(|| {
             Error::Hand(format!("joint {}: parent link not built yet", joint.name))
         })?;
-        if weld && joint.kind == JointKind::Fixed {
+        if let Some(angle) = weld(j) {
+            let turn = match joint.kind {
+                JointKind::Revolute => UnitQuaternion::from_axis_angle(&joint.axis, angle),
+                JointKind::Fixed => UnitQuaternion::identity(),
+            };
             handles[l] = Some(parent);
-            offsets[l] = offsets[joint.parent] * joint.origin;
+            offsets[l] = offsets[joint.parent]
+                * joint.origin
+                * Isometry3::from_parts(Default::default(), turn);
             continue;
         }
         let child = bodies.insert(link_body(l));
@@ -184,7 +190,7 @@ impl HandKinematics {
             |_| RigidBodyBuilder::dynamic().build(),
             |_, data| data,
             true,
-            false,
+            |_| None,
         )?;
         let mb = multibody_joints
             .get_multibody(inserted.multibody)

@@ -113,40 +113,48 @@ pub(crate) fn pieces_from(
         let iso: Isometry3<f64> = super::convert::isometry_from_matrix(&m)
             .ok_or_else(|| Error::Hand(format!("collision origin of link {link} is not rigid")))?;
         let positive = |k: usize| params.get(k).copied().filter(|x| x.is_finite() && *x > 0.0);
-        let piece = match kind.as_str() {
-            "box" => match (positive(0), positive(1), positive(2)) {
-                (Some(x), Some(y), Some(z)) => ConvexPiece::cuboid([x, y, z])?,
-                _ => {
+        let (frame, piece) =
+            match kind.as_str() {
+                "box" => match (positive(0), positive(1), positive(2)) {
+                    (Some(x), Some(y), Some(z)) => {
+                        (Isometry3::identity(), ConvexPiece::cuboid([x, y, z])?)
+                    }
+                    _ => {
+                        return Err(Error::Hand(format!(
+                            "link {link}: box needs 3 positive sizes"
+                        )))
+                    }
+                },
+                "cylinder" => match (positive(0), positive(1)) {
+                    (Some(r), Some(l)) => ConvexPiece::cylinder(r, l)?,
+                    _ => {
+                        return Err(Error::Hand(format!(
+                            "link {link}: cylinder needs radius and length"
+                        )))
+                    }
+                },
+                "sphere" => (
+                    Isometry3::identity(),
+                    ConvexPiece::ball(positive(0).ok_or_else(|| {
+                        Error::Hand(format!("link {link}: sphere needs a radius"))
+                    })?),
+                ),
+                "mesh" => {
+                    let v = vertices.ok_or_else(|| {
+                        Error::Hand(format!("link {link}: mesh piece without vertices"))
+                    })?;
+                    (
+                        Isometry3::identity(),
+                        ConvexPiece::hull(&points_from(&v, "mesh vertices")?)?,
+                    )
+                }
+                other => {
                     return Err(Error::Hand(format!(
-                        "link {link}: box needs 3 positive sizes"
+                        "link {link}: unknown collision kind {other:?}"
                     )))
                 }
-            },
-            "cylinder" => match (positive(0), positive(1)) {
-                (Some(r), Some(l)) => ConvexPiece::cylinder(r, l)?,
-                _ => {
-                    return Err(Error::Hand(format!(
-                        "link {link}: cylinder needs radius and length"
-                    )))
-                }
-            },
-            "sphere" => ConvexPiece::ball(
-                positive(0)
-                    .ok_or_else(|| Error::Hand(format!("link {link}: sphere needs a radius")))?,
-            ),
-            "mesh" => {
-                let v = vertices.ok_or_else(|| {
-                    Error::Hand(format!("link {link}: mesh piece without vertices"))
-                })?;
-                ConvexPiece::hull(&points_from(&v, "mesh vertices")?)?
-            }
-            other => {
-                return Err(Error::Hand(format!(
-                    "link {link}: unknown collision kind {other:?}"
-                )))
-            }
-        };
-        geometry.pieces[link].push((iso, piece));
+            };
+        geometry.pieces[link].push((iso * frame, piece));
     }
     Ok(geometry)
 }

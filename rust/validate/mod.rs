@@ -1,17 +1,25 @@
 //! Dynamic validation: a rapier shake test for a planned grasp.
 //!
 //! A static ε says the contacts could resist wrenches; this checks that the fingers keep an
-//! object that has mass while the hand moves. The palm is a kinematic body at the grasp pose,
-//! the fingers dynamic links of the hand's multibody with force-limited position motors that
-//! squeeze a little past the grasp's joint angles, the object a dynamic body with a convex
-//! decomposition of the mesh and the mass properties of the mesh. Phases:
+//! object that has mass while the hand moves. The palm is the fixed root of the hand's
+//! multibody at the grasp pose, the fingers dynamic links with force-limited position motors
+//! that squeeze a little past the grasp's joint angles, the object a dynamic body with a convex
+//! decomposition of the mesh and the mass properties of the mesh.
+//!
+//! The simulation runs in the palm's frame: the shake enters as the inertial forces of that
+//! moving frame (gravity turned with the palm, the frame's acceleration on every body, and for
+//! the turn the Euler and centrifugal forces, the Coriolis force and the Euler torque on the
+//! object; the gyroscopic coupling of the object's own spin with the frame's is left out, below
+//! 1e-3 N·m here). This keeps the palm a fixed root, which halves the multibody's degrees of
+//! freedom and the solver's work compared with a free palm welded to a moving wrist. Phases:
 //!
 //! 1. **squeeze** ([`ShakeOptions::squeeze_time`], no gravity): the motors settle the contacts;
 //! 2. **gravity** ([`ShakeOptions::gravity_time`]): gravity on, palm still;
-//! 3. **shake**: the palm moves ±[`ShakeOptions::shake_amplitude`] along the object-frame x,
-//!    y and z axes in turn, one sine cycle each at [`ShakeOptions::shake_frequency`], then turns
-//!    ±[`ShakeOptions::shake_rotation`] about a seeded random axis through the palm origin, one
-//!    cycle.
+//! 3. **shake**: the palm oscillates ±[`ShakeOptions::shake_amplitude`] about the middle of a
+//!    stroke along the object-frame x, y and z axes in turn, one cycle each at
+//!    [`ShakeOptions::shake_frequency`] starting and ending at rest (see [`shake_offset`]),
+//!    then turns ±[`ShakeOptions::shake_rotation`] about the middle of a turn about a seeded
+//!    random axis through the palm origin, one cycle.
 //!
 //! The object is **held** when its centre of mass stays within
 //! [`ShakeOptions::slip_tolerance`] of where it started in the palm frame and its orientation
@@ -19,10 +27,8 @@
 
 mod object;
 
-use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
-use rapier3d_f64::dynamics::{
-    FixedJointBuilder, JointAxis, MassProperties, MotorModel, RigidBodyBuilder,
-};
+use nalgebra::{Isometry3, Point3, Unit, UnitQuaternion, Vector3};
+use rapier3d_f64::dynamics::{JointAxis, MassProperties, MotorModel, RigidBodyBuilder};
 use rapier3d_f64::geometry::{
     ColliderBuilder, Group, InteractionGroups, InteractionTestMode, SharedShape,
 };
@@ -30,7 +36,7 @@ use rapier3d_f64::parry::math::Vector;
 use rapier3d_f64::pipeline::PhysicsWorld;
 
 use crate::error::{input_err, Result};
-use crate::geometry::glam::{from_pose, to_glam, to_pose};
+use crate::geometry::glam::{from_pose, from_vec, to_glam, to_pose};
 use crate::grasp::{ConvexPiece, HandGeometry};
 use crate::hand::{insert_hand, HandModel, JointKind};
 pub use object::{DynamicObject, DECOMPOSITION_RESOLUTION, MAX_CONVEX_PIECES};
@@ -41,9 +47,6 @@ pub const LINK_DENSITY: f64 = 1000.0;
 /// Motor damping as a time constant (s): damping = this × stiffness. The torque limit, not the
 /// gain, sets how hard a finger presses.
 pub const MOTOR_DAMPING_TIME: f64 = 0.02;
-/// Joints that hold a preshape (the Barrett spread is a non-backdrivable worm drive) get this
-/// many times the closing torque.
-pub const HOLD_TORQUE_FACTOR: f64 = 10.0;
 
 /// rapier's length unit for a hand-sized scene (10 cm): the allowed penetration and the contact
 /// prediction distance shrink with it from their metre-scale defaults.
@@ -76,7 +79,7 @@ pub struct ShakeOptions {
     pub shake_rotation: f64,
     pub slip_tolerance: f64,
     pub rotation_tolerance: f64,
-    /// Seeds the axis of the rotational shake.
+    /// Seeds the axis of the rotational shake ([`shake_axis`]).
     pub seed: u64,
 }
 
@@ -181,7 +184,7 @@ pub struct ShakeResult {
     pub duration: f64,
 }
 
-/// SplitMix64: the seeded axis of the rotational shake.
+/// SplitMix64 (a uniform number in [0, 1) per call): the seeded axis of the rotational shake.
 fn splitmix(state: &mut u64) -> f64 {
     *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
     let mut z = *state;
@@ -191,7 +194,8 @@ fn splitmix(state: &mut u64) -> f64 {
     (z >> 11) as f64 / (1u64 << 53) as f64
 }
 
-fn random_axis(seed: u64) -> Unit<Vector3<f64>> {
+/// The axis of the rotational shake for a seed (a uniformly random direction).
+pub fn shake_axis(seed: u64) -> Unit<Vector3<f64>> {
     let mut state = seed;
     loop {
         let v = Vector3::from_fn(|_, _| 2.0 * splitmix(&mut state) - 1.0);
@@ -206,33 +210,85 @@ fn piece_shape(piece: &ConvexPiece) -> SharedShape {
     match piece {
         ConvexPiece::Polyhedron(p) => SharedShape::new(p.clone()),
         ConvexPiece::Cuboid(c) => SharedShape::new(*c),
+        ConvexPiece::Cylinder(c) => SharedShape::new(*c),
         ConvexPiece::Ball(b) => SharedShape::ball(b.radius),
     }
 }
 
-/// Palm pose `t` seconds into the shake phase, for the grasp pose `palm`.
-fn shaken_palm(
-    palm: &Isometry3<f64>,
-    t: f64,
-    axis: &Unit<Vector3<f64>>,
-    o: &ShakeOptions,
-) -> Isometry3<f64> {
-    let period = 1.0 / o.shake_frequency;
-    let cycle = ((t / period).floor() as usize).min(3);
-    let s = (2.0 * std::f64::consts::PI * (t - cycle as f64 * period) / period).sin();
-    if cycle < 3 {
-        let mut d = Vector3::zeros();
-        d[cycle] = o.shake_amplitude * s;
-        Translation3::from(d) * palm
-    } else {
-        let turn = UnitQuaternion::from_axis_angle(axis, o.shake_rotation * s);
-        let origin = palm.translation.vector;
-        Translation3::from(origin) * turn * Translation3::from(-origin) * palm
+/// The palm frame's motion `t` seconds into the shake, for a palm whose origin is `centre`:
+/// its rotation about the origin, its uniform acceleration, angular velocity and angular
+/// acceleration, all in the simulation (palm-fixed) coordinates.
+struct FrameMotion {
+    turn: UnitQuaternion<f64>,
+    acceleration: Vector3<f64>,
+    omega: Vector3<f64>,
+    alpha: Vector3<f64>,
+}
+
+impl FrameMotion {
+    fn still() -> Self {
+        FrameMotion {
+            turn: UnitQuaternion::identity(),
+            acceleration: Vector3::zeros(),
+            omega: Vector3::zeros(),
+            alpha: Vector3::zeros(),
+        }
     }
 }
 
-/// Torque limit of each joint: its DOF's fingertip force times the reach of the links the
-/// joint moves, measured from the joint axis at the grasp pose.
+/// Each shake cycle starts and ends at rest: the palm moves `A (1 − cos ωt)` along one axis
+/// (a 2A stroke out and back, ±A about its middle), then turns `Θ (1 − cos ωt)` about the
+/// seeded axis, with A the shake amplitude, Θ the shake rotation, ω = 2π × frequency.
+pub fn shake_offset(
+    t: f64,
+    axis: &Unit<Vector3<f64>>,
+    o: &ShakeOptions,
+) -> (Vector3<f64>, UnitQuaternion<f64>) {
+    let (cycle, phase) = shake_phase(t, o);
+    let stroke = 1.0 - phase.cos();
+    if cycle < 3 {
+        let mut d = Vector3::zeros();
+        d[cycle] = o.shake_amplitude * stroke;
+        (d, UnitQuaternion::identity())
+    } else {
+        let turn = UnitQuaternion::from_axis_angle(axis, o.shake_rotation * stroke);
+        (Vector3::zeros(), turn)
+    }
+}
+
+/// Which cycle (0-2 translations along x, y, z; 3 the turn) and the phase ωt within it.
+fn shake_phase(t: f64, o: &ShakeOptions) -> (usize, f64) {
+    let period = 1.0 / o.shake_frequency;
+    let cycle = ((t / period).floor() as usize).min(3);
+    let w = 2.0 * std::f64::consts::PI * o.shake_frequency;
+    (cycle, w * (t - cycle as f64 * period))
+}
+
+/// The derivatives of [`shake_offset`] the palm-frame simulation needs.
+fn shake_motion(t: f64, axis: &Unit<Vector3<f64>>, o: &ShakeOptions) -> FrameMotion {
+    let (cycle, phase) = shake_phase(t, o);
+    let w = 2.0 * std::f64::consts::PI * o.shake_frequency;
+    let (s, c) = phase.sin_cos();
+    if cycle < 3 {
+        let mut a = Vector3::zeros();
+        a[cycle] = o.shake_amplitude * w * w * c;
+        FrameMotion {
+            acceleration: a,
+            ..FrameMotion::still()
+        }
+    } else {
+        let u = axis.into_inner();
+        FrameMotion {
+            turn: shake_offset(t, axis, o).1,
+            omega: u * (o.shake_rotation * w * s),
+            alpha: u * (o.shake_rotation * w * w * c),
+            ..FrameMotion::still()
+        }
+    }
+}
+
+/// Torque limit of each driven joint: its DOF's fingertip force times the reach of the links
+/// the joint moves, measured from the joint axis at the grasp pose.
 fn torque_limits(hand: &HandModel, geometry: &HandGeometry, poses: &[Isometry3<f64>]) -> Vec<f64> {
     (0..hand.joints().len())
         .map(|j| {
@@ -253,8 +309,7 @@ fn torque_limits(hand: &HandModel, geometry: &HandGeometry, poses: &[Isometry3<f
                     }
                 }
             }
-            let factor = if dof.closes { 1.0 } else { HOLD_TORQUE_FACTOR };
-            factor * dof.force * reach
+            dof.force * reach
         })
         .collect()
 }
@@ -302,10 +357,7 @@ pub fn validate_grasp(
         &hand.parts(),
         &mut world.bodies,
         &mut world.multibody_joints,
-        RigidBodyBuilder::dynamic()
-            .pose(to_pose(palm))
-            .can_sleep(false)
-            .build(),
+        RigidBodyBuilder::fixed().pose(to_pose(palm)).build(),
         |l| {
             RigidBodyBuilder::dynamic()
                 .pose(to_pose(&link_poses[l]))
@@ -313,13 +365,11 @@ pub fn validate_grasp(
                 .build()
         },
         |j, mut data| {
-            if let Some((d, ratio)) = hand.driver(j) {
+            // Only closing joints stay free (the others are welded): each motor aims a little
+            // past the grasp angle, in the closing sense.
+            if let Some((_, ratio)) = hand.driver(j) {
                 let joint = &hand.joints()[j];
-                let push = if hand.dofs()[d].closes {
-                    opts.squeeze_overshoot * ratio.signum()
-                } else {
-                    0.0
-                };
+                let push = opts.squeeze_overshoot * ratio.signum();
                 let target = (joints[j] + push).clamp(joint.lower, joint.upper);
                 // Force based: the spring saturates at the torque limit once the joint is
                 // half the overshoot short of its target, so a blocked finger presses with
@@ -337,7 +387,12 @@ pub fn validate_grasp(
             data
         },
         false,
-        true,
+        // Rigid: fixed joints, and joints that hold a preshape (the Barrett spread is a
+        // non-backdrivable worm drive), at their grasp angles.
+        |j| {
+            let holds = hand.driver(j).is_none_or(|(d, _)| !hand.dofs()[d].closes);
+            holds.then_some(joints[j])
+        },
     )?;
     for (l, pieces) in geometry.pieces.iter().enumerate() {
         for (local, piece) in pieces {
@@ -392,27 +447,6 @@ pub fn validate_grasp(
             .insert_with_parent(collider, body, &mut world.bodies);
     }
 
-    // The arm: a kinematic wrist that follows the shake, welded to the palm (the multibody's
-    // root; rapier moves a multibody only through its dynamics).
-    let palm_body = inserted.bodies[hand.palm()];
-    let palm_of = |world: &PhysicsWorld| {
-        world
-            .bodies
-            .get(palm_body)
-            .map(|rb| from_pose(rb.position()))
-            .unwrap_or(*palm)
-    };
-    let wrist = world.bodies.insert(
-        RigidBodyBuilder::kinematic_position_based()
-            .pose(to_pose(palm))
-            .build(),
-    );
-    world.impulse_joints.insert(
-        wrist,
-        palm_body,
-        FixedJointBuilder::new().contacts_enabled(false).build(),
-        true,
-    );
     let com = object.centre_of_mass();
     let in_palm =
         |palm: &Isometry3<f64>, obj: &Isometry3<f64>| -> (Point3<f64>, UnitQuaternion<f64>) {
@@ -420,7 +454,19 @@ pub fn validate_grasp(
             (rel * com, rel.rotation)
         };
     let (com0, rot0) = in_palm(palm, &Isometry3::identity());
-    let axis = random_axis(opts.seed);
+    let axis = shake_axis(opts.seed);
+    let inertia_local = {
+        let m = object.mass_properties(opts.mass);
+        let frame = m.principal_inertia_local_frame;
+        let frame = UnitQuaternion::new_normalize(nalgebra::Quaternion::new(
+            frame.w, frame.x, frame.y, frame.z,
+        ))
+        .to_rotation_matrix();
+        let i = m.principal_inertia();
+        frame.matrix()
+            * nalgebra::Matrix3::from_diagonal(&Vector3::new(i.x, i.y, i.z))
+            * frame.matrix().transpose()
+    };
     let (t_squeeze, t_gravity) = (opts.squeeze_time, opts.squeeze_time + opts.gravity_time);
     let duration = t_gravity + opts.shake_time();
     let steps = (duration / opts.timestep).ceil() as usize;
@@ -441,23 +487,43 @@ pub fn validate_grasp(
         } else {
             Phase::Shake
         };
-        if phase != Phase::Squeeze {
-            world.gravity = to_glam(&opts.gravity);
-        }
-        let palm_now = if phase == Phase::Shake {
-            shaken_palm(palm, t - t_gravity, &axis, opts)
+        // The frame's motion at the middle of the step: a symplectic Euler step then carries
+        // no drift from the sampling (a full cycle of mid-step samples sums to rest).
+        let motion = if phase == Phase::Shake {
+            shake_motion(t - 0.5 * opts.timestep - t_gravity, &axis, opts)
         } else {
-            *palm
+            FrameMotion::still()
         };
-        if let Some(rb) = world.bodies.get_mut(wrist) {
-            rb.set_next_kinematic_position(to_pose(&palm_now));
+        // Uniform part (every body): gravity as the turned palm sees it, minus the frame's
+        // acceleration.
+        world.gravity = if phase == Phase::Squeeze {
+            to_glam(&Vector3::zeros())
+        } else {
+            to_glam(&(motion.turn.inverse() * opts.gravity - motion.acceleration))
+        };
+        // Turning part, on the object: Euler, centrifugal and Coriolis forces at its centre of
+        // mass (relative to the palm origin), and the Euler torque.
+        if let Some(rb) = world.bodies.get_mut(body) {
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+            if motion.omega != Vector3::zeros() || motion.alpha != Vector3::zeros() {
+                let pose = from_pose(rb.position());
+                let r = (pose * com).coords - palm.translation.vector;
+                let v = from_vec(rb.linvel());
+                let (w, a) = (motion.omega, motion.alpha);
+                let force = -opts.mass * (a.cross(&r) + w.cross(&w.cross(&r)) + 2.0 * w.cross(&v));
+                let rot = pose.rotation.to_rotation_matrix();
+                let inertia = rot.matrix() * inertia_local * rot.matrix().transpose();
+                let torque = -(inertia * a) - w.cross(&(inertia * w));
+                rb.add_force(to_glam(&force), true);
+                rb.add_torque(to_glam(&torque), true);
+            }
         }
         world.step();
         let Some(obj) = world.bodies.get(body).map(|rb| from_pose(rb.position())) else {
             break;
         };
-        // Slip is measured against the palm itself (it lags the wrist a little).
-        let (c, r) = in_palm(&palm_of(&world), &obj);
+        let (c, r) = in_palm(palm, &obj);
         let slip = (c - com0).norm();
         let rotation = (r * rot0.inverse()).angle();
         result.slip = result.slip.max(slip);
@@ -489,4 +555,55 @@ pub fn validate_grasps(
         .par_iter()
         .map(|(palm, joints)| validate_grasp(hand, geometry, object, palm, joints, opts))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The frame's acceleration, angular velocity and angular acceleration are the derivatives
+    /// of its offset (central differences).
+    #[test]
+    fn shake_motion_is_the_derivative_of_the_offset() {
+        let o = ShakeOptions::default();
+        let axis = shake_axis(7);
+        let h = 1e-4;
+        for k in 0..40 {
+            let t = 0.013 + 0.05 * k as f64;
+            let m = shake_motion(t, &axis, &o);
+            let (d0, r0) = shake_offset(t - h, &axis, &o);
+            let (d1, r1) = shake_offset(t, &axis, &o);
+            let (d2, r2) = shake_offset(t + h, &axis, &o);
+            if (t / 0.5).fract() < 0.01 || (t / 0.5).fract() > 0.99 {
+                continue; // a cycle boundary between the samples
+            }
+            let acc = (d2 - 2.0 * d1 + d0) / (h * h);
+            assert!(
+                (acc - m.acceleration).norm() < 1e-4 * (1.0 + acc.norm()),
+                "t {t}"
+            );
+            let omega = (r2 * r0.inverse()).scaled_axis() / (2.0 * h);
+            assert!((omega - m.omega).norm() < 1e-6, "t {t}");
+            let w_next = (shake_offset(t + 2.0 * h, &axis, &o).1 * r1.inverse()).scaled_axis();
+            let w_prev = (r1 * shake_offset(t - 2.0 * h, &axis, &o).1.inverse()).scaled_axis();
+            let alpha = (w_next - w_prev) / (4.0 * h * h);
+            assert!(
+                (alpha - m.alpha).norm() < 1e-3 * (1.0 + alpha.norm()),
+                "t {t}"
+            );
+            assert!(((r1 * m.turn.inverse()).angle()) < 1e-12);
+        }
+        // Every cycle starts and ends at rest, at the start pose.
+        for t in [0.0, 0.5, 1.0, 1.5, 2.0 - 1e-12] {
+            let (d, r) = shake_offset(t, &axis, &o);
+            assert!(d.norm() < 1e-9 && r.angle() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn the_shake_axis_is_a_seeded_unit_vector() {
+        assert_eq!(shake_axis(3), shake_axis(3));
+        assert!((shake_axis(3).into_inner() - shake_axis(4).into_inner()).norm() > 1e-3);
+        assert!((shake_axis(5).norm() - 1.0).abs() < 1e-12);
+    }
 }
