@@ -107,6 +107,31 @@ def test_empty_space_closes_to_the_limits(barrett, sphere):
         assert g.joints[f"f{k}_distal"] == pytest.approx(np.radians(140) / 3)
 
 
+def test_with_self_collision_closing_fingers_stop_on_each_other(barrett, sphere):
+    # At the 60° preshape the box fingers meet under the palm before their limits: with
+    # self_collision they stop there, touching but not inside each other.
+    far = palm_down(0.2, x=1.0)
+    g = sg.simulate_grasp(barrett, sphere, far, max_approach=0.05, self_collision=True)
+    assert g.status == "no_contact"
+    limit = np.radians(140)
+    assert any(g.joints[f"f{k}_proximal"] < limit - 0.05 for k in (1, 2, 3))
+    meshes = posed_link_meshes(barrett, g)
+    finger = {link: link.split("_")[0] for link in meshes}
+    links = sorted(meshes)
+    for i, a in enumerate(links):
+        for b in links[i + 1 :]:
+            if finger[a] == finger[b] or "palm" in (finger[a], finger[b]):
+                continue
+            for ma in meshes[a]:
+                pts = np.vstack([ma.vertices, trimesh.sample.sample_surface(ma, 300, seed=2)[0]])
+                for mb in meshes[b]:
+                    depth = trimesh.proximity.ProximityQuery(mb).signed_distance(pts)
+                    assert depth.max() < THRESHOLD, f"{a} is {depth.max() * 1e3:.2f} mm in {b}"
+    # Without it (the default) they pass through each other to their limits.
+    free = sg.simulate_grasp(barrett, sphere, far, max_approach=0.05)
+    assert all(free.joints[f"f{k}_proximal"] == pytest.approx(limit) for k in (1, 2, 3))
+
+
 def test_start_inside_the_object_is_a_start_collision(barrett, sphere):
     g = sg.simulate_grasp(barrett, sphere, palm_down(0.0))
     assert g.status == "start_collision"

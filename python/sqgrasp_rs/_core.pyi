@@ -183,6 +183,7 @@ def simulate_grasps(
     threshold: float = ...,
     max_approach: float = ...,
     volume: bool = True,
+    self_collision: bool = False,
 ) -> list[dict[str, object]]: ...
 def superquadric_candidates(
     superquadrics: list[Superquadric],

@@ -124,12 +124,15 @@ def simulate_grasp(
     threshold: float = CONTACT_THRESHOLD,
     max_approach: float = 1.0,
     scene: _core.Scene | None = None,
+    self_collision: bool = False,
 ) -> Grasp:
     """Simulate one grasp of ``hand`` on ``mesh`` from the palm pose ``pose`` (4x4, palm +z
     towards the object): approach palm first until the first contact (at most ``max_approach``
     metres), close every closing DOF (coupled joints, breakaway, limits, obstacles), collect the
     contacts and score them (ε, volume). ``spread`` overrides the preshape of a DOF named
-    "spread"; ``dofs`` gives the whole preshape. ``friction`` defaults to the hand's.
+    "spread"; ``dofs`` gives the whole preshape. ``friction`` defaults to the hand's. With
+    ``self_collision`` a closing finger also stops on the rest of the hand (pieces that already
+    touch when it starts closing, like neighbours at a joint, are exempt).
     """
     start = as_pose(pose)
     preshape = np.array(
@@ -154,5 +157,6 @@ def simulate_grasp(
         friction=mu,
         threshold=float(threshold),
         max_approach=float(max_approach),
+        self_collision=bool(self_collision),
     )
     return Grasp.from_core(out, hand)

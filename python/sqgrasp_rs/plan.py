@@ -326,6 +326,7 @@ def plan_grasps(
     validate: bool = False,
     mass: float = 0.2,
     progress: Callable[[str, int, int], None] | None = None,
+    self_collision: bool = False,
 ) -> GraspPlan:
     """Plan grasps on ``mesh`` (metres) with ``hand`` (default: the shipped Barrett).
 
@@ -337,7 +338,8 @@ def plan_grasps(
 
     With ``validate=True`` every returned grasp also gets a rapier shake test
     (``grasp.validation``, see :mod:`sqgrasp_rs.validate`) with an object of ``mass`` kg.
-    ``progress(stage, done, total)`` is called as the work advances ("simulate" per tree
+    ``self_collision`` makes closing fingers stop on the rest of the hand too (see
+    :func:`sqgrasp_rs.simulate_grasp`). ``progress(stage, done, total)`` is called as the work advances ("simulate" per tree
     node, "validate" per chunk of grasps); the command line draws a bar with it.
     """
     _check(mesh, n, spacing, strategy, level)
@@ -406,6 +408,7 @@ def plan_grasps(
             float(radius),
             friction=float(friction),
             threshold=CONTACT_THRESHOLD,
+            self_collision=bool(self_collision),
         )
         t_sim += time.perf_counter() - t
         stats["candidates"] += len(poses)

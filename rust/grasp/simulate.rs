@@ -59,6 +59,11 @@ pub struct SimulateOptions {
     pub volume: bool,
     /// Score the contacts at all (false: contacts only, `quality` is `None`).
     pub score: bool,
+    /// Closing fingers also stop on the rest of the hand (other fingers, the palm), except
+    /// where pieces already touch at the start of the closing. Off by default: the shipped
+    /// Barrett's box pieces are coarser than the real links, and with them the fingers meet
+    /// when closing fully at the 60° preshape.
+    pub self_collision: bool,
 }
 
 impl Default for SimulateOptions {
@@ -71,6 +76,7 @@ impl Default for SimulateOptions {
             max_radius: 1.0,
             volume: true,
             score: true,
+            self_collision: false,
         }
     }
 }
@@ -207,6 +213,37 @@ pub fn simulate_grasp(
                 out
             })
             .collect();
+        // The rest of the hand, still while this DOF closes: the moving links must not pass
+        // through it either. Pairs that already touch here (neighbours at a joint, pieces
+        // modelled overlapping) are left out.
+        let here = hand.link_poses_from_joints(&palm, &q);
+        let still: Vec<(Isometry3<f64>, &ConvexPiece)> = (0..hand.links().len())
+            .filter(|&l| opts.self_collision && movers[l].is_empty())
+            .flat_map(|l| {
+                let pose = here[l];
+                geometry.pieces[l]
+                    .iter()
+                    .map(move |(local, piece)| (pose * local, piece))
+            })
+            .collect();
+        let self_pairs: Vec<Vec<Vec<usize>>> = (0..hand.links().len())
+            .map(|l| {
+                if movers[l].is_empty() {
+                    return Vec::new();
+                }
+                geometry.pieces[l]
+                    .iter()
+                    .map(|(local, piece)| {
+                        let pose = to_pose(&(here[l] * local));
+                        (0..still.len())
+                            .filter(|&s| {
+                                pieces_gap(&pose, piece, &still[s].0, still[s].1) > opts.threshold
+                            })
+                            .collect()
+                    })
+                    .collect()
+            })
+            .collect();
         // Largest step allowed after an overshoot (halved at each one).
         let mut max_step = f64::INFINITY;
         let mut last: Option<(Vec<f64>, f64)> = None;
@@ -257,9 +294,16 @@ pub fn simulate_grasp(
                         )
                     })
                     .collect();
-                for (local, piece) in &geometry.pieces[l] {
+                for (i, (local, piece)) in geometry.pieces[l].iter().enumerate() {
                     let pose = poses[l] * local;
-                    let near = world.piece_gap(&pose, piece);
+                    let mut near = world.piece_gap(&pose, piece);
+                    let p = to_pose(&pose);
+                    for &s in &self_pairs[l][i] {
+                        let gap = pieces_gap(&p, piece, &still[s].0, still[s].1);
+                        if gap < near.gap {
+                            near = Near { gap, witness: None };
+                        }
+                    }
                     if near.gap <= 0.0 {
                         overlap = true;
                         continue;
@@ -383,6 +427,13 @@ pub fn simulate_grasp(
         contacts,
         quality,
     })
+}
+
+/// Distance between two posed convex pieces (0 when they overlap).
+fn pieces_gap(a: &Pose, pa: &ConvexPiece, b: &Isometry3<f64>, pb: &ConvexPiece) -> f64 {
+    parry::query::distance(a, pa.shape(), &to_pose(b), pb.shape())
+        .map(|d| d.distance)
+        .unwrap_or(0.0)
 }
 
 /// How far the hand at `poses` can move along `dir` before some piece comes within `target`

@@ -278,7 +278,8 @@ pub fn surface_candidates<'py>(
 /// Simulates many candidates in parallel (GIL released); a list of result dicts in order.
 #[pyfunction]
 #[pyo3(signature = (hand, scene, poses, dofs, approach, centre, max_radius, friction=1.0,
-                    threshold=grasp::CONTACT_THRESHOLD, max_approach=grasp::MAX_APPROACH, volume=true))]
+                    threshold=grasp::CONTACT_THRESHOLD, max_approach=grasp::MAX_APPROACH, volume=true,
+                    self_collision=false))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_grasps<'py>(
     py: Python<'py>,
@@ -293,6 +294,7 @@ pub fn simulate_grasps<'py>(
     threshold: f64,
     max_approach: f64,
     volume: bool,
+    self_collision: bool,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     let starts = guarded(|| poses_from(&poses))?;
     let preshape = dofs.as_array().to_vec();
@@ -304,6 +306,7 @@ pub fn simulate_grasps<'py>(
         max_radius,
         volume,
         score: true,
+        self_collision,
     };
     let approach = Vector3::from(approach);
     let outs = py.detach(|| {
