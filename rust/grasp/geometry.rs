@@ -352,7 +352,7 @@ impl Scene {
         };
         // Exact within a margin that covers the gate (the search skips triangles beyond it);
         // past the margin the gap is at least the margin.
-        let margin = bound + HULL_GATE + 2.0 * self.hull.as_ref().map_or(0.0, |h| h.margin);
+        let margin = bound + HULL_GATE;
         let near = match parry::query::closest_points(
             pose,
             piece.shape(),

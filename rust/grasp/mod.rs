@@ -3,9 +3,15 @@
 //! closing DOF with coupled joints and breakaway until its links touch, collect contacts with
 //! normals from the mesh surface, and score them.
 //!
-//! Motion uses conservative advancement on exact parry distances instead of fixed steps: every
-//! step moves no point of a moving link farther than the current gap, so nothing tunnels, and
-//! the gap converges to half the contact threshold.
+//! Closing steps each DOF by exact parry distances instead of fixed increments. The safe step
+//! moves no point of a moving piece farther than its gap (conservative advancement, bounded by
+//! the distance of the piece's vertices from the joint axis lines). The step actually taken is a
+//! Newton step on the gap at the closest point, aimed into the contact band (half to three
+//! quarters of the threshold), but never moving a point farther than half the piece's thickness
+//! — so a piece cannot jump across a surface, and an overshoot shows as an overlap, which sends
+//! the step back to half its size (never below the safe step). Far from the object a coarse
+//! outer hull gives cheap lower bounds, and a piece whose bound from the last step cannot limit
+//! the next one skips its exact query.
 
 mod geometry;
 mod simulate;

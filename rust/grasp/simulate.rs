@@ -247,6 +247,11 @@ pub fn simulate_grasp(
         // Largest step allowed after an overshoot (halved at each one).
         let mut max_step = f64::INFINITY;
         let mut last: Option<(Vec<f64>, f64)> = None;
+        let mut lower: Vec<Vec<Option<f64>>> = geometry
+            .pieces
+            .iter()
+            .map(|p| vec![None; p.len()])
+            .collect();
         for _ in 0..MAX_STEPS {
             let at_limit = |k: usize, q: &[f64]| {
                 let (j, r) = driven[k];
@@ -275,12 +280,15 @@ pub fn simulate_grasp(
             let mut bold = f64::INFINITY;
             let mut touched = None;
             let mut overlap = false;
+            // The moving pieces with their joint axes (signed ratio, a point on the axis,
+            // direction) and their largest point speed per unit DOF, Σ |ratio| · distance from
+            // the axis line.
+            let mut candidates = Vec::new();
             for (l, m) in movers.iter().enumerate() {
                 let moving: Vec<usize> = m.iter().copied().filter(|k| active.contains(k)).collect();
-                if moving.is_empty() || geometry.pieces[l].is_empty() {
+                if moving.is_empty() {
                     continue;
                 }
-                // Joint axes moving this link: (signed ratio, a point on the axis, direction).
                 let axes: Vec<(f64, Vector3<f64>, Vector3<f64>)> = moving
                     .iter()
                     .map(|&k| {
@@ -296,25 +304,6 @@ pub fn simulate_grasp(
                     .collect();
                 for (i, (local, piece)) in geometry.pieces[l].iter().enumerate() {
                     let pose = poses[l] * local;
-                    let mut near = world.piece_gap(&pose, piece);
-                    let p = to_pose(&pose);
-                    for &s in &self_pairs[l][i] {
-                        let gap = pieces_gap(&p, piece, &still[s].0, still[s].1);
-                        if gap < near.gap {
-                            near = Near { gap, witness: None };
-                        }
-                    }
-                    if near.gap <= 0.0 {
-                        overlap = true;
-                        continue;
-                    }
-                    let gap = near.gap - target;
-                    if gap <= converged {
-                        touched.get_or_insert(l);
-                        continue;
-                    }
-                    // Conservative: no point of the piece moves farther than its gap, with the
-                    // largest point speed per unit DOF, Σ |ratio| · distance from the axis line.
                     let speed: f64 = axes
                         .iter()
                         .map(|(r, origin, axis)| {
@@ -322,25 +311,60 @@ pub fn simulate_grasp(
                         })
                         .sum::<f64>()
                         .max(1e-12);
-                    safe = safe.min(gap / speed);
-                    // Bold: a Newton step on the gap at the closest point (its closing rate
-                    // along the separation), aimed at the middle of the contact band, but no
-                    // point moving farther than half the piece's thickness: a piece cannot
-                    // jump across a surface, so an overshoot shows as an overlap.
-                    let newton = near.witness.map_or(f64::INFINITY, |(x, towards)| {
-                        let rate: f64 = axes
-                            .iter()
-                            .map(|(r, origin, axis)| r * axis.cross(&(x - origin)).dot(&towards))
-                            .sum();
-                        if rate > 1e-12 {
-                            (gap - 0.5 * converged) / rate
-                        } else {
-                            f64::INFINITY
-                        }
-                    });
-                    let cap = gap.max(piece.half_thickness()) / speed;
-                    bold = bold.min(newton.min(cap).max(gap / speed));
+                    // A valid lower bound of the gap from the last step (the gap then, less the
+                    // farthest any point moved) lets a piece that cannot limit the step skip
+                    // its exact query.
+                    let bound_step = lower[l][i].map_or(0.0, |lb: f64| (lb - target) / speed);
+                    candidates.push((bound_step, l, i, pose, piece, axes.clone(), speed));
                 }
+            }
+            candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let mut gaps: Vec<(usize, usize, f64, f64)> = Vec::with_capacity(candidates.len());
+            for (bound_step, l, i, pose, piece, axes, speed) in candidates {
+                if let Some(lb) = lower[l][i] {
+                    if lb > target + converged && bound_step >= bold {
+                        safe = safe.min(bound_step);
+                        gaps.push((l, i, lb, speed));
+                        continue;
+                    }
+                }
+                let mut near = world.piece_gap(&pose, piece);
+                let p = to_pose(&pose);
+                for &s in &self_pairs[l][i] {
+                    let gap = pieces_gap(&p, piece, &still[s].0, still[s].1);
+                    if gap < near.gap {
+                        near = Near { gap, witness: None };
+                    }
+                }
+                if near.gap <= 0.0 {
+                    overlap = true;
+                    continue;
+                }
+                gaps.push((l, i, near.gap, speed));
+                let gap = near.gap - target;
+                if gap <= converged {
+                    touched.get_or_insert(l);
+                    continue;
+                }
+                // Conservative: no point of the piece moves farther than its gap.
+                safe = safe.min(gap / speed);
+                // Bold: a Newton step on the gap at the closest point (its closing rate along
+                // the separation), aimed at the middle of the contact band, but no point moving
+                // farther than half the piece's thickness: a piece cannot jump across a
+                // surface, so an overshoot shows as an overlap.
+                let newton = near.witness.map_or(f64::INFINITY, |(x, towards)| {
+                    let rate: f64 = axes
+                        .iter()
+                        .map(|(r, origin, axis)| r * axis.cross(&(x - origin)).dot(&towards))
+                        .sum();
+                    if rate > 1e-12 {
+                        (gap - 0.5 * converged) / rate
+                    } else {
+                        f64::INFINITY
+                    }
+                });
+                let cap = gap.max(piece.half_thickness()) / speed;
+                bold = bold.min(newton.min(cap).max(gap / speed));
             }
             if overlap {
                 // The last bold step overshot: go back and try half of it.
@@ -348,6 +372,7 @@ pub fn simulate_grasp(
                     Some((q_prev, step)) => {
                         q = q_prev;
                         max_step = 0.5 * step;
+                        lower.iter_mut().flatten().for_each(|b| *b = None);
                         continue;
                     }
                     None => break,
@@ -384,6 +409,9 @@ pub fn simulate_grasp(
                 break;
             }
             last = (step > safe).then(|| (q.clone(), step));
+            for (l, i, gap, speed) in gaps {
+                lower[l][i] = Some(gap - speed * step);
+            }
             for &k in &active {
                 let (j, r) = driven[k];
                 let joint = &hand.joints()[j];
@@ -454,51 +482,30 @@ fn approach_travel(
         compute_impact_geometry_on_penetration: false,
     };
     let mut travel = max_travel;
+    // Obstacles first (planes in closed form), then the object: every piece swept against
+    // the object's outer bound (cheap), and the exact mesh sweeps in order of those lower
+    // bounds, each starting just short of where its bound is hit and stopping at the best hit
+    // so far, so most pieces need no exact sweep at all.
+    let mut pieces: Vec<(f64, Pose, &ConvexPiece)> = Vec::new();
     for (l, pose) in poses.iter().enumerate() {
         for (local, piece) in &world.geometry.pieces[l] {
             let p = to_pose(&(pose * local));
-            let toi = |mesh: &parry::shape::TriMesh| {
-                parry::query::cast_shapes(
-                    &p,
-                    vel,
-                    piece.shape(),
-                    &Pose::IDENTITY,
-                    zero,
-                    mesh,
-                    options,
-                )
-                .ok()
-                .flatten()
-                .map_or(f64::INFINITY, |h| h.time_of_impact)
-            };
-            // Sweep against the hull first (cheap); the exact mesh sweep then starts just short
-            // of where the hull is hit, so it only meets the triangles that matter.
-            let skip = world
-                .scene
-                .hull_cast(&p, vel, piece, options)
-                .map_or(max_travel, |t| (t - 2.0 * target).max(0.0));
-            if skip < travel {
-                let ahead = Pose::from_parts(p.translation + vel * skip, p.rotation);
-                let rest = parry::query::cast_shapes(
-                    &ahead,
-                    vel,
-                    piece.shape(),
-                    &Pose::IDENTITY,
-                    zero,
-                    &world.scene.object,
-                    ShapeCastOptions {
-                        max_time_of_impact: max_travel - skip,
-                        ..options
-                    },
-                )
-                .ok()
-                .flatten()
-                .map_or(f64::INFINITY, |h| skip + h.time_of_impact);
-                travel = travel.min(rest);
-            }
             for ob in &world.scene.obstacles {
                 match ob {
-                    Obstacle::Mesh(m) => travel = travel.min(toi(m.as_ref())),
+                    Obstacle::Mesh(m) => {
+                        let hit = parry::query::cast_shapes(
+                            &p,
+                            vel,
+                            piece.shape(),
+                            &Pose::IDENTITY,
+                            zero,
+                            m.as_ref(),
+                            options,
+                        );
+                        if let Ok(Some(h)) = hit {
+                            travel = travel.min(h.time_of_impact);
+                        }
+                    }
                     Obstacle::Plane { normal, .. } => {
                         let n = normal.normalize();
                         let closing = -n.dot(dir);
@@ -509,6 +516,31 @@ fn approach_travel(
                     }
                 }
             }
+            if let Some(t) = world.scene.hull_cast(&p, vel, piece, options) {
+                pieces.push(((t - 2.0 * target).max(0.0), p, piece));
+            }
+        }
+    }
+    pieces.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for (skip, p, piece) in pieces {
+        if skip >= travel {
+            break;
+        }
+        let ahead = Pose::from_parts(p.translation + vel * skip, p.rotation);
+        let hit = parry::query::cast_shapes(
+            &ahead,
+            vel,
+            piece.shape(),
+            &Pose::IDENTITY,
+            zero,
+            &world.scene.object,
+            ShapeCastOptions {
+                max_time_of_impact: travel - skip,
+                ..options
+            },
+        );
+        if let Ok(Some(h)) = hit {
+            travel = travel.min(skip + h.time_of_impact);
         }
     }
     travel.max(0.0)
