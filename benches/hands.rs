@@ -97,14 +97,11 @@ fn barrett() -> (HandModel, HandGeometry) {
             )
         });
         dofs.push(Dof {
-            name: format!("f{f}"),
-            joints: vec![(proximal, 1.0), (proximal + 1, 1.0 / 3.0)],
-            closes: true,
             breakaway: true,
-            default: 0.0,
-            force: 20.0,
-            lower: 0.0,
-            upper: 0.0,
+            ..Dof::new(
+                format!("f{f}"),
+                vec![(proximal, 1.0), (proximal + 1, 1.0 / 3.0)],
+            )
         });
         let cuboid = |s| ConvexPiece::cuboid(s).unwrap();
         geometry.push(vec![(
@@ -124,14 +121,9 @@ fn barrett() -> (HandModel, HandGeometry) {
     dofs.insert(
         0,
         Dof {
-            name: "spread".into(),
-            joints: spread,
             closes: false,
-            breakaway: false,
             default: PI / 3.0,
-            force: 20.0,
-            lower: 0.0,
-            upper: 0.0,
+            ..Dof::new("spread", spread)
         },
     );
     let hand = HandModel::new("Barrett BH8-280".into(), names, joints, dofs, 0).unwrap();

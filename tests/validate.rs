@@ -74,16 +74,7 @@ fn toy_hand() -> (HandModel, HandGeometry) {
         lower: 0.0,
         upper: 1.5,
     };
-    let dof = Dof {
-        name: "close".into(),
-        joints: vec![(0, 1.0)],
-        closes: true,
-        breakaway: false,
-        default: 0.0,
-        force: 20.0,
-        lower: 0.0,
-        upper: 0.0,
-    };
+    let dof = Dof::new("close", vec![(0, 1.0)]);
     let hand = HandModel::new(
         "toy".into(),
         vec!["palm".into(), "finger".into()],

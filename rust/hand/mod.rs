@@ -57,6 +57,27 @@ pub struct Dof {
     pub upper: f64,
 }
 
+/// Fingertip force of a DOF when the description gives none (N): the Barrett's finger load
+/// limit, about 2 kg (reference/barrett-bh8-280.md).
+pub const DEFAULT_FINGER_FORCE: f64 = 20.0;
+
+impl Dof {
+    /// A closing DOF without breakaway, default 0, the default fingertip force; set the other
+    /// fields with struct update syntax. The range is filled in by [`HandModel::new`].
+    pub fn new(name: impl Into<String>, joints: Vec<(usize, f64)>) -> Self {
+        Dof {
+            name: name.into(),
+            joints,
+            closes: true,
+            breakaway: false,
+            default: 0.0,
+            force: DEFAULT_FINGER_FORCE,
+            lower: 0.0,
+            upper: 0.0,
+        }
+    }
+}
+
 /// A hand: links in topological order (parents first), joints, DOFs.
 #[derive(Debug, Clone)]
 pub struct HandModel {
@@ -347,14 +368,8 @@ mod tests {
 
     fn dof(name: &str, joints: Vec<(usize, f64)>) -> Dof {
         Dof {
-            name: name.into(),
-            joints,
-            closes: true,
             breakaway: true,
-            default: 0.0,
-            force: 20.0,
-            lower: 0.0,
-            upper: 0.0,
+            ..Dof::new(name, joints)
         }
     }
 

@@ -107,14 +107,11 @@ impl PyHandModel {
             }
             let dofs = (0..nd)
                 .map(|d| Dof {
-                    name: dof_names[d].clone(),
-                    joints: dof_joints[d].clone(),
                     closes: dof_closes[d],
                     breakaway: dof_breakaway[d],
                     default: dof_defaults[d],
                     force: dof_forces[d],
-                    lower: 0.0,
-                    upper: 0.0,
+                    ..Dof::new(dof_names[d].clone(), dof_joints[d].clone())
                 })
                 .collect();
             let links = link_names.len();
