@@ -41,6 +41,21 @@ def test_returned_grasps_resimulate_to_the_same_epsilon(barrett, bottle_plan):
         np.testing.assert_allclose(again.pose, g.pose)
 
 
+def test_no_returned_grasp_has_a_link_inside_the_object(barrett, bottle_plan):
+    from test_grasp import posed_link_meshes
+
+    mesh = sg.sample_object("bottle")
+    probe = trimesh.proximity.ProximityQuery(mesh)
+    rng = np.random.default_rng(0)
+    picked = rng.choice(len(bottle_plan.grasps), size=12, replace=False)
+    for g in [*bottle_plan.distinct(8), *(bottle_plan.grasps[i] for i in picked)]:
+        for link, meshes in posed_link_meshes(barrett, g).items():
+            for m in meshes:
+                pts = np.vstack([m.vertices, trimesh.sample.sample_surface(m, 300, seed=1)[0]])
+                depth = probe.signed_distance(pts)  # positive inside
+                assert depth.max() < sg.grasp.CONTACT_THRESHOLD, f"{link}: {depth.max():.2e} m"
+
+
 def test_distinct_grasps_differ(bottle_plan):
     best = bottle_plan.distinct(3)
     assert len(best) == 3

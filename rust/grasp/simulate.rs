@@ -266,13 +266,35 @@ pub fn simulate_grasp(
             // them reaches its limit, as a coupled motor does; after a breakaway the joints
             // beyond the contact run on to their own limits.
             let coupled = !frozen.iter().any(|&f| f);
-            if coupled && (0..driven.len()).any(|k| at_limit(k, &q)) {
-                break;
-            }
             let active: Vec<usize> = (0..driven.len())
                 .filter(|&k| !frozen[k] && !at_limit(k, &q))
                 .collect();
-            if active.is_empty() {
+            if (coupled && (0..driven.len()).any(|k| at_limit(k, &q))) || active.is_empty() {
+                // Done at the limits, unless the bold step that got here overshot into
+                // something: then back to half of it.
+                if let Some((q_prev, step)) = last.take() {
+                    let poses = hand.link_poses_from_joints(&palm, &q);
+                    let overshot = (0..hand.links().len()).any(|l| {
+                        !movers[l].is_empty()
+                            && geometry.pieces[l]
+                                .iter()
+                                .enumerate()
+                                .any(|(i, (local, piece))| {
+                                    let pose = poses[l] * local;
+                                    let p = to_pose(&pose);
+                                    world.piece_gap(&pose, piece).gap <= 0.0
+                                        || self_pairs[l][i].iter().any(|&s| {
+                                            pieces_gap(&p, piece, &still[s].0, still[s].1) <= 0.0
+                                        })
+                                })
+                    });
+                    if overshot {
+                        q = q_prev;
+                        max_step = 0.5 * step;
+                        lower.iter_mut().flatten().for_each(|b| *b = None);
+                        continue;
+                    }
+                }
                 break;
             }
             let poses = hand.link_poses_from_joints(&palm, &q);
@@ -285,10 +307,12 @@ pub fn simulate_grasp(
             // the axis line.
             let mut candidates = Vec::new();
             for (l, m) in movers.iter().enumerate() {
-                let moving: Vec<usize> = m.iter().copied().filter(|k| active.contains(k)).collect();
-                if moving.is_empty() {
+                // Every piece the last step may have moved is checked; only the active joints
+                // move it in the next one.
+                if m.iter().all(|&k| frozen[k]) {
                     continue;
                 }
+                let moving: Vec<usize> = m.iter().copied().filter(|k| active.contains(k)).collect();
                 let axes: Vec<(f64, Vector3<f64>, Vector3<f64>)> = moving
                     .iter()
                     .map(|&k| {
@@ -378,6 +402,8 @@ pub fn simulate_grasp(
                     None => break,
                 }
             }
+            // The configuration is verified: nothing to go back to any more.
+            last = None;
             if let Some(l) = touched {
                 // Breakaway: a contact stops the joints that move the touching link; the
                 // joints beyond it keep closing. Without breakaway the finger stops.
@@ -417,6 +443,10 @@ pub fn simulate_grasp(
                 let joint = &hand.joints()[j];
                 q[j] = (q[j] + r * step).clamp(joint.lower, joint.upper);
             }
+        }
+        // Out of steps right after a bold one: fall back to where the last safe state was.
+        if let Some((q_prev, _)) = last {
+            q = q_prev;
         }
         let (j0, r0) = driven[0];
         dofs[d] = q[j0] / r0;
