@@ -244,6 +244,19 @@ pub fn simulate_grasp(
                     .collect()
             })
             .collect();
+        // How near piece i of link l, posed at `pose`, is to the object, the obstacles and the
+        // rest of the hand.
+        let clearance = |l: usize, i: usize, pose: &Isometry3<f64>, piece: &ConvexPiece| {
+            let mut near = world.piece_gap(pose, piece);
+            let p = to_pose(pose);
+            for &s in &self_pairs[l][i] {
+                let gap = pieces_gap(&p, piece, &still[s].0, still[s].1);
+                if gap < near.gap {
+                    near = Near { gap, witness: None };
+                }
+            }
+            near
+        };
         // Largest step allowed after an overshoot (halved at each one).
         let mut max_step = f64::INFINITY;
         let mut last: Option<(Vec<f64>, f64)> = None;
@@ -280,12 +293,7 @@ pub fn simulate_grasp(
                                 .iter()
                                 .enumerate()
                                 .any(|(i, (local, piece))| {
-                                    let pose = poses[l] * local;
-                                    let p = to_pose(&pose);
-                                    world.piece_gap(&pose, piece).gap <= 0.0
-                                        || self_pairs[l][i].iter().any(|&s| {
-                                            pieces_gap(&p, piece, &still[s].0, still[s].1) <= 0.0
-                                        })
+                                    clearance(l, i, &(poses[l] * local), piece).gap <= 0.0
                                 })
                     });
                     if overshot {
@@ -352,14 +360,7 @@ pub fn simulate_grasp(
                         continue;
                     }
                 }
-                let mut near = world.piece_gap(&pose, piece);
-                let p = to_pose(&pose);
-                for &s in &self_pairs[l][i] {
-                    let gap = pieces_gap(&p, piece, &still[s].0, still[s].1);
-                    if gap < near.gap {
-                        near = Near { gap, witness: None };
-                    }
-                }
+                let near = clearance(l, i, &pose, piece);
                 if near.gap <= 0.0 {
                     overlap = true;
                     continue;
