@@ -297,6 +297,18 @@ impl HandModel {
         self.dofs.iter().map(|d| d.default).collect()
     }
 
+    /// Refuses a joint vector of the wrong length or with a non-finite value.
+    pub fn check_joint_values(&self, q: &[f64]) -> Result<()> {
+        if q.len() != self.joints.len() || q.iter().any(|v| !v.is_finite()) {
+            return Err(Error::Input(format!(
+                "{} finite joint values needed, got {}",
+                self.joints.len(),
+                q.len()
+            )));
+        }
+        Ok(())
+    }
+
     /// Joint angles from DOF values (q = ratio · dof; undriven joints at 0, clamped to limits).
     pub fn joint_values(&self, dofs: &[f64]) -> Result<Vec<f64>> {
         if dofs.len() != self.dofs.len() {

@@ -88,16 +88,19 @@ impl PyScene {
     }
 }
 
-/// Converts the collision pieces of a hand: (link, kind, 4x4 origin, params, vertices).
+/// A collision piece as Python passes it: (link, kind, 4x4 origin, params, vertices).
+pub(crate) type PieceSpec<'py> = (
+    usize,
+    String,
+    PyReadonlyArray2<'py, f64>,
+    Vec<f64>,
+    Option<PyReadonlyArray2<'py, f64>>,
+);
+
+/// Converts the collision pieces of a hand.
 pub(crate) fn pieces_from(
     links: usize,
-    pieces: Vec<(
-        usize,
-        String,
-        PyReadonlyArray2<'_, f64>,
-        Vec<f64>,
-        Option<PyReadonlyArray2<'_, f64>>,
-    )>,
+    pieces: Vec<PieceSpec<'_>>,
 ) -> crate::Result<grasp::HandGeometry> {
     let mut geometry = grasp::HandGeometry {
         pieces: vec![Vec::new(); links],
@@ -209,7 +212,11 @@ pub(crate) fn poses_from(arr: &PyReadonlyArray3<'_, f64>) -> crate::Result<Vec<I
         .collect()
 }
 
-fn poses_to_py<'py>(py: Python<'py>, poses: &[Isometry3<f64>]) -> Bound<'py, PyArray3<f64>> {
+/// (N, 4, 4) homogeneous matrices of rigid transforms.
+pub(crate) fn poses_to_py<'py>(
+    py: Python<'py>,
+    poses: &[Isometry3<f64>],
+) -> Bound<'py, PyArray3<f64>> {
     let mats: Vec<Matrix4<f64>> = poses.iter().map(|p| p.to_homogeneous()).collect();
     Array3::from_shape_fn((mats.len(), 4, 4), |(i, r, c)| mats[i][(r, c)]).into_pyarray(py)
 }

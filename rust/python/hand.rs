@@ -1,7 +1,7 @@
 //! `_core.HandModel`: the kinematic hand (built from parsed URDF + spec data by the package).
 
 use nalgebra::{Matrix4, Unit, Vector3};
-use numpy::ndarray::{Array2, Array3};
+use numpy::ndarray::Array2;
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3,
 };
@@ -9,6 +9,7 @@ use pyo3::prelude::*;
 
 use super::convert::pose_from;
 use super::errors::guarded;
+use super::grasp::poses_to_py;
 use crate::error::Error;
 use crate::hand::{Dof, HandModel, Joint, JointKind};
 
@@ -44,13 +45,7 @@ impl PyHandModel {
         dof_breakaway: Vec<bool>,
         dof_defaults: Vec<f64>,
         dof_forces: Vec<f64>,
-        pieces: Vec<(
-            usize,
-            String,
-            PyReadonlyArray2<'_, f64>,
-            Vec<f64>,
-            Option<PyReadonlyArray2<'_, f64>>,
-        )>,
+        pieces: Vec<super::grasp::PieceSpec<'_>>,
     ) -> PyResult<Self> {
         guarded(|| {
             let nj = joint_names.len();
@@ -157,18 +152,9 @@ impl PyHandModel {
     ) -> PyResult<Bound<'py, PyArray3<f64>>> {
         let palm = guarded(|| pose_from(&pose, "pose"))?;
         let q = joints.as_array().to_vec();
-        if q.len() != self.inner.joints().len() || q.iter().any(|v| !v.is_finite()) {
-            return Err(super::errors::to_py_err(crate::error::Error::Input(
-                format!(
-                    "need {} finite joint values, got {}",
-                    self.inner.joints().len(),
-                    q.len()
-                ),
-            )));
-        }
+        guarded(|| self.inner.check_joint_values(&q))?;
         let poses = self.inner.link_poses_from_joints(&palm, &q);
-        let mats: Vec<Matrix4<f64>> = poses.iter().map(|p| p.to_homogeneous()).collect();
-        Ok(Array3::from_shape_fn((mats.len(), 4, 4), |(l, r, c)| mats[l][(r, c)]).into_pyarray(py))
+        Ok(poses_to_py(py, &poses))
     }
 
     /// (L, 4, 4) link poses in the object frame for the palm at `pose` and DOF values.
@@ -181,9 +167,6 @@ impl PyHandModel {
         let palm = guarded(|| pose_from(&pose, "pose"))?;
         let v = dofs.as_array().to_vec();
         let poses = guarded(|| self.inner.link_poses(&palm, &v))?;
-        let out = Array3::from_shape_fn((poses.len(), 4, 4), |(l, r, c)| {
-            poses[l].to_homogeneous()[(r, c)]
-        });
-        Ok(out.into_pyarray(py))
+        Ok(poses_to_py(py, &poses))
     }
 }

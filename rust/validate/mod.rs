@@ -325,13 +325,7 @@ pub fn validate_grasp(
     opts: &ShakeOptions,
 ) -> Result<ShakeResult> {
     opts.check()?;
-    if joints.len() != hand.joints().len() || joints.iter().any(|q| !q.is_finite()) {
-        return Err(input_err!(
-            "{} finite joint values needed, got {}",
-            hand.joints().len(),
-            joints.len()
-        ));
-    }
+    hand.check_joint_values(joints)?;
     if geometry.pieces.len() != hand.links().len() {
         return Err(input_err!(
             "hand geometry has {} links, the hand {}",
