@@ -2,14 +2,14 @@
 
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry::math::{Pose, Vector};
-use parry::query::{ClosestPoints, PointQuery};
+use parry::query::{ClosestPoints, PointQuery, PointQueryWithLocation};
 use parry::shape::{
     Ball, ConvexPolyhedron, Cuboid, Cylinder, Shape, SupportMap, TriMesh, TriMeshFlags,
 };
 use rapier3d_f64::parry;
 
 use crate::error::{Error, Result};
-use crate::geometry::glam::{from_vec, to_vec};
+use crate::geometry::glam::{from_vec, to_glam, to_vec};
 use crate::geometry::{farthest_point_sampling, StopRule};
 
 /// A convex collision piece of a link.
@@ -155,6 +155,21 @@ impl ConvexPiece {
         }
     }
 
+    /// The piece's bounding box in its own frame: centre and half extents.
+    fn local_box(&self) -> (Vector, Vector) {
+        match self {
+            ConvexPiece::Cuboid(c) => (Vector::ZERO, c.half_extents),
+            ConvexPiece::Cylinder(c) => {
+                (Vector::ZERO, Vector::new(c.radius, c.half_height, c.radius))
+            }
+            ConvexPiece::Ball(b) => (Vector::ZERO, Vector::splat(b.radius)),
+            ConvexPiece::Polyhedron(p) => {
+                let aabb = p.local_aabb();
+                (aabb.center(), aabb.half_extents())
+            }
+        }
+    }
+
     /// Largest distance of a point of the piece, posed at `pose`, from the line through
     /// `origin` along the unit vector `axis` (a convex function: its maximum is at a vertex).
     pub(crate) fn reach_from_line(
@@ -263,6 +278,114 @@ pub struct Scene {
 /// cost grows with the number of triangles at similar distances.
 const HULL_GATE: f64 = 2e-3;
 
+/// A piece's bounding box posed in the mesh frame: the cheap stand-in that prunes mesh
+/// triangles before an exact query.
+struct PosedBox {
+    centre: Vector,
+    axes: [Vector; 3],
+    half: [f64; 3],
+    /// Half extents of the axis-aligned box around it.
+    aligned_half: Vector,
+}
+
+impl PosedBox {
+    fn new(pose: &Pose, piece: &ConvexPiece) -> Self {
+        let (centre, half) = piece.local_box();
+        let axes = [
+            pose.rotation * Vector::X,
+            pose.rotation * Vector::Y,
+            pose.rotation * Vector::Z,
+        ];
+        let aligned_half = axes[0].abs() * half.x + axes[1].abs() * half.y + axes[2].abs() * half.z;
+        PosedBox {
+            centre: pose * centre,
+            axes,
+            half: half.to_array(),
+            aligned_half,
+        }
+    }
+
+    /// A lower bound of the distance from the box to an axis-aligned box (a BVH node): the
+    /// larger of the aligned boxes' distance and the separation along each box axis (any
+    /// separating axis bounds the distance from below).
+    fn gap_to_aabb(&self, mins: Vector, maxs: Vector) -> f64 {
+        let mid = 0.5 * (mins + maxs);
+        let ext = 0.5 * (maxs - mins);
+        let d = mid - self.centre;
+        let mut bound = (d.abs() - ext - self.aligned_half)
+            .max(Vector::ZERO)
+            .length();
+        for (u, h) in self.axes.iter().zip(self.half) {
+            let r = ext.dot(u.abs());
+            bound = bound.max(d.dot(*u).abs() - h - r);
+        }
+        bound
+    }
+
+    /// A lower bound of the distance from the box to a triangle: the separation along the box
+    /// axes and the triangle normal.
+    fn gap_to_triangle(&self, tri: &parry::shape::Triangle) -> f64 {
+        let (a, b, c) = (
+            tri.a - self.centre,
+            tri.b - self.centre,
+            tri.c - self.centre,
+        );
+        let mut bound = f64::MIN;
+        for (u, h) in self.axes.iter().zip(self.half) {
+            let (pa, pb, pc) = (a.dot(*u), b.dot(*u), c.dot(*u));
+            let low = pa.min(pb).min(pc);
+            let high = pa.max(pb).max(pc);
+            bound = bound.max(low.max(-high) - h);
+        }
+        let n = (b - a).cross(c - a);
+        let len = n.length();
+        if len > 0.0 {
+            let n = n / len;
+            let r: f64 = self
+                .axes
+                .iter()
+                .zip(self.half)
+                .map(|(u, h)| h * u.dot(n).abs())
+                .sum();
+            bound = bound.max(a.dot(n).abs() - r);
+        }
+        bound
+    }
+}
+
+/// Closest points between a posed convex piece and a mesh, when within `margin`.
+///
+/// parry's composite query prunes the mesh's BVH with the piece's axis-aligned box, which for
+/// a tilted finger link near a surface keeps hundreds of triangles; here nodes and triangles
+/// are pruned by separating-axis bounds of the piece's own box against the best distance found
+/// so far, and only the survivors get an exact convex query.
+fn mesh_closest_points(
+    mesh: &TriMesh,
+    pose: &Pose,
+    piece: &ConvexPiece,
+    margin: f64,
+) -> ClosestPoints {
+    let posed = PosedBox::new(pose, piece);
+    let best = mesh.bvh().find_best(
+        margin,
+        |node: &parry::partitioning::BvhNode, _| posed.gap_to_aabb(node.mins(), node.maxs()),
+        |id, best| {
+            let tri = mesh.triangle(id);
+            if posed.gap_to_triangle(&tri) >= best {
+                return None;
+            }
+            match parry::query::closest_points(pose, piece.shape(), &Pose::IDENTITY, &tri, best) {
+                Ok(ClosestPoints::WithinMargin(a, b)) => {
+                    Some(((b - a).length(), ClosestPoints::WithinMargin(a, b)))
+                }
+                Ok(ClosestPoints::Intersecting) => Some((-f64::MAX, ClosestPoints::Intersecting)),
+                _ => None,
+            }
+        },
+    );
+    best.map_or(ClosestPoints::Disjoint, |(_, (_, points))| points)
+}
+
 /// Builds a parry mesh, cleaning what real files need cleaned.
 pub fn trimesh(vertices: &[Point3<f64>], faces: &[[u32; 3]], closed: bool) -> Result<TriMesh> {
     let verts: Vec<Vector> = vertices.iter().map(to_vec).collect();
@@ -353,14 +476,8 @@ impl Scene {
         // Exact within a margin that covers the gate (the search skips triangles beyond it);
         // past the margin the gap is at least the margin.
         let margin = bound + HULL_GATE;
-        let near = match parry::query::closest_points(
-            pose,
-            piece.shape(),
-            &Pose::IDENTITY,
-            &self.object,
-            margin,
-        ) {
-            Ok(ClosestPoints::WithinMargin(a, b)) => {
+        let near = match mesh_closest_points(&self.object, pose, piece, margin) {
+            ClosestPoints::WithinMargin(a, b) => {
                 let d = from_vec(b) - from_vec(a);
                 let gap = d.norm();
                 if gap <= 0.0 {
@@ -371,21 +488,38 @@ impl Scene {
                     witness: Some((from_vec(a), d / gap)),
                 }
             }
-            Ok(ClosestPoints::Disjoint) => Near {
+            ClosestPoints::Disjoint => Near {
                 gap: margin,
                 witness: None,
             },
-            _ => return overlap,
+            ClosestPoints::Intersecting => return overlap,
         };
-        if self.closed
-            && self
-                .object
-                .project_point(&Pose::IDENTITY, pose.translation, true)
-                .is_inside
-        {
+        if self.closed && self.swallows(pose, &near) {
             return overlap;
         }
         near
+    }
+
+    /// Whether a closed object holds a piece that does not cross its surface: then the whole
+    /// piece is inside or outside, so one point decides. The piece's closest point is the
+    /// cheapest to test (the search stops at the gap); without one, the piece's origin.
+    fn swallows(&self, pose: &Pose, near: &Near) -> bool {
+        let nearest = near.witness.and_then(|(a, _)| {
+            self.object
+                .project_local_point_and_get_location_with_max_dist(
+                    to_glam(&a),
+                    true,
+                    near.gap * (1.0 + 1e-9) + 1e-12,
+                )
+        });
+        match nearest {
+            Some((proj, _)) => proj.is_inside,
+            None => {
+                self.object
+                    .project_point(&Pose::IDENTITY, pose.translation, true)
+                    .is_inside
+            }
+        }
     }
 
     /// Gap between a posed piece and the nearest obstacle (∞ without obstacles); negative when
@@ -415,11 +549,16 @@ impl Scene {
 
     /// The projection of `x` on the object surface and the outward surface normal there: the
     /// normal of the triangle the projection lands on (a surface normal, not the noisy vector
-    /// between closest points), and whether `x` is inside the object.
-    pub(crate) fn surface_point(&self, x: Vector) -> (Vector3<f64>, Vector3<f64>, bool) {
-        let (proj, _feature) = self
+    /// between closest points); `None` when the surface is farther than `max_dist` from `x`
+    /// (the search stops there).
+    pub(crate) fn surface_point(
+        &self,
+        x: Vector,
+        max_dist: f64,
+    ) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let (proj, _location) = self
             .object
-            .project_point_and_get_feature(&Pose::IDENTITY, x);
+            .project_local_point_and_get_location_with_max_dist(x, false, max_dist)?;
         let y = from_vec(proj.point);
         let tri = proj.subshape;
         let normal = (tri < self.object.num_triangles() as u32)
@@ -430,6 +569,84 @@ impl Scene {
                 let d = from_vec(x) - y;
                 if proj.is_inside { -d } else { d }.normalize()
             });
-        (y, normal, proj.is_inside)
+        Some((y, normal))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::superquadric::Superquadric;
+    use nalgebra::UnitQuaternion;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The pruned mesh query agrees with parry's own composite query (which tests every
+    /// triangle the piece's aligned box reaches) on pieces of every kind, posed at random near a
+    /// curved and a boxy mesh: the same distance, overlap and disjointness.
+    #[test]
+    fn mesh_closest_points_match_parry() {
+        let hull_points: Vec<Point3<f64>> = (0..12)
+            .map(|k| {
+                let a = k as f64 * 0.9;
+                Point3::new(0.01 * a.cos(), 0.015 * a.sin(), 0.004 * (k % 3) as f64)
+            })
+            .collect();
+        let pieces = [
+            ConvexPiece::cuboid([0.05, 0.02, 0.01]).unwrap(),
+            ConvexPiece::cylinder(0.01, 0.04).unwrap().1,
+            ConvexPiece::ball(0.008),
+            ConvexPiece::hull(&hull_points).unwrap(),
+        ];
+        let shapes = [
+            Superquadric::new([0.035, 0.035, 0.06], [0.3, 1.0], Isometry3::identity()).unwrap(),
+            Superquadric::new([0.05, 0.03, 0.02], [0.1, 0.1], Isometry3::identity()).unwrap(),
+        ];
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut compared = [0usize; 3];
+        for sq in &shapes {
+            let m = sq.tessellate(40).unwrap();
+            let mesh = trimesh(&m.vertices, &m.faces, true).unwrap();
+            for piece in &pieces {
+                for _ in 0..400 {
+                    let centre = Vector3::new(
+                        rng.random_range(-0.08..0.08),
+                        rng.random_range(-0.08..0.08),
+                        rng.random_range(-0.09..0.09),
+                    );
+                    let turn = UnitQuaternion::from_euler_angles(
+                        rng.random_range(-3.2..3.2),
+                        rng.random_range(-1.6..1.6),
+                        rng.random_range(-3.2..3.2),
+                    );
+                    let pose =
+                        crate::geometry::glam::to_pose(&Isometry3::from_parts(centre.into(), turn));
+                    let margin = rng.random_range(0.0..0.02);
+                    let ours = mesh_closest_points(&mesh, &pose, piece, margin);
+                    let theirs = parry::query::closest_points(
+                        &pose,
+                        piece.shape(),
+                        &Pose::IDENTITY,
+                        &mesh,
+                        margin,
+                    )
+                    .unwrap();
+                    match (ours, theirs) {
+                        (ClosestPoints::WithinMargin(a, b), ClosestPoints::WithinMargin(c, d)) => {
+                            let (mine, parrys) = ((b - a).length(), (d - c).length());
+                            assert!((mine - parrys).abs() < 1e-9, "{mine} vs {parrys}");
+                            compared[0] += 1;
+                        }
+                        (ClosestPoints::Intersecting, ClosestPoints::Intersecting) => {
+                            compared[1] += 1
+                        }
+                        (ClosestPoints::Disjoint, ClosestPoints::Disjoint) => compared[2] += 1,
+                        (ours, theirs) => panic!("{ours:?} vs {theirs:?} at margin {margin}"),
+                    }
+                }
+            }
+        }
+        // Every kind of answer was exercised.
+        assert!(compared.iter().all(|&n| n > 50), "{compared:?}");
     }
 }

@@ -2,13 +2,13 @@
 
 use nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use parry::math::Pose;
-use parry::query::{ClosestPoints, ShapeCastOptions};
+use parry::query::ShapeCastOptions;
 use rapier3d_f64::parry;
 
 use super::geometry::{ConvexPiece, HandGeometry, Near, Obstacle, Scene};
 use super::{CONTACT_MERGE_DISTANCE, CONTACT_THRESHOLD, MAX_APPROACH};
 use crate::error::{input_err, Result};
-use crate::geometry::glam::{from_vec, to_pose};
+use crate::geometry::glam::{to_glam, to_pose};
 use crate::hand::HandModel;
 use crate::quality::{grasp_quality, GraspQuality, QualityOptions};
 
@@ -586,19 +586,12 @@ fn collect_contacts(world: &Posed, poses: &[Isometry3<f64>], threshold: f64) -> 
         let mut mine: Vec<Contact> = Vec::new();
         for (local, piece) in &world.geometry.pieces[l] {
             let p: Pose = to_pose(&(pose * local));
-            if world.scene.object_gap(&p, piece) > reach {
+            let near = world.scene.object_near(&p, piece);
+            if near.gap > reach {
                 continue;
             }
-            let mut probes = Vec::new();
-            if let Ok(ClosestPoints::WithinMargin(a, _)) = parry::query::closest_points(
-                &p,
-                piece.shape(),
-                &Pose::IDENTITY,
-                &world.scene.object,
-                reach,
-            ) {
-                probes.push(a);
-            }
+            let mut probes: Vec<parry::math::Vector> =
+                near.witness.map(|(a, _)| to_glam(&a)).into_iter().collect();
             probes.extend(
                 piece
                     .probe_points()
@@ -606,10 +599,11 @@ fn collect_contacts(world: &Posed, poses: &[Isometry3<f64>], threshold: f64) -> 
                     .map(|v| p.transform_point(v)),
             );
             for x in probes {
-                let (y, outward, inside) = world.scene.surface_point(x);
-                if !inside && (from_vec(x) - y).norm() > reach {
+                // A piece that does not cross the surface keeps its vertices outside, so
+                // probes beyond the contact reach are no contacts.
+                let Some((y, outward)) = world.scene.surface_point(x, reach) else {
                     continue;
-                }
+                };
                 let point = Point3::from(y);
                 if mine
                     .iter()
