@@ -1,6 +1,7 @@
 """Planner benchmark: time and yield of the "tree", "greedy" and "uniform" strategies (n = 6,
 Barrett) over the shipped sample objects and the shared meshes.
-Yield = stable grasps (ε ≥ 0.1) per 100 simulated candidates.
+Yield = stable grasps (ε ≥ 0.1) per 100 candidates simulated on the mesh; "screened" is the
+tree plan with screen=True (only candidates stable on their own superquadric reach the mesh).
 Run:  python benches/bench_plan.py [--meshes DIR]
 """
 
@@ -24,30 +25,49 @@ def main() -> None:
     hand = sg.Hand.barrett()
     print(f"# {platform.machine()}, {os.cpu_count()} cores; Barrett, n = 6, spacing 25.4 mm")
     print(
-        "| object | faces | tree time | tree cand. | tree yield | best ε | greedy time | uniform time | uniform yield |"
+        "| object | faces | tree time | tree cand. | tree yield | best ε "
+        "| screened time | screened sim. | screened yield | screened best ε "
+        "| greedy time | uniform time | uniform yield |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
-    ratios = []
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    shared: list[tuple[float, float, float]] = []  # (tree, screened, uniform) yields
     for name, mesh in objects(args.meshes):
         tree = sg.plan_grasps(mesh, hand, strategy="tree")
+        screened = sg.plan_grasps(mesh, hand, strategy="tree", screen=True)
         greedy = sg.plan_grasps(mesh, hand, strategy="greedy")
         uniform = sg.plan_grasps(mesh, hand, strategy="uniform")
-
-        def yld(p):
-            return 100.0 * p.stats["stable"] / max(1, p.stats["simulated"])
-
-        best = tree.grasps[0].epsilon if tree.grasps else 0.0
-        if yld(uniform) > 0:
-            ratios.append(yld(tree) / yld(uniform))
+        if not name.startswith("sample:"):
+            shared.append((yld(tree), yld(screened), yld(uniform)))
         print(
-            f"| {name} | {len(mesh.faces)} | {tree.stats['seconds']:.2f} s | {tree.stats['candidates']} | "
-            f"{yld(tree):.1f} | {best:.3f} | {greedy.stats['seconds']:.2f} s | "
-            f"{uniform.stats['seconds']:.2f} s | {yld(uniform):.1f} |"
+            f"| {name} | {len(mesh.faces)} | {tree.stats['seconds']:.2f} s "
+            f"| {tree.stats['candidates']} | {yld(tree):.1f} | {best(tree):.3f} "
+            f"| {screened.stats['seconds']:.2f} s | {screened.stats['simulated']} "
+            f"| {yld(screened):.1f} | {best(screened):.3f} "
+            f"| {greedy.stats['seconds']:.2f} s | {uniform.stats['seconds']:.2f} s "
+            f"| {yld(uniform):.1f} |"
         )
-    if ratios:
+    if shared:
+        t, s, u = np.array(shared).T
+        ok = u > 0
         print(
-            f"\nyield tree / uniform: mean {np.mean(ratios):.2f}, min {np.min(ratios):.2f}, max {np.max(ratios):.2f}"
+            f"\nover the {len(shared)} shared meshes: mean yield tree {t.mean():.1f}, "
+            f"screened {s.mean():.1f}, uniform {u.mean():.1f} stable per 100 simulated"
         )
+        for label, y in (("tree", t), ("screened tree", s)):
+            r = y[ok] / u[ok]
+            print(
+                f"yield {label} / uniform: ratio of means {y.mean() / u.mean():.2f}; "
+                f"per object mean {r.mean():.2f}, min {r.min():.2f}, max {r.max():.2f}"
+            )
+
+
+def yld(plan: sg.GraspPlan) -> float:
+    """Stable grasps per 100 candidates simulated on the mesh."""
+    return 100.0 * plan.stats["stable"] / max(1, plan.stats["simulated"])
+
+
+def best(plan: sg.GraspPlan) -> float:
+    return plan.grasps[0].epsilon if plan.grasps else 0.0
 
 
 if __name__ == "__main__":

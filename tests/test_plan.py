@@ -227,6 +227,8 @@ def test_plan_command(tmp_path, capsys):
     captured = capsys.readouterr()
     assert "held" in captured.out and "validate" in captured.err
     assert all(g.validation is not None for g in sg.load_plan(npz).grasps)
+    assert main(["plan", str(mesh_path), "--n", "2", "--screen"]) == 0
+    assert "screened out" in capsys.readouterr().out
 
 
 def test_a_hand_that_cannot_reach_around_the_object_gives_a_reason(barrett):
@@ -234,3 +236,66 @@ def test_a_hand_that_cannot_reach_around_the_object_gives_a_reason(barrett):
     plan = sg.plan_grasps(crate, barrett, n=1, spacing=0.5)
     assert plan.stats["stable"] == 0
     assert "reach around" in plan.stats["reason"]
+
+
+def test_screening_keeps_only_candidates_stable_on_their_superquadric(barrett):
+    mesh = sg.sample_object("bottle")
+    plain = sg.plan_grasps(mesh, barrett, n=2)
+    screened = sg.plan_grasps(mesh, barrett, n=2, screen=True)
+    st = screened.stats
+    assert st["candidates"] == plain.stats["candidates"]
+    assert 0 < st["simulated"] < st["candidates"]
+    assert st["simulated"] + st["screened_out"] == st["candidates"]
+    assert "screen" in st["stage_seconds"]
+    # Screening only removes candidates: each remaining grasp is the unscreened plan's grasp.
+    by_start = {g.start_pose.tobytes(): g.epsilon for g in plain.grasps}
+    assert all(by_start[g.start_pose.tobytes()] == g.epsilon for g in screened.grasps)
+    # Each survivor, simulated from scratch on its node's superquadric, is stable there (torques
+    # about the object's centre, as on the mesh).
+    tree = screened.tree
+    assert tree is not None
+    for g in screened.distinct(6):
+        shape = tree[g.node].superquadric.to_trimesh(48)
+        assert _epsilon_on(barrett, shape, g.start_pose, mesh) >= 0.1
+    # The screen yields more stable grasps per simulation on the mesh.
+    yield_of = lambda p: p.stats["stable"] / p.stats["simulated"]  # noqa: E731
+    assert yield_of(screened) > yield_of(plain)
+
+
+def test_screen_mask_matches_simulation_on_the_superquadric(barrett):
+    from sqgrasp_rs import _core
+    from sqgrasp_rs.grasp import make_scene
+
+    mesh = sg.sample_object("flask")
+    tree = sg.decompose(mesh, n=2, seed=0)
+    node = tree[1]
+    (poses,) = _core.superquadric_candidates(
+        [node.superquadric], 0.0254, 0.08, tuple(barrett.approach), tuple(barrett.thumb)
+    )
+    poses = poses[::5][:24]
+    centre, radius = sg.object_frame(mesh)
+    keep = _core.screen_candidates(
+        barrett._model,
+        make_scene(mesh, ()),
+        node.superquadric,
+        np.ascontiguousarray(poses),
+        np.asarray(barrett.default_dofs, dtype=np.float64),
+        tuple(barrett.approach),
+        tuple(centre),
+        radius,
+        0.1,
+    )
+    shape = node.superquadric.to_trimesh(48)
+    truth = [_epsilon_on(barrett, shape, pose, mesh) >= 0.1 for pose in poses]
+    assert keep.tolist() == truth
+    assert 0 < sum(truth) < len(truth)
+
+
+def _epsilon_on(hand, shape, pose, mesh):
+    """ε of a grasp simulated on ``shape``, with torques about the centre of ``mesh``."""
+    g = sg.simulate_grasp(hand, shape, pose)
+    if g.status != "ok":
+        return 0.0
+    centre, radius = sg.object_frame(mesh)
+    q = sg.grasp_quality(g.contact_points, g.contact_normals, centre, radius, volume=False)
+    return q.epsilon

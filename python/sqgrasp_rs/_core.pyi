@@ -23,6 +23,7 @@ __all__ = [
     "fit_superquadric",
     "grasp_quality",
     "grasp_wrenches",
+    "screen_candidates",
     "simulate_grasps",
     "superquadric_candidates",
     "surface_candidates",
@@ -171,6 +172,20 @@ class Scene:
         meshes: list[tuple[npt.NDArray[np.float64], npt.NDArray[np.int64]]] = ...,
     ) -> Scene: ...
 
+def screen_candidates(
+    hand: HandModel,
+    scene: Scene,
+    superquadric: Superquadric,
+    poses: npt.NDArray[np.float64],
+    dofs: npt.NDArray[np.float64],
+    approach: tuple[float, float, float],
+    centre: tuple[float, float, float],
+    max_radius: float,
+    stable: float,
+    friction: float = 1.0,
+    threshold: float = ...,
+    self_collision: bool = False,
+) -> npt.NDArray[np.bool_]: ...
 def simulate_grasps(
     hand: HandModel,
     scene: Scene,

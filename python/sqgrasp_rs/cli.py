@@ -95,11 +95,13 @@ def _plan(args: argparse.Namespace) -> int:
         validate=args.validate,
         mass=args.mass,
         progress=bar,
+        screen=args.screen,
     )
     bar.close()
     st = plan.stats
+    screened = f" ({st['screened_out']} screened out)" if "screened_out" in st else ""
     print(
-        f"plan     {st['candidates']} candidates, {st['touched']} touched, "
+        f"plan     {st['candidates']} candidates{screened}, {st['touched']} touched, "
         f"{st['force_closed']} force-closed, {st['stable']} with eps >= {st['threshold']}, "
         f"{st['seconds']:.2f} s"
     )
@@ -183,6 +185,11 @@ def _parser() -> argparse.ArgumentParser:
     plan.add_argument("--validate", action="store_true", help="shake-test every grasp")
     plan.add_argument("--mass", type=float, default=0.2, help="object mass for --validate (kg)")
     plan.add_argument("--render", dest="grasp_render", type=Path, help="PNG of the best grasps")
+    plan.add_argument(
+        "--screen",
+        action="store_true",
+        help="simulate on the mesh only candidates stable on their superquadric",
+    )
     plan.set_defaults(run=_plan, object=None)
 
     demo = sub.add_parser("demo", help="run on a sample object shipped with the package")
@@ -200,7 +207,7 @@ def _demo(args: argparse.Namespace) -> int:
     if args.no_plan:
         return 0
     args.hand, args.strategy, args.level, args.top, args.out = "barrett", "tree", None, 3, None
-    args.validate, args.mass = False, 0.2
+    args.validate, args.mass, args.screen = False, 0.2, False
     args.grasp_render = args.render.with_name(args.render.stem + "_grasps.png")
     return _plan(args)
 

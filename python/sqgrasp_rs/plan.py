@@ -327,6 +327,7 @@ def plan_grasps(
     mass: float = 0.2,
     progress: Callable[[str, int, int], None] | None = None,
     self_collision: bool = False,
+    screen: bool = False,
 ) -> GraspPlan:
     """Plan grasps on ``mesh`` (metres) with ``hand`` (default: the shipped Barrett).
 
@@ -339,8 +340,15 @@ def plan_grasps(
     With ``validate=True`` every returned grasp also gets a rapier shake test
     (``grasp.validation``, see :mod:`sqgrasp_rs.validate`) with an object of ``mass`` kg.
     ``self_collision`` makes closing fingers stop on the rest of the hand too (see
-    :func:`sqgrasp_rs.simulate_grasp`). ``progress(stage, done, total)`` is called as the work advances ("simulate" per tree
-    node, "validate" per chunk of grasps); the command line draws a bar with it.
+    :func:`sqgrasp_rs.simulate_grasp`). ``progress(stage, done, total)`` is called as the work
+    advances ("simulate" per tree node, "validate" per chunk of grasps); the command line draws
+    a bar with it.
+
+    With ``screen=True`` (tree strategies only) each node's candidates are first simulated on
+    the node's own superquadric (ε only, torques about the object's centre as on the mesh) and
+    only those stable there (ε ≥ ``threshold``) go on to the mesh: the plan then samples the paper's subspace G, the union of the nodes' stable
+    grasps, rather than the superset the approach heuristic generates. ``stats["screened_out"]``
+    counts the candidates dropped, ``stats["simulated"]`` those simulated on the mesh.
     """
     _check(mesh, n, spacing, strategy, level)
     hand = Hand.barrett() if hand is None else hand
@@ -395,6 +403,27 @@ def plan_grasps(
 
     def simulate(poses: np.ndarray, node: int | None, lvl: int | None) -> None:
         nonlocal t_sim
+        stats["candidates"] += len(poses)
+        if screen and node is not None and len(poses):
+            assert tree is not None
+            t = time.perf_counter()
+            keep = _core.screen_candidates(
+                hand._model,
+                scene,
+                tree[node].superquadric,
+                np.ascontiguousarray(poses),
+                np.ascontiguousarray(preshape, dtype=np.float64),
+                tuple(hand.approach),
+                tuple(centre),
+                float(radius),
+                float(threshold),
+                friction=float(friction),
+                threshold=CONTACT_THRESHOLD,
+                self_collision=bool(self_collision),
+            )
+            timings["screen"] = timings.get("screen", 0.0) + time.perf_counter() - t
+            stats["screened_out"] += int(len(poses) - keep.sum())
+            poses = poses[keep]
         if len(poses) == 0:
             return
         t = time.perf_counter()
@@ -411,7 +440,6 @@ def plan_grasps(
             self_collision=bool(self_collision),
         )
         t_sim += time.perf_counter() - t
-        stats["candidates"] += len(poses)
         stats["simulated"] += len(poses)
         for out in outs:
             stats[out["status"]] += 1
@@ -478,6 +506,8 @@ def plan_grasps(
         "seconds": time.perf_counter() - t_start,
         "stage_seconds": timings,
     }
+    if screen and tree is not None:
+        summary["screened_out"] = stats["screened_out"]
     if validate:
         summary["validated"] = len(grasps)
         summary["held"] = stats["held"]

@@ -9,7 +9,10 @@ use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaterni
 use rayon::prelude::*;
 
 use crate::error::{input_err, Result};
-use crate::grasp::{simulate_grasp, GraspOutcome, HandGeometry, Scene, SimulateOptions};
+use crate::grasp::{
+    simulate_grasp, trimesh, GraspOutcome, GraspStatus, HandGeometry, Obstacle, Scene,
+    SimulateOptions,
+};
 use crate::hand::HandModel;
 use crate::superquadric::Superquadric;
 
@@ -100,6 +103,56 @@ pub fn evaluate_candidates(
     poses
         .par_iter()
         .map(|pose| simulate_grasp(hand, geometry, scene, pose, preshape, approach, opts))
+        .collect()
+}
+
+/// Segments around a superquadric's tessellation for screening: about 2 300 triangles, within
+/// 0.5 % of the surface on the decomposition's shapes and cheap to query.
+pub const SCREEN_SEGMENTS: usize = 48;
+
+/// Screens the candidates of one superquadric: simulates each on the superquadric itself (with
+/// the scene's obstacles) and keeps those whose ε there reaches `stable`. What survives samples
+/// the paper's grasp subspace G — the union of the nodes' stable grasps — instead of the
+/// superset the approach heuristic produces (paper §III-A). Scored on ε only (no volume), with
+/// the torque reference of `opts` — the whole object's centre and radius, as on the mesh: a
+/// grasp of one part must resist torques about the object's centre of mass, and measured
+/// about the part's own centre twice as many drill candidates passed the screen while fewer
+/// of them were stable on the mesh. Returns one flag per candidate, in order, independent of
+/// the number of threads.
+#[allow(clippy::too_many_arguments)]
+pub fn screen_candidates(
+    hand: &HandModel,
+    geometry: &HandGeometry,
+    sq: &Superquadric,
+    obstacles: &[Obstacle],
+    poses: &[Isometry3<f64>],
+    preshape: &[f64],
+    approach: &Vector3<f64>,
+    opts: &SimulateOptions,
+    stable: f64,
+) -> Result<Vec<bool>> {
+    if !stable.is_finite() {
+        return Err(input_err!(
+            "the screening threshold must be finite, got {stable}"
+        ));
+    }
+    let shape = sq.tessellate(SCREEN_SEGMENTS)?;
+    let scene = Scene::new(
+        trimesh(&shape.vertices, &shape.faces, true)?,
+        obstacles.to_vec(),
+        true,
+    );
+    let opts = SimulateOptions {
+        score: true,
+        volume: false,
+        ..opts.clone()
+    };
+    evaluate_candidates(hand, geometry, &scene, poses, preshape, approach, &opts)
+        .into_iter()
+        .map(|out| {
+            let out = out?;
+            Ok(out.status == GraspStatus::Ok && out.quality.is_some_and(|q| q.epsilon >= stable))
+        })
         .collect()
 }
 

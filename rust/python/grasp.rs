@@ -3,7 +3,9 @@
 use nalgebra::{Isometry3, Matrix4, Point3, Vector3};
 use numpy::ndarray::Array2;
 use numpy::ndarray::Array3;
-use numpy::{IntoPyArray, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3,
+};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -332,4 +334,56 @@ pub fn simulate_grasps<'py>(
         })
     })?;
     outs.iter().map(|o| outcome_dict(py, o)).collect()
+}
+
+/// Screens one superquadric's candidates: simulated on the superquadric with the scene's
+/// obstacles, kept where ε there (torques about the object's `centre`) reaches `stable`. A
+/// boolean mask in candidate order.
+#[pyfunction]
+#[pyo3(signature = (hand, scene, superquadric, poses, dofs, approach, centre, max_radius,
+                    stable, friction=1.0, threshold=grasp::CONTACT_THRESHOLD,
+                    self_collision=false))]
+#[allow(clippy::too_many_arguments)]
+pub fn screen_candidates<'py>(
+    py: Python<'py>,
+    hand: &PyHandModel,
+    scene: &PyScene,
+    superquadric: &PySuperquadric,
+    poses: PyReadonlyArray3<'py, f64>,
+    dofs: PyReadonlyArray1<'py, f64>,
+    approach: [f64; 3],
+    centre: [f64; 3],
+    max_radius: f64,
+    stable: f64,
+    friction: f64,
+    threshold: f64,
+    self_collision: bool,
+) -> PyResult<Bound<'py, PyArray1<bool>>> {
+    let starts = guarded(|| poses_from(&poses))?;
+    let preshape = dofs.as_array().to_vec();
+    let opts = SimulateOptions {
+        threshold,
+        friction,
+        centre: Point3::from(centre),
+        max_radius,
+        self_collision,
+        ..SimulateOptions::default()
+    };
+    let approach = Vector3::from(approach);
+    let keep = py.detach(|| {
+        guarded(|| {
+            plan::screen_candidates(
+                &hand.inner,
+                &hand.geometry,
+                &superquadric.inner,
+                &scene.inner.obstacles,
+                &starts,
+                &preshape,
+                &approach,
+                &opts,
+                stable,
+            )
+        })
+    })?;
+    Ok(keep.into_pyarray(py))
 }

@@ -18,7 +18,9 @@ mod _core {
     #[pymodule_export]
     use super::decompose::decompose;
     #[pymodule_export]
-    use super::grasp::{simulate_grasps, superquadric_candidates, surface_candidates, PyScene};
+    use super::grasp::{
+        screen_candidates, simulate_grasps, superquadric_candidates, surface_candidates, PyScene,
+    };
     #[pymodule_export]
     use super::hand::PyHandModel;
     #[pymodule_export]
