@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 import trimesh
@@ -35,7 +37,8 @@ def test_plan_finds_stable_grasps_with_their_tree_origin(bottle_plan):
 
 def test_returned_grasps_resimulate_to_the_same_epsilon(barrett, bottle_plan):
     mesh = sg.sample_object("bottle")
-    for g in bottle_plan.distinct(5):
+    assert len(bottle_plan.grasps) > 100
+    for g in bottle_plan.grasps:
         again = sg.simulate_grasp(barrett, mesh, g.start_pose)
         assert again.epsilon == pytest.approx(g.epsilon, rel=1e-9, abs=1e-12)
         np.testing.assert_allclose(again.pose, g.pose)
@@ -139,7 +142,7 @@ def test_table_keeps_every_link_above_it(barrett):
     table = sg.Plane(point=(0, 0, 0), normal=(0, 0, 1))
     plan = sg.plan_grasps(mesh, barrett, n=2, obstacles=(table,))
     assert plan.grasps
-    for g in plan.grasps[:40]:
+    for g in plan.grasps:
         poses = _poses_from_joints(barrett, g)
         for link, shapes in barrett.collision_shapes.items():
             for s in shapes:
@@ -154,10 +157,16 @@ def test_table_keeps_every_link_above_it(barrett):
                 assert world[2].min() > -sg.grasp.CONTACT_THRESHOLD, link
 
 
-def _poses_from_joints(hand, grasp):
+@functools.cache
+def _barrett_urdf():
     import yourdfpy
 
-    urdf = yourdfpy.URDF.load(str(sg.hand.BARRETT_URDF), build_scene_graph=True, load_meshes=False)
+    return yourdfpy.URDF.load(str(sg.hand.BARRETT_URDF), build_scene_graph=True, load_meshes=False)
+
+
+def _poses_from_joints(hand, grasp):
+    """Link poses of a grasp composed by yourdfpy from its joint values (independent FK)."""
+    urdf = _barrett_urdf()
     urdf.update_cfg(
         {n: float(v) for n, v in grasp.joints.items() if n in urdf.actuated_joint_names}
     )

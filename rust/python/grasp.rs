@@ -1,8 +1,8 @@
 //! `_core.Scene` and `_core.simulate_grasp`.
 
 use nalgebra::{Isometry3, Matrix4, Point3, Vector3};
-use numpy::ndarray::Array2;
 use numpy::ndarray::Array3;
+use numpy::ndarray::{Array2, ArrayView2, Axis};
 use numpy::{
     IntoPyArray, PyArray1, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3,
 };
@@ -164,13 +164,16 @@ pub(crate) fn pieces_from(
     Ok(geometry)
 }
 
-fn outcome_dict<'py>(py: Python<'py>, out: &grasp::GraspOutcome) -> PyResult<Bound<'py, PyDict>> {
+/// A result dict; `start` is the start pose exactly as the caller gave it, so re-simulating a
+/// recorded grasp repeats it bit for bit (a round trip through a quaternion is not exact).
+fn outcome_dict<'py>(
+    py: Python<'py>,
+    out: &grasp::GraspOutcome,
+    start: ArrayView2<'_, f64>,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("status", out.status.as_str())?;
-    d.set_item(
-        "start_pose",
-        super::convert::matrix4_to_py(py, &out.start_pose.to_homogeneous()),
-    )?;
+    d.set_item("start_pose", start.to_owned().into_pyarray(py))?;
     d.set_item(
         "pose",
         super::convert::matrix4_to_py(py, &out.pose.to_homogeneous()),
@@ -333,7 +336,11 @@ pub fn simulate_grasps<'py>(
             .collect::<crate::Result<Vec<_>>>()
         })
     })?;
-    outs.iter().map(|o| outcome_dict(py, o)).collect()
+    let given = poses.as_array();
+    outs.iter()
+        .enumerate()
+        .map(|(i, o)| outcome_dict(py, o, given.index_axis(Axis(0), i)))
+        .collect()
 }
 
 /// Screens one superquadric's candidates: simulated on the superquadric with the scene's
