@@ -5,7 +5,8 @@
 (b) Fig. 4: the multi-level tree against the best single level (strategy "level" for m = 1..n,
     keeping the level with the best grasp, which needs a priori knowledge): ε of the k-th best
     distinct grasp for k = 1..10 and the run time of each: a table and a plot;
-(c) yield: stable grasps (ε ≥ 0.1) per 100 simulated candidates, tree against the uniform baseline.
+(c) yield: stable grasps (ε ≥ 0.1) per 100 simulated candidates, tree (and tree with screen=True)
+    against the uniform baseline.
 
 Run:  python benches/paper_experiments.py [--meshes DIR] [--out DIR] [--only flask,mug]
 """
@@ -75,12 +76,14 @@ def main() -> None:
             + f" | {t_tree:.1f} s / {t_single:.1f} s |"
         )
         uniform = sg.plan_grasps(mesh, hand, strategy="uniform")
+        screened = sg.plan_grasps(mesh, hand, n=args.n, strategy="tree", screen=True)
 
         def yld(p: sg.GraspPlan) -> float:
             return 100.0 * p.stats["stable"] / max(1, p.stats["simulated"])
 
         yield_rows.append(
             f"| {name} | {yld(tree):.1f} ({tree.stats['simulated']}) | "
+            f"{yld(screened):.1f} ({screened.stats['simulated']}) | "
             f"{yld(uniform):.1f} ({uniform.stats['simulated']}) |"
         )
         print(f"done {name}", flush=True)
@@ -104,8 +107,8 @@ def main() -> None:
         "",
         "## (c) yield: stable grasps per 100 simulated (candidates)",
         "",
-        "| object | tree | uniform |",
-        "|---|---|---|",
+        "| object | tree | screened tree | uniform |",
+        "|---|---|---|---|",
         *yield_rows,
     ]
     report = "\n".join(lines) + "\n"
