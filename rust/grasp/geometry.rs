@@ -539,11 +539,12 @@ impl Scene {
                 let lowest = from_vec(piece.support(pose, Vector::new(-n.x, -n.y, -n.z)));
                 n.dot(&(lowest - point.coords))
             }
-            Obstacle::Mesh(mesh) => {
-                parry::query::distance(pose, piece.shape(), &Pose::IDENTITY, mesh.as_ref())
-                    .map(|d| d.distance)
-                    .unwrap_or(0.0)
-            }
+            Obstacle::Mesh(mesh) => match mesh_closest_points(mesh, pose, piece, f64::MAX) {
+                ClosestPoints::WithinMargin(a, b) => (b - a).length(),
+                ClosestPoints::Intersecting => 0.0,
+                // Only an empty mesh leaves nothing within an unbounded margin.
+                ClosestPoints::Disjoint => f64::INFINITY,
+            },
         }
     }
 
@@ -643,6 +644,16 @@ mod tests {
                         (ClosestPoints::Disjoint, ClosestPoints::Disjoint) => compared[2] += 1,
                         (ours, theirs) => panic!("{ours:?} vs {theirs:?} at margin {margin}"),
                     }
+                    // Unbounded, as for obstacle meshes: the plain distance.
+                    let far = match mesh_closest_points(&mesh, &pose, piece, f64::MAX) {
+                        ClosestPoints::WithinMargin(a, b) => (b - a).length(),
+                        _ => 0.0,
+                    };
+                    let distance =
+                        parry::query::distance(&pose, piece.shape(), &Pose::IDENTITY, &mesh)
+                            .unwrap()
+                            .distance;
+                    assert!((far - distance).abs() < 1e-9, "{far} vs {distance}");
                 }
             }
         }
