@@ -308,3 +308,28 @@ def _epsilon_on(hand, shape, pose, mesh):
     centre, radius = sg.object_frame(mesh)
     q = sg.grasp_quality(g.contact_points, g.contact_normals, centre, radius, volume=False)
     return q.epsilon
+
+
+def test_same_plan_with_one_or_two_threads(tmp_path):
+    """RAYON_NUM_THREADS fixes the pool size at start-up, so each count runs in its own process."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import sys, sqgrasp_rs as sg\n"
+        "plan = sg.plan_grasps(sg.sample_object('mug'), n=3, seed=1, screen=sys.argv[2] == '1')\n"
+        "plan.save(sys.argv[1])\n"
+    )
+    for screen in ("0", "1"):
+        saved = []
+        for threads in ("1", "2"):
+            out = tmp_path / f"plan{screen}{threads}.json"
+            env = dict(os.environ, RAYON_NUM_THREADS=threads)
+            subprocess.run([sys.executable, "-c", script, str(out), screen], check=True, env=env)
+            doc = json.loads(out.read_text())
+            doc["stats"].pop("seconds")
+            doc["stats"].pop("stage_seconds")
+            saved.append(doc)
+        assert saved[0]["grasps"] and saved[0] == saved[1]
