@@ -4,8 +4,6 @@
 //! Robustness comes from a relative tolerance: a point closer than it to a facet plane counts as
 //! on the plane, so near-coplanar input never makes a facet from a degenerate simplex.
 
-use std::collections::HashMap;
-
 use nalgebra::SVector;
 
 /// Dimension of wrench space.
@@ -195,38 +193,8 @@ fn initial_simplex(points: &[Vec6], tol: f64) -> (usize, Vec<usize>) {
     (chosen.len() - 1, chosen)
 }
 
-/// A multiply-rotate hasher for ridge keys (small integer arrays built by the hull itself).
-#[derive(Default)]
-struct RidgeHasher(u64);
-impl std::hash::Hasher for RidgeHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u32(u32::from(b));
-        }
-    }
-    fn write_u32(&mut self, v: u32) {
-        self.write_u64(u64::from(v));
-    }
-    fn write_u64(&mut self, v: u64) {
-        self.0 = (self.0.rotate_left(29) ^ v).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    }
-    fn write_u128(&mut self, v: u128) {
-        self.write_u64(v as u64);
-        self.write_u64((v >> 64) as u64);
-    }
-}
-/// Ridges keyed by their five sorted vertex indices packed into 25 bits each.
-type RidgeMap = HashMap<u128, (u32, usize), std::hash::BuildHasherDefault<RidgeHasher>>;
-
 /// Most points a hull may have (vertex indices are packed into 25 bits in ridge keys).
 pub const MAX_POINTS: usize = 1 << 25;
-
-fn ridge_key(sorted: &[u32; DIM - 1]) -> u128 {
-    sorted.iter().fold(0u128, |k, &v| (k << 25) | u128::from(v))
-}
 
 /// The plane of the facet made of a horizon ridge and the apex. The ridge's orthogonal
 /// complement is spanned by the normals of the two facets that met there, so the new normal is
@@ -277,7 +245,9 @@ struct Builder<'a> {
     /// Per-point stamps for merging two conflict lists without duplicates.
     point_stamp: Vec<u32>,
     point_generation: u32,
-    ridges: RidgeMap,
+    /// The ridges through the current apex: (five sorted vertex indices packed into 25 bits
+    /// each, new facet, slot opposite the ridge).
+    ridges: Vec<(u128, u32, usize)>,
 }
 
 impl<'a> Builder<'a> {
@@ -345,7 +315,7 @@ impl<'a> Builder<'a> {
             generation: 0,
             point_stamp: vec![0; points.len()],
             point_generation: 0,
-            ridges: RidgeMap::default(),
+            ridges: Vec::new(),
         })
     }
 
@@ -445,25 +415,29 @@ impl<'a> Builder<'a> {
                 outside,
                 alive: true,
             });
-            // Ridges through the apex connect the new facets with each other.
+            // Ridges through the apex connect the new facets with each other: listed here with
+            // their sorted vertices (one sort of the facet's six), paired below.
+            let mut order: [usize; DIM] = std::array::from_fn(|k| k);
+            order.sort_unstable_by_key(|&k| vertices[k]);
             for s in (0..DIM).filter(|&s| s != slot) {
-                let mut key = [0u32; DIM - 1];
-                for (k, (_, &x)) in vertices
+                let key = order
                     .iter()
-                    .enumerate()
-                    .filter(|(t, _)| *t != s)
-                    .enumerate()
-                {
-                    key[k] = x;
-                }
-                key.sort_unstable();
-                let key = ridge_key(&key);
-                if let Some((other_new, other_slot)) = self.ridges.remove(&key) {
-                    self.facets[id as usize].neighbours[s] = other_new;
-                    self.facets[other_new as usize].neighbours[other_slot] = id;
-                } else {
-                    self.ridges.insert(key, (id, s));
-                }
+                    .filter(|&&k| k != s)
+                    .fold(0u128, |key, &k| (key << 25) | u128::from(vertices[k]));
+                self.ridges.push((key, id, s));
+            }
+        }
+        // Each ridge through the apex is shared by exactly two new facets: adjacent after sorting.
+        self.ridges.sort_unstable_by_key(|r| r.0);
+        let mut k = 0;
+        while k + 1 < self.ridges.len() {
+            let ((a, fa, sa), (b, fb, sb)) = (self.ridges[k], self.ridges[k + 1]);
+            if a == b {
+                self.facets[fa as usize].neighbours[sa] = fb;
+                self.facets[fb as usize].neighbours[sb] = fa;
+                k += 2;
+            } else {
+                k += 1;
             }
         }
         for &v in &visible {
