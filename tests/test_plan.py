@@ -182,8 +182,9 @@ def _poses_from_joints(hand, grasp):
         (lambda: sg.sample_object("bottle"), {"spacing": 0.0}),
         (lambda: sg.sample_object("bottle"), {"strategy": "best"}),
         (lambda: sg.sample_object("bottle"), {"strategy": "level", "level": 9}),
+        (lambda: sg.sample_object("bottle"), {"strategy": "uniform", "screen": True}),
     ],
-    ids=["100m", "empty", "n0", "spacing0", "strategy", "level"],
+    ids=["100m", "empty", "n0", "spacing0", "strategy", "level", "screen_uniform"],
 )
 def test_bad_input_is_a_plan_error(make, kwargs):
     with pytest.raises(sg.PlanError):

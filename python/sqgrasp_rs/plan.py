@@ -268,7 +268,9 @@ def load_plan(path: str | Path) -> GraspPlan:
     return GraspPlan(grasps, data["stats"], data.get("hand", ""))
 
 
-def _check(mesh: Any, n: int, spacing: float, strategy: str, level: int | None) -> None:
+def _check(
+    mesh: Any, n: int, spacing: float, strategy: str, level: int | None, screen: bool
+) -> None:
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise PlanError("plan_grasps needs a non-empty trimesh.Trimesh (see sg.load_mesh)")
     extent = float(np.max(mesh.extents))
@@ -286,6 +288,8 @@ def _check(mesh: Any, n: int, spacing: float, strategy: str, level: int | None) 
         raise PlanError(f"strategy must be one of {STRATEGIES}, got {strategy!r}")
     if strategy == "level" and (level is None or not 1 <= int(level) <= int(n)):
         raise PlanError(f'strategy "level" needs level=m with 1 <= m <= n, got {level}')
+    if screen and strategy == "uniform":
+        raise PlanError('screen=True screens on the tree\'s superquadrics: "uniform" has none')
 
 
 def _no_grasp_reason(summary: dict[str, Any], mesh: trimesh.Trimesh, hand: Hand) -> str:
@@ -344,13 +348,14 @@ def plan_grasps(
     advances ("simulate" per tree node, "validate" per chunk of grasps); the command line draws
     a bar with it.
 
-    With ``screen=True`` (tree strategies only) each node's candidates are first simulated on
-    the node's own superquadric (ε only, torques about the object's centre as on the mesh) and
-    only those stable there (ε ≥ ``threshold``) go on to the mesh: the plan then samples the paper's subspace G, the union of the nodes' stable
-    grasps, rather than the superset the approach heuristic generates. ``stats["screened_out"]``
-    counts the candidates dropped, ``stats["simulated"]`` those simulated on the mesh.
+    With ``screen=True`` (not with ``"uniform"``, which has no tree) each node's candidates
+    are first simulated on the node's own superquadric (ε only, torques about the object's
+    centre as on the mesh) and only those stable there (ε ≥ ``threshold``) go on to the mesh:
+    the plan then samples the paper's subspace G, the union of the nodes' stable grasps, rather
+    than the superset the approach heuristic generates. ``stats["screened_out"]`` counts the
+    candidates dropped, ``stats["simulated"]`` those simulated on the mesh.
     """
-    _check(mesh, n, spacing, strategy, level)
+    _check(mesh, n, spacing, strategy, level, screen)
     hand = Hand.barrett() if hand is None else hand
     timings: dict[str, float] = {}
     t_start = time.perf_counter()
