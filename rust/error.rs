@@ -20,6 +20,9 @@ pub enum Error {
     /// Grasp planning or simulation failed.
     #[error("{0}")]
     Plan(String),
+    /// The call was cancelled by [`crate::interrupt::cancel_running`] (Ctrl-C).
+    #[error("interrupted")]
+    Interrupted,
 }
 
 /// Shorthand used across the crate.

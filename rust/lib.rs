@@ -12,6 +12,7 @@ pub mod error;
 pub mod geometry;
 pub mod grasp;
 pub mod hand;
+pub mod interrupt;
 pub mod plan;
 pub mod quality;
 pub mod superquadric;

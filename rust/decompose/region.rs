@@ -38,18 +38,16 @@ impl RegionFitter<'_> {
     }
 
     /// An even subsample of at most `region_fit_points` of `candidates`.
-    fn subsample(&self, candidates: &[u32]) -> Vec<u32> {
+    fn subsample(&self, candidates: &[u32]) -> Result<Vec<u32>> {
         if candidates.len() <= self.fit.max_points {
-            return candidates.to_vec();
+            return Ok(candidates.to_vec());
         }
         let pts: Vec<Point3<f64>> = candidates
             .iter()
             .map(|&i| self.points[i as usize])
             .collect();
-        farthest_point_sampling(&pts, StopRule::Count(self.fit.max_points), 0)
-            .into_iter()
-            .map(|k| candidates[k])
-            .collect()
+        let picked = farthest_point_sampling(&pts, StopRule::Count(self.fit.max_points), 0)?;
+        Ok(picked.into_iter().map(|k| candidates[k]).collect())
     }
 
     /// Fits a region. `sample_from` are the candidates of its even subsample (the region itself,
@@ -61,7 +59,7 @@ impl RegionFitter<'_> {
         cut: Option<CutPlane>,
         warm: Vec<Superquadric>,
     ) -> Result<Region> {
-        let sample = self.subsample(sample_from);
+        let sample = self.subsample(sample_from)?;
         let pts: Vec<Point3<f64>> = sample.iter().map(|&i| self.points[i as usize]).collect();
         let opts = FitOptions {
             cut_plane: cut,

@@ -1,9 +1,7 @@
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
-
 use nalgebra::Point3;
 
-use super::SpatialGrid;
+use super::farthest_tree::FarthestTree;
+use crate::error::{input_err, Result};
 
 /// When farthest-point sampling stops.
 #[derive(Debug, Clone, Copy)]
@@ -15,25 +13,8 @@ pub enum StopRule {
     Radius(f64),
 }
 
-#[derive(PartialEq)]
-struct Candidate {
-    dist: f64,
-    index: usize,
-}
-impl Eq for Candidate {}
-impl PartialOrd for Candidate {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Candidate {
-    // Farthest first; equal distances resolve to the lower index, so the order is total.
-    fn cmp(&self, other: &Self) -> Ordering {
-        self.dist
-            .total_cmp(&other.dist)
-            .then_with(|| other.index.cmp(&self.index))
-    }
-}
+/// Picks between two looks for a cancellation (a few milliseconds of work).
+const INTERRUPT_POLL: usize = 1024;
 
 /// Below this many point-distance evaluations a plain scan beats the heap and grid.
 const DENSE_SCAN_WORK: usize = 1 << 20;
@@ -79,91 +60,67 @@ fn dense_farthest_points(points: &[Point3<f64>], count: usize, first: usize) -> 
 /// Farthest-point sampling: starting from `first`, repeatedly take the point farthest from all
 /// points taken so far. Gives spatially even, deterministic subsets (a function of the points and
 /// `first` only, so it moves with the cloud under rigid motions). Returns indices in the order
-/// taken. Uses a lazy max-heap and a grid, so each step only revisits points near the new pick.
-pub fn farthest_point_sampling(points: &[Point3<f64>], stop: StopRule, first: usize) -> Vec<usize> {
+/// taken. Small jobs scan; large ones walk a k-d tree that keeps each node's farthest point, so
+/// each step only revisits points near the new pick (near-linear in the points). Fails only when
+/// the working memory cannot be allocated.
+pub fn farthest_point_sampling(
+    points: &[Point3<f64>],
+    stop: StopRule,
+    first: usize,
+) -> Result<Vec<usize>> {
     let n = points.len();
-    if n == 0 {
-        return Vec::new();
-    }
     let target = match stop {
         StopRule::Count(k) => k.min(n),
         StopRule::Radius(_) => n,
     };
     if target == 0 {
-        return Vec::new();
+        return Ok(Vec::new());
     }
+    let first = first.min(n - 1);
     if let StopRule::Count(k) = stop {
         if n.saturating_mul(k) <= DENSE_SCAN_WORK {
-            return dense_farthest_points(points, k.min(n), first.min(n - 1));
+            return Ok(dense_farthest_points(points, target, first));
         }
     }
-    heap_farthest_points(points, stop, target, first)
+    tree_farthest_points(points, stop, target, first)
 }
 
-/// Farthest-point sampling with a lazy max-heap and a grid: each step revisits only the points
-/// within the current covering radius of the new pick.
-fn heap_farthest_points(
+/// Farthest-point sampling on a [`FarthestTree`]: each step updates the points within the
+/// current covering radius of the new pick and reads the next pick off the root.
+fn tree_farthest_points(
     points: &[Point3<f64>],
     stop: StopRule,
     target: usize,
     first: usize,
-) -> Vec<usize> {
-    let n = points.len();
+) -> Result<Vec<usize>> {
     let min_gap = match stop {
         StopRule::Radius(r) => r,
         StopRule::Count(_) => 0.0,
     };
-    let mut lo = points[0];
-    let mut hi = points[0];
-    for p in points {
-        lo = lo.inf(p);
-        hi = hi.sup(p);
-    }
-    let diag = (hi - lo).norm().max(f64::MIN_POSITIVE);
-    let cell = match stop {
-        StopRule::Radius(r) if r > 0.0 => r,
-        _ => diag / (target as f64).sqrt().max(1.0),
-    };
-    let grid = SpatialGrid::new(points, cell.max(diag * 1e-6));
-    let mut dist = vec![f64::INFINITY; n];
-    let mut taken = vec![false; n];
-    let mut heap = BinaryHeap::new();
-    let mut order = Vec::with_capacity(target.min(4096));
-    let mut pick = first.min(n - 1);
+    let mut tree = FarthestTree::new(points)?;
+    let mut order = Vec::new();
+    order
+        .try_reserve_exact(target)
+        .map_err(|_| input_err!("not enough memory for {target} farthest-point samples"))?;
+    let mut pos = tree.position(first);
     let mut reach = f64::INFINITY;
     loop {
-        taken[pick] = true;
-        dist[pick] = 0.0;
-        order.push(pick);
+        order.push(tree.input_index(pos));
         if order.len() >= target {
             break;
         }
-        let centre = points[pick];
-        grid.for_each_near(&centre, reach, |j| {
-            if !taken[j] {
-                let d = (points[j] - centre).norm();
-                if d < dist[j] {
-                    dist[j] = d;
-                    heap.push(Candidate { dist: d, index: j });
-                }
-            }
-        });
-        let next = loop {
-            match heap.pop() {
-                Some(c) if !taken[c.index] && c.dist == dist[c.index] => break Some(c),
-                Some(_) => continue,
-                None => break None,
-            }
-        };
-        match next {
-            Some(c) if c.dist >= min_gap && c.dist > 0.0 => {
-                reach = c.dist;
-                pick = c.index;
+        if order.len() % INTERRUPT_POLL == 0 {
+            crate::interrupt::check()?;
+        }
+        match tree.take(pos, reach) {
+            Some((dist, next)) if dist >= min_gap && dist > 0.0 => {
+                reach = dist;
+                pos = next;
             }
             _ => break,
         }
     }
-    order
+    Ok(order)
 }
 
 #[cfg(test)]
@@ -183,17 +140,17 @@ mod tests {
     }
 
     #[test]
-    fn dense_scan_and_heap_pick_the_same_points() {
+    fn dense_scan_and_tree_pick_the_same_points() {
         let pts = cloud(3000);
         let dense = dense_farthest_points(&pts, 250, 17);
-        let heap = heap_farthest_points(&pts, StopRule::Count(250), 250, 17);
-        assert_eq!(dense, heap);
+        let tree = tree_farthest_points(&pts, StopRule::Count(250), 250, 17).unwrap();
+        assert_eq!(dense, tree);
     }
 
     #[test]
     fn radius_rule_gives_a_covering_with_minimum_gap() {
         let pts = cloud(4000);
-        let picked = farthest_point_sampling(&pts, StopRule::Radius(0.2), 0);
+        let picked = farthest_point_sampling(&pts, StopRule::Radius(0.2), 0).unwrap();
         for (a, &i) in picked.iter().enumerate() {
             for &j in &picked[..a] {
                 assert!((pts[i] - pts[j]).norm() >= 0.2);

@@ -11,6 +11,7 @@ use rapier3d_f64::parry;
 use crate::error::{Error, Result};
 use crate::geometry::glam::{from_vec, to_glam, to_vec};
 use crate::geometry::{farthest_point_sampling, StopRule};
+use rayon::prelude::*;
 
 /// A convex collision piece of a link.
 #[derive(Clone)]
@@ -239,7 +240,7 @@ pub enum Obstacle {
 }
 
 /// A cheap outer bound of the object: the convex hull of a few farthest-point-sampled hull
-/// vertices, inflated by `margin`, the farthest any hull vertex lies outside it. Every point of
+/// vertices, inflated by `margin`, the farthest any vertex lies outside it. Every point of
 /// the object is within `margin` of `coarse`, so `distance(piece, coarse) − margin` is a lower
 /// bound of the distance to the mesh — at the cost of a few dozen support points instead of the
 /// thousands of a full hull (a convex 15k-triangle mesh is its own hull).
@@ -251,30 +252,60 @@ struct OuterBound {
 /// Vertices of the coarse outer hull.
 const OUTER_BOUND_POINTS: usize = 128;
 
+/// Most vertices the full convex hull is computed over. parry's hull grows faster than linearly
+/// when most vertices are on it (a fine sphere: 41k vertices 1 s, 164k 8 s, 655k 110 s), so a
+/// larger mesh is first thinned to this many by farthest-point sampling; the vertices left out
+/// still count in the margin, so the bound stays an outer bound.
+const HULL_INPUT_VERTICES: usize = 20_000;
+
 impl OuterBound {
     fn of(vertices: &[Vector]) -> Option<Self> {
-        let hull = ConvexPolyhedron::from_convex_hull(vertices)?;
+        let (hull_input, left_out) = Self::thinned(vertices)?;
+        let hull = ConvexPolyhedron::from_convex_hull(&hull_input)?;
         let points: Vec<Point3<f64>> = hull
             .points()
             .iter()
             .map(|v| Point3::from(from_vec(*v)))
             .collect();
-        let picked = farthest_point_sampling(&points, StopRule::Count(OUTER_BOUND_POINTS), 0);
+        let picked =
+            farthest_point_sampling(&points, StopRule::Count(OUTER_BOUND_POINTS), 0).ok()?;
         let chosen: Vec<Vector> = picked.iter().map(|&i| hull.points()[i]).collect();
         let coarse = ConvexPolyhedron::from_convex_hull(&chosen)?;
-        let margin = hull
-            .points()
-            .iter()
-            .map(|&v| {
-                let proj = coarse.project_point(&Pose::IDENTITY, v, true);
-                if proj.is_inside {
-                    0.0
-                } else {
-                    (proj.point - v).length()
-                }
-            })
-            .fold(0.0, f64::max);
+        let outside = |v: &Vector| {
+            let proj = coarse.project_point(&Pose::IDENTITY, *v, true);
+            if proj.is_inside {
+                0.0
+            } else {
+                (proj.point - *v).length()
+            }
+        };
+        let margin = hull.points().iter().map(outside).fold(0.0, f64::max);
+        let margin = left_out.par_iter().map(outside).reduce(|| margin, f64::max);
         Some(OuterBound { coarse, margin })
+    }
+
+    /// The vertices the full hull is built on (all of them for a small mesh) and the rest.
+    fn thinned(vertices: &[Vector]) -> Option<(Vec<Vector>, Vec<Vector>)> {
+        if vertices.len() <= HULL_INPUT_VERTICES {
+            return Some((vertices.to_vec(), Vec::new()));
+        }
+        let points: Vec<Point3<f64>> = vertices
+            .iter()
+            .map(|v| Point3::from(from_vec(*v)))
+            .collect();
+        let picked =
+            farthest_point_sampling(&points, StopRule::Count(HULL_INPUT_VERTICES), 0).ok()?;
+        let mut kept = vec![false; vertices.len()];
+        picked.iter().for_each(|&i| kept[i] = true);
+        let (mut input, mut rest) = (Vec::new(), Vec::new());
+        for (v, keep) in vertices.iter().zip(kept) {
+            if keep {
+                input.push(*v)
+            } else {
+                rest.push(*v)
+            }
+        }
+        Some((input, rest))
     }
 }
 

@@ -34,7 +34,10 @@ pub fn evaluate_candidates(
 ) -> Vec<Result<GraspOutcome>> {
     poses
         .par_iter()
-        .map(|pose| simulate_grasp(hand, geometry, scene, pose, preshape, opts))
+        .map(|pose| {
+            crate::interrupt::check()?;
+            simulate_grasp(hand, geometry, scene, pose, preshape, opts)
+        })
         .collect()
 }
 

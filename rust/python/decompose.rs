@@ -5,7 +5,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2}
 use pyo3::prelude::*;
 
 use super::convert::{points_from, points_to_py};
-use super::errors::{guarded, to_py_err};
+use super::errors::{guarded, interruptible, to_py_err};
 use super::options::{count_from, seed_from};
 use super::superquadric::PySuperquadric;
 use crate::decompose::{self as core_decompose, DecomposeOptions, DecompositionTree, TreeNode};
@@ -418,7 +418,7 @@ pub fn decompose(
     let pts = guarded(|| points_from(&points, "points"))?;
     let mut opts = options.map(|o| o.inner).unwrap_or_default();
     opts.parallel = true;
-    let result = py.detach(|| guarded(|| core_decompose::decompose(&pts, &opts)))?;
+    let result = interruptible(py, || core_decompose::decompose(&pts, &opts))?;
     let nodes = result
         .tree
         .nodes()

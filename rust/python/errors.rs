@@ -82,6 +82,50 @@ pub(crate) fn to_py_err(err: Error) -> PyErr {
         Error::Fit(msg) => FitError::new_err(msg),
         Error::Hand(msg) => HandError::new_err(msg),
         Error::Plan(msg) => PlanError::new_err(msg),
+        Error::Interrupted => pyo3::exceptions::PyKeyboardInterrupt::new_err("interrupted"),
+    }
+}
+
+/// How often a waiting caller looks for a pending Ctrl-C while the core works.
+const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(50);
+
+/// Runs long core work on a worker thread without the GIL while this (the calling) thread
+/// polls Python's signal handlers every [`SIGNAL_POLL`]. A raised signal (KeyboardInterrupt)
+/// cancels the work at its next [`crate::interrupt::check`] and is raised once it has stopped;
+/// otherwise the work's own result comes back, a panic as `SqgraspError`.
+pub(crate) fn interruptible<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce() -> crate::Result<T> + Send,
+) -> PyResult<T> {
+    let _running = crate::interrupt::CallGuard::new();
+    let (result, signal) = py.detach(|| {
+        std::thread::scope(|scope| {
+            let (done, wait) = std::sync::mpsc::channel();
+            scope.spawn(move || {
+                let _ = done.send(guarded(work));
+            });
+            let mut signal: Option<PyErr> = None;
+            loop {
+                match wait.recv_timeout(SIGNAL_POLL) {
+                    Ok(result) => return (result, signal),
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) if signal.is_none() => {
+                        if let Err(e) = Python::attach(|py| py.check_signals()) {
+                            crate::interrupt::cancel_running();
+                            signal = Some(e);
+                        }
+                    }
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
+                    Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                        let lost = SqgraspError::new_err("internal error: the core worker stopped");
+                        return (Err(lost), signal);
+                    }
+                }
+            }
+        })
+    });
+    match signal {
+        Some(e) => Err(e),
+        None => result,
     }
 }
 

@@ -8,7 +8,7 @@ use numpy::{
 use pyo3::prelude::*;
 
 use super::convert::{points_from, poses_from, poses_to_py};
-use super::errors::guarded;
+use super::errors::{guarded, interruptible};
 use super::hand::PyHandModel;
 use super::options::PySimulateOptions;
 use super::results::PyGrasp;
@@ -72,8 +72,7 @@ impl PyScene {
         let parts = guarded(|| {
             let v = points_from(&vertices, "vertices")?;
             let f = faces_from(&faces, v.len())?;
-            let object = grasp::trimesh(&v, &f, closed)?;
-            let mut obstacles = Vec::new();
+            let mut planes_checked = Vec::new();
             for (point, normal) in planes {
                 let n = Vector3::from(normal);
                 if !(n.norm() > 0.0 && n.iter().chain(point.iter()).all(|x| x.is_finite())) {
@@ -81,32 +80,37 @@ impl PyScene {
                         "a plane needs a finite point and a non-zero normal"
                     ));
                 }
-                obstacles.push(Obstacle::Plane {
+                planes_checked.push(Obstacle::Plane {
                     point: Point3::from(point),
                     normal: n,
                 });
             }
+            let mut obstacle_meshes = Vec::new();
             for (mv, mf) in &meshes {
-                let v = points_from(mv, "obstacle vertices")?;
-                let f = faces_from(mf, v.len())?;
-                obstacles.push(Obstacle::Mesh(Box::new(grasp::trimesh(&v, &f, false)?)));
+                let ov = points_from(mv, "obstacle vertices")?;
+                let of = faces_from(mf, ov.len())?;
+                obstacle_meshes.push((ov, of));
             }
             let frame = match (centre, max_radius) {
                 (None, None) => None,
                 (Some(c), Some(r)) => Some(ObjectFrame::new(Point3::from(c), r)?),
                 _ => return Err(input_err!("give both centre and max_radius, or neither")),
             };
-            Ok((object, obstacles, frame))
+            Ok((v, f, planes_checked, obstacle_meshes, frame))
         })?;
-        let (object, obstacles, frame) = parts;
-        // The bounding structures of a large mesh take a while: without the GIL.
-        let scene = py.detach(|| {
+        let (v, f, mut obstacles, obstacle_meshes, frame) = parts;
+        // The bounding structures of a large mesh take a while: without the GIL, interruptible.
+        let scene = interruptible(py, move || {
+            let object = grasp::trimesh(&v, &f, closed)?;
+            for (ov, of) in &obstacle_meshes {
+                obstacles.push(Obstacle::Mesh(Box::new(grasp::trimesh(ov, of, false)?)));
+            }
             let scene = Scene::new(object, obstacles, closed);
-            match frame {
+            Ok(match frame {
                 Some(f) => scene.with_frame(f),
                 None => scene,
-            }
-        });
+            })
+        })?;
         Ok(PyScene { inner: scene })
     }
 
@@ -167,19 +171,17 @@ pub fn simulate_grasps(
     let starts = guarded(|| poses_from(&poses))?;
     let preshape = dofs.map_or_else(|| hand.inner.default_dofs(), |d| d.as_array().to_vec());
     let opts = options.map(|o| o.inner).unwrap_or_default();
-    let outs = py.detach(|| {
-        guarded(|| {
-            plan::evaluate_candidates(
-                &hand.inner,
-                &hand.geometry,
-                &scene.inner,
-                &starts,
-                &preshape,
-                &opts,
-            )
-            .into_iter()
-            .collect::<crate::Result<Vec<_>>>()
-        })
+    let outs = interruptible(py, || {
+        plan::evaluate_candidates(
+            &hand.inner,
+            &hand.geometry,
+            &scene.inner,
+            &starts,
+            &preshape,
+            &opts,
+        )
+        .into_iter()
+        .collect::<crate::Result<Vec<_>>>()
     })?;
     let given = poses.as_array();
     Ok(outs
@@ -212,19 +214,17 @@ pub fn screen_candidates<'py>(
     let starts = guarded(|| poses_from(&poses))?;
     let preshape = dofs.map_or_else(|| hand.inner.default_dofs(), |d| d.as_array().to_vec());
     let opts = options.map(|o| o.inner).unwrap_or_default();
-    let keep = py.detach(|| {
-        guarded(|| {
-            plan::screen_candidates(
-                &hand.inner,
-                &hand.geometry,
-                &superquadric.inner,
-                &scene.inner,
-                &starts,
-                &preshape,
-                &opts,
-                stable,
-            )
-        })
+    let keep = interruptible(py, || {
+        plan::screen_candidates(
+            &hand.inner,
+            &hand.geometry,
+            &superquadric.inner,
+            &scene.inner,
+            &starts,
+            &preshape,
+            &opts,
+            stable,
+        )
     })?;
     Ok(keep.into_pyarray(py))
 }

@@ -9,7 +9,7 @@ use pyo3::types::PyDict;
 
 use super::convert::points_from;
 use super::decompose::PyDecompositionTree;
-use super::errors::{guarded, to_py_err};
+use super::errors::{guarded, interruptible, to_py_err};
 use super::grasp::PyScene;
 use super::hand::PyHandModel;
 use super::options::PyPlanOptions;
@@ -149,15 +149,15 @@ pub fn plan(
         }
     };
     let callback = progress.map(Bound::unbind);
-    // A Python error raised in the callback (KeyboardInterrupt, say) is kept here and raised
-    // once the core has stopped.
+    // A Python error raised in the callback is kept here and raised once the core has stopped
+    // (Ctrl-C is caught by `interruptible`, on the calling thread).
     let raised: Mutex<Option<PyErr>> = Mutex::new(None);
     let mut report = |stage: Stage, done: usize, total: usize| -> crate::Result<()> {
         Python::attach(|py| {
-            let result = py.check_signals().and_then(|()| match &callback {
+            let result = match &callback {
                 Some(cb) => cb.call1(py, (stage.as_str(), done, total)).map(|_| ()),
                 None => Ok(()),
-            });
+            };
             result.map_err(|e| {
                 if let Ok(mut slot) = raised.lock() {
                     *slot = Some(e);
@@ -166,17 +166,15 @@ pub fn plan(
             })
         })
     };
-    let result = py.detach(|| {
-        guarded(|| {
-            crate::plan::plan(
-                &hand.inner,
-                &hand.geometry,
-                &scene.inner,
-                source,
-                &opts,
-                &mut report,
-            )
-        })
+    let result = interruptible(py, || {
+        crate::plan::plan(
+            &hand.inner,
+            &hand.geometry,
+            &scene.inner,
+            source,
+            &opts,
+            &mut report,
+        )
     });
     if let Some(e) = raised.into_inner().ok().flatten() {
         return Err(e);

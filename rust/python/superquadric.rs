@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use super::convert::{
     matrix4_to_py, points_from, points_to_py, pose_from, values_to_py, vectors_to_py,
 };
-use super::errors::{guarded, to_py_err};
+use super::errors::{guarded, interruptible, to_py_err};
 use crate::error::input_err;
 use crate::geometry::{farthest_point_sampling, StopRule};
 use crate::superquadric::{self as sq, CutPlane, FitOptions, FitReport, Superquadric};
@@ -157,7 +157,7 @@ impl PySuperquadric {
         py: Python<'py>,
         spacing: f64,
     ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
-        let (p, n) = py.detach(|| guarded(|| self.inner.sample_surface(spacing)))?;
+        let (p, n) = interruptible(py, || self.inner.sample_surface(spacing))?;
         Ok((points_to_py(py, &p), vectors_to_py(py, &n)))
     }
 
@@ -395,7 +395,7 @@ pub fn fit_superquadric<'py>(
         allow_flat: false,
         ..base
     };
-    let report = py.detach(|| guarded(|| sq::fit_superquadric(&pts, &opts)))?;
+    let report = interruptible(py, || sq::fit_superquadric(&pts, &opts))?;
     let info = PyFitReport::from(&report);
     Ok((PySuperquadric::from_core(report.superquadric), info))
 }
@@ -415,15 +415,12 @@ pub fn farthest_point_sample<'py>(
             "points contain NaN or infinite values"
         )));
     }
-    let idx: Vec<i64> = py.detach(|| {
-        farthest_point_sampling(
-            &pts,
-            StopRule::Count(count),
-            first.min(pts.len().saturating_sub(1)),
-        )
-        .into_iter()
-        .map(|i| i as i64)
-        .collect()
-    });
+    let first = first.min(pts.len().saturating_sub(1));
+    let idx: Vec<i64> = interruptible(py, || {
+        farthest_point_sampling(&pts, StopRule::Count(count), first)
+    })?
+    .into_iter()
+    .map(|i| i as i64)
+    .collect();
     Ok(idx.into_pyarray(py))
 }

@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::convert::poses_from;
-use super::errors::{guarded, to_py_err};
+use super::errors::{guarded, interruptible, to_py_err};
 use super::grasp::PyScene;
 use super::hand::PyHandModel;
 use super::results::PyValidation;
@@ -30,8 +30,8 @@ pub struct PyDynamicObject {
 impl PyDynamicObject {
     #[new]
     fn new(py: Python<'_>, scene: &PyScene) -> PyResult<Self> {
-        let inner = py.detach(|| {
-            guarded(|| DynamicObject::from_trimesh(&scene.inner.object, scene.inner.closed))
+        let inner = interruptible(py, || {
+            DynamicObject::from_trimesh(&scene.inner.object, scene.inner.closed)
         })?;
         Ok(PyDynamicObject { inner })
     }
@@ -247,16 +247,16 @@ pub fn validate_grasps<'py>(
         })
         .for_hand(hand);
     let run = |opts: &ShakeOptions| {
-        guarded(|| {
+        interruptible(py, || {
             validate::validate_grasps(&hand.inner, &hand.geometry, &object.inner, &grasps, opts)
                 .into_iter()
                 .collect::<crate::Result<Vec<_>>>()
         })
     };
-    let results = py.detach(|| run(&opts))?;
+    let results = run(&opts)?;
     // The no-load control: the same grasps squeezed for as long without gravity or shake.
     let controls = if control {
-        Some(py.detach(|| run(&opts.no_load()))?)
+        Some(run(&opts.no_load())?)
     } else {
         None
     };

@@ -505,6 +505,7 @@ pub fn fit_superquadric(points: &[Point3<f64>], opts: &FitOptions) -> Result<Fit
     } else {
         Spread::Solid
     };
+    crate::interrupt::check()?;
     let stats = validate_cloud(points, MIN_FIT_POINTS, spread, Error::Fit)?;
     opts.check()?;
     let bounds = Bounds {
@@ -512,21 +513,19 @@ pub fn fit_superquadric(points: &[Point3<f64>], opts: &FitOptions) -> Result<Fit
         ln_a_max: (SIZE_CAP * stats.diagonal).ln(),
     };
     let first = (mix_seed(opts.seed) % points.len() as u64) as usize;
-    let pick = |count: usize| -> Vec<Point3<f64>> {
-        farthest_point_sampling(points, StopRule::Count(count), first)
-            .into_iter()
-            .map(|i| points[i])
-            .collect()
+    let pick = |count: usize| -> Result<Vec<Point3<f64>>> {
+        let picked = farthest_point_sampling(points, StopRule::Count(count), first)?;
+        Ok(picked.into_iter().map(|i| points[i]).collect())
     };
     // A farthest-point order is even at every prefix, so the screening subsample is the head
     // of the fitting subsample when the cloud is reduced, and its own short run otherwise.
     let (fit_set, screen): (Vec<Point3<f64>>, Vec<Point3<f64>>) = if points.len() > opts.max_points
     {
-        let fit_set = pick(opts.max_points);
+        let fit_set = pick(opts.max_points)?;
         let screen = fit_set[..opts.screen_points.min(fit_set.len())].to_vec();
         (fit_set, screen)
     } else if points.len() > opts.screen_points {
-        (points.to_vec(), pick(opts.screen_points))
+        (points.to_vec(), pick(opts.screen_points)?)
     } else {
         (points.to_vec(), points.to_vec())
     };

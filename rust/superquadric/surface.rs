@@ -105,7 +105,7 @@ impl Superquadric {
         }
         let as_points: Vec<Point3<f64>> = local.iter().map(|q| Point3::from(*q)).collect();
         let picked =
-            farthest_point_sampling(&as_points, StopRule::Radius(THINNING_RADIUS * spacing), 0);
+            farthest_point_sampling(&as_points, StopRule::Radius(THINNING_RADIUS * spacing), 0)?;
         let pose = self.pose();
         let points = picked.iter().map(|&i| pose * as_points[i]).collect();
         let normals = picked

@@ -693,7 +693,10 @@ pub fn validate_grasps(
     use rayon::prelude::*;
     grasps
         .par_iter()
-        .map(|(palm, joints)| validate_grasp(hand, geometry, object, palm, joints, opts))
+        .map(|(palm, joints)| {
+            crate::interrupt::check()?;
+            validate_grasp(hand, geometry, object, palm, joints, opts)
+        })
         .collect()
 }
 
