@@ -21,7 +21,7 @@ from .decompose import (
 from .errors import FitError, HandError, InputError, MeshError, PlanError, SqgraspError
 from .grasp import Grasp, Plane, SimulateOptions, simulate_grasp
 from .hand import Hand
-from .mesh import SUPPORTED_FORMATS, UnitsWarning, load_mesh, sample_surface
+from .mesh import MAX_SURFACE_SAMPLES, SUPPORTED_FORMATS, UnitsWarning, load_mesh, sample_surface
 from .plan import GraspPlan, PlanOptions, load_plan, plan_grasps
 from .quality import (
     STABLE_EPSILON,
@@ -38,6 +38,7 @@ from .validate import Validation, validate_grasp, validate_grasps
 from .viewer import view
 
 __all__ = [
+    "MAX_SURFACE_SAMPLES",
     "STABLE_EPSILON",
     "SUPPORTED_FORMATS",
     "DatasetResult",

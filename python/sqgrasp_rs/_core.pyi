@@ -11,6 +11,7 @@ __all__ = [
     "CONTACT_THRESHOLD",
     "DEFAULT_FRICTION",
     "GRASPABLE_EXTENT",
+    "MAX_SURFACE_SAMPLES",
     "STABLE_EPSILON",
     "STRATEGIES",
     "DecomposeOptions",
@@ -36,6 +37,7 @@ __all__ = [
     "TreeNode",
     "Validation",
     "__version__",
+    "check_sample_budget",
     "decompose",
     "epsilon_at_least",
     "farthest_point_sample",
@@ -55,6 +57,7 @@ __version__: str
 CONTACT_THRESHOLD: float
 DEFAULT_FRICTION: float
 GRASPABLE_EXTENT: tuple[float, float]
+MAX_SURFACE_SAMPLES: int
 STABLE_EPSILON: float
 STRATEGIES: tuple[str, ...]
 
@@ -206,6 +209,7 @@ def fit_superquadric(
     cut_normal: npt.NDArray[np.float64] | None = None,
     warm_starts: list[Superquadric] = ...,
 ) -> tuple[Superquadric, FitReport]: ...
+def check_sample_budget(count: int, oversample: int, max_samples: int | None = None) -> None: ...
 def farthest_point_sample(
     points: npt.NDArray[np.float64], count: int, first: int = 0
 ) -> npt.NDArray[np.int64]: ...

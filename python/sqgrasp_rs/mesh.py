@@ -12,7 +12,14 @@ import trimesh
 from . import _core
 from .errors import InputError, MeshError
 
-__all__ = ["SUPPORTED_FORMATS", "UNIT_SCALES", "UnitsWarning", "load_mesh", "sample_surface"]
+__all__ = [
+    "MAX_SURFACE_SAMPLES",
+    "SUPPORTED_FORMATS",
+    "UNIT_SCALES",
+    "UnitsWarning",
+    "load_mesh",
+    "sample_surface",
+]
 
 #: File extensions load_mesh reads (through trimesh's own loaders).
 SUPPORTED_FORMATS = ("obj", "stl", "ply", "off", "glb", "gltf")
@@ -23,6 +30,8 @@ UNIT_SCALES = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254}
 #: Largest extent (metres) of an object a robot hand can plausibly grasp. ``units="auto"`` picks
 #: the first unit of AUTO_ORDER that brings the mesh into this range.
 GRASPABLE_EXTENT = _core.GRASPABLE_EXTENT
+#: Default limit on the samples of one ``sample_surface`` call (see there); from the core.
+MAX_SURFACE_SAMPLES: int = _core.MAX_SURFACE_SAMPLES
 
 #: Order in which ``units="auto"`` tries units: metres, then the CAD default millimetres, then
 #: centimetres and inches.
@@ -154,17 +163,22 @@ def load_mesh(path: str | Path, units: str = "auto") -> trimesh.Trimesh:
 
 
 def sample_surface(
-    mesh: trimesh.Trimesh, count: int = 4000, seed: int = 0, oversample: int = 4
+    mesh: trimesh.Trimesh,
+    count: int = 4000,
+    seed: int = 0,
+    oversample: int = 4,
+    max_samples: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """``count`` surface points spread evenly over ``mesh`` and their outward face normals.
 
     Draws ``oversample`` × ``count`` area-weighted random points (numpy, from ``seed``), then
     keeps an even farthest-point subset of ``count`` in the Rust core. Same seed, same points.
+    ``count`` may not exceed ``max_samples`` (default ``sg.MAX_SURFACE_SAMPLES``, a million:
+    about 15 s), nor the draws 4 × ``max_samples``; raise it to ask for more knowingly.
     """
     if not isinstance(mesh, trimesh.Trimesh):
         raise InputError(f"mesh must be a trimesh.Trimesh, got {type(mesh).__name__}")
-    if int(count) < 1 or int(oversample) < 1:
-        raise InputError(f"count and oversample must be positive, got {count}, {oversample}")
+    _core.check_sample_budget(count, oversample, max_samples)
     areas = np.asarray(mesh.area_faces, dtype=np.float64)
     total = float(areas.sum()) if len(areas) else 0.0
     if not np.isfinite(total) or total <= 0.0:

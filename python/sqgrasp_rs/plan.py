@@ -32,7 +32,7 @@ DISTINCT_POSITION = 0.02
 #: ... and their approach directions differ by less than this (radians, 20 degrees).
 DISTINCT_ANGLE = np.radians(20.0)
 #: Stages in the order the planner runs them (the order of ``stats["stage_seconds"]``).
-STAGES = ("decompose", "candidates", "screen", "simulate", "validate")
+STAGES = ("scene", "decompose", "candidates", "screen", "simulate", "validate")
 
 
 @dataclass
@@ -125,7 +125,12 @@ def _candidate_source(
     t = time.perf_counter()
     if opts.strategy == "uniform":
         count = max(8, round(float(mesh.area) / opts.spacing**2))
-        points, normals = sample_surface(mesh, count=count, seed=opts.seed)
+        try:
+            points, normals = sample_surface(mesh, count=count, seed=opts.seed)
+        except InputError as e:
+            raise InputError(
+                f"spacing {opts.spacing} m gives {count} uniform approach points: {e}"
+            ) from None
         timings["candidates"] = time.perf_counter() - t
         return {"points": points, "normals": normals}
     with warnings.catch_warnings():
@@ -209,8 +214,9 @@ def plan_grasps(
     hand = Hand.barrett() if hand is None else hand
     if not isinstance(hand, Hand):
         raise InputError(f"hand must be an sg.Hand (or None for the Barrett), got {hand!r}")
+    t_scene = time.perf_counter()
     scene = make_scene(mesh, obstacles)
-    timings: dict[str, float] = {}
+    timings: dict[str, float] = {"scene": time.perf_counter() - t_scene}
     source = _candidate_source(mesh, opts, timings)
     grasps, core_stats = _core.plan(hand._model, scene, opts, progress=progress, **source)
     grasps.sort(key=lambda g: -g.epsilon)

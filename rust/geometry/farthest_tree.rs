@@ -14,6 +14,9 @@ use crate::error::{input_err, Result};
 /// nodes to walk through cold memory).
 const LEAF_SIZE: usize = 32;
 
+/// Subtrees at least this large look for a cancellation before they are built.
+const INTERRUPT_POLL_POINTS: usize = 1 << 16;
+
 /// Relative slack in the ball-box test, so that rounding in the box distance never prunes a
 /// point whose own (rounded) distance is inside the ball.
 const PRUNE_SLACK: f64 = 1e-9;
@@ -99,7 +102,7 @@ impl FarthestTree {
         }));
         let mut nodes = Vec::new();
         reserve(&mut nodes, 2 * n.div_ceil(LEAF_SIZE) + 1, "tree")?;
-        build(&mut items, 0, &mut nodes);
+        build(&mut items, 0, &mut nodes)?;
         Ok(FarthestTree { items, nodes })
     }
 
@@ -186,7 +189,10 @@ fn box_distance2(lo: &[f64; 3], hi: &[f64; 3], c: &[f64; 3]) -> f64 {
 
 /// Builds the subtree over `items` (whose first element is at tree position `start`) in
 /// pre-order, the left child next to its parent, the right child's index in `right`.
-fn build(items: &mut [Item], start: usize, nodes: &mut Vec<Node>) {
+fn build(items: &mut [Item], start: usize, nodes: &mut Vec<Node>) -> Result<()> {
+    if items.len() >= INTERRUPT_POLL_POINTS {
+        crate::interrupt::check()?;
+    }
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for it in items.iter() {
@@ -205,7 +211,7 @@ fn build(items: &mut [Item], start: usize, nodes: &mut Vec<Node>) {
         best: Best::NONE,
     });
     if items.len() <= LEAF_SIZE {
-        return;
+        return Ok(());
     }
     let axis = (0..3)
         .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
@@ -217,7 +223,7 @@ fn build(items: &mut [Item], start: usize, nodes: &mut Vec<Node>) {
             .then(a.index.cmp(&b.index))
     });
     let (left, right) = items.split_at_mut(mid);
-    build(left, start, nodes);
+    build(left, start, nodes)?;
     nodes[id].right = nodes.len() as u32;
-    build(right, start + mid, nodes);
+    build(right, start + mid, nodes)
 }

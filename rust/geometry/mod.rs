@@ -12,7 +12,9 @@ mod sampling;
 pub use cloud::{principal_axes, validate_cloud, CloudStats, PrincipalAxes, Spread};
 pub use free_space::FreeSpace;
 pub use kdtree::KdTree;
-pub use sampling::{farthest_point_sampling, StopRule};
+pub use sampling::{
+    check_sample_budget, farthest_point_sampling, StopRule, DRAWS_PER_SAMPLE, MAX_SURFACE_SAMPLES,
+};
 
 use nalgebra::{Isometry3, Matrix3, Matrix4, Rotation3, Translation3, UnitQuaternion};
 

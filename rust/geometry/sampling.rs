@@ -3,6 +3,46 @@ use nalgebra::Point3;
 use super::farthest_tree::FarthestTree;
 use crate::error::{input_err, Result};
 
+/// Most surface samples one call returns unless told otherwise (`sample_surface`'s
+/// `max_samples`, and so the uniform baseline's candidates): a million samples take about
+/// 15 s and 0.5 GB on a 2-core machine. A limit against a typo (a spacing in millimetres, a
+/// count with three zeros too many), not against a user who asks knowingly.
+pub const MAX_SURFACE_SAMPLES: u64 = 1_000_000;
+
+/// Random draws per returned sample allowed at the limit: the default oversampling
+/// (`sample_surface`'s `oversample`), so draws stay within this many times `max_samples`.
+pub const DRAWS_PER_SAMPLE: u64 = 4;
+
+/// Checks a sampling request: `count` samples thinned from `count × oversample` random draws,
+/// both at least 1, `count` at most `max_samples` (default [`MAX_SURFACE_SAMPLES`]) and the
+/// draws at most [`DRAWS_PER_SAMPLE`] × `max_samples`.
+pub fn check_sample_budget(count: i128, oversample: i128, max_samples: Option<i128>) -> Result<()> {
+    let max = max_samples.unwrap_or(MAX_SURFACE_SAMPLES as i128);
+    if max < 1 {
+        return Err(input_err!("max_samples must be at least 1, got {max}"));
+    }
+    if count < 1 || oversample < 1 {
+        return Err(input_err!(
+            "count and oversample must be at least 1, got {count} and {oversample}"
+        ));
+    }
+    if count > max {
+        return Err(input_err!(
+            "{count} samples exceed max_samples = {max}; pass a larger max_samples to allow them \
+             (a million take about 15 s)"
+        ));
+    }
+    let draws = count.saturating_mul(oversample);
+    let most = max.saturating_mul(DRAWS_PER_SAMPLE as i128);
+    if draws > most {
+        return Err(input_err!(
+            "{count} samples × oversample {oversample} = {draws} draws exceed {most} \
+             ({DRAWS_PER_SAMPLE} × max_samples); lower oversample or raise max_samples"
+        ));
+    }
+    Ok(())
+}
+
 /// When farthest-point sampling stops.
 #[derive(Debug, Clone, Copy)]
 pub enum StopRule {

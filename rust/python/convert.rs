@@ -6,6 +6,7 @@ use numpy::ndarray::Array3;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::prelude::*;
 
+use super::errors::to_py_err;
 use crate::error::{input_err, Result};
 
 pub(crate) use crate::geometry::isometry_from_matrix;
@@ -22,6 +23,18 @@ pub(crate) fn points_from(arr: &PyReadonlyArray2<'_, f64>, name: &str) -> Result
         .into_iter()
         .map(|r| Point3::new(r[0], r[1], r[2]))
         .collect())
+}
+
+/// [`points_from`] that also rejects NaN and infinite coordinates.
+pub(crate) fn finite_points_from(
+    arr: &PyReadonlyArray2<'_, f64>,
+    name: &str,
+) -> Result<Vec<Point3<f64>>> {
+    let pts = points_from(arr, name)?;
+    match pts.iter().position(|p| !p.coords.iter().all(|c| c.is_finite())) {
+        Some(i) => Err(input_err!("{name} contain NaN or infinite values (row {i})")),
+        None => Ok(pts),
+    }
 }
 
 pub(crate) fn pose_from(arr: &PyReadonlyArray2<'_, f64>, name: &str) -> Result<Isometry3<f64>> {
@@ -97,4 +110,20 @@ pub(crate) fn py_bool(value: bool) -> &'static str {
     } else {
         "False"
     }
+}
+
+/// A Python integer as i128, saturating: an integer beyond i128 becomes its sign's extreme (so
+/// a range check can reject it with its own message), a non-integer an `InputError`.
+pub(crate) fn saturating_int(value: &Bound<'_, PyAny>, name: &str) -> PyResult<i128> {
+    if let Ok(v) = value.extract::<i128>() {
+        return Ok(v);
+    }
+    let is_int = value.is_instance_of::<pyo3::types::PyInt>();
+    if !is_int || value.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(to_py_err(input_err!(
+            "{name} must be an integer, got {}",
+            value.get_type().name().map_or_else(|_| "?".into(), |n| n.to_string())
+        )));
+    }
+    Ok(if value.gt(0)? { i128::MAX } else { i128::MIN })
 }

@@ -98,37 +98,59 @@ pub(crate) fn interruptible<T: Send>(
     work: impl FnOnce() -> crate::Result<T> + Send,
 ) -> PyResult<T> {
     let _running = crate::interrupt::CallGuard::new();
-    let (result, signal) = py.detach(|| {
+    py.detach(|| {
         std::thread::scope(|scope| {
             let (done, wait) = std::sync::mpsc::channel();
             scope.spawn(move || {
                 let _ = done.send(guarded(work));
             });
-            let mut signal: Option<PyErr> = None;
-            loop {
-                match wait.recv_timeout(SIGNAL_POLL) {
-                    Ok(result) => return (result, signal),
-                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) if signal.is_none() => {
-                        if let Err(e) = Python::attach(|py| py.check_signals()) {
-                            crate::interrupt::cancel_running();
-                            signal = Some(e);
-                        }
-                    }
-                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
-                    Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
-                        let lost = SqgraspError::new_err("internal error: the core worker stopped");
-                        return (Err(lost), signal);
-                    }
-                }
-            }
+            wait_for(&wait, false)
         })
-    });
-    match signal {
-        Some(e) => Err(e),
-        None => result,
-    }
+    })
 }
 
+/// [`interruptible`] for work that owns its data and may be abandoned: on a signal the
+/// KeyboardInterrupt is raised at once and the worker's result, when it comes, is dropped (for
+/// library calls that cannot poll, such as building parry's collision structures).
+pub(crate) fn interruptible_owned<T: Send + 'static>(
+    py: Python<'_>,
+    work: impl FnOnce() -> crate::Result<T> + Send + 'static,
+) -> PyResult<T> {
+    let _running = crate::interrupt::CallGuard::new();
+    py.detach(|| {
+        let (done, wait) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = done.send(guarded(work));
+        });
+        wait_for(&wait, true)
+    })
+}
+
+/// Waits for the worker's result, polling for signals; on one, cancels the running calls and
+/// either keeps waiting for the worker to stop (`abandon` false) or returns at once.
+fn wait_for<T>(wait: &std::sync::mpsc::Receiver<PyResult<T>>, abandon: bool) -> PyResult<T> {
+    use std::sync::mpsc::RecvTimeoutError;
+    let mut signal: Option<PyErr> = None;
+    loop {
+        match wait.recv_timeout(SIGNAL_POLL) {
+            Ok(result) => return signal.map_or(result, Err),
+            Err(RecvTimeoutError::Timeout) if signal.is_none() => {
+                if let Err(e) = Python::attach(|py| py.check_signals()) {
+                    crate::interrupt::cancel_running();
+                    if abandon {
+                        return Err(e);
+                    }
+                    signal = Some(e);
+                }
+            }
+            Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => {
+                let lost = SqgraspError::new_err("internal error: the core worker stopped");
+                return Err(signal.unwrap_or(lost));
+            }
+        }
+    }
+}
 /// Runs core work so that a bug surfaces as `SqgraspError`, never as a panic through Python.
 pub(crate) fn guarded<T>(work: impl FnOnce() -> crate::Result<T>) -> PyResult<T> {
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)) {

@@ -8,7 +8,7 @@ use numpy::{
 use pyo3::prelude::*;
 
 use super::convert::{points_from, poses_from, poses_to_py};
-use super::errors::{guarded, interruptible};
+use super::errors::{guarded, interruptible, interruptible_owned};
 use super::hand::PyHandModel;
 use super::options::PySimulateOptions;
 use super::results::PyGrasp;
@@ -100,7 +100,7 @@ impl PyScene {
         })?;
         let (v, f, mut obstacles, obstacle_meshes, frame) = parts;
         // The bounding structures of a large mesh take a while: without the GIL, interruptible.
-        let scene = interruptible(py, move || {
+        let scene = interruptible_owned(py, move || {
             let object = grasp::trimesh(&v, &f, closed)?;
             for (ov, of) in &obstacle_meshes {
                 obstacles.push(Obstacle::Mesh(Box::new(grasp::trimesh(ov, of, false)?)));

@@ -34,7 +34,8 @@ mod _core {
     use super::results::{PyGrasp, PyGraspQuality, PyValidation};
     #[pymodule_export]
     use super::superquadric::{
-        farthest_point_sample, fit_superquadric, PyFitOptions, PyFitReport, PySuperquadric,
+        check_sample_budget, farthest_point_sample, fit_superquadric, PyFitOptions, PyFitReport,
+        PySuperquadric,
     };
     #[pymodule_export]
     use super::validate::{shake_axis, validate_grasps, PyDynamicObject, PyShakeOptions};
@@ -46,6 +47,7 @@ mod _core {
         m.add("STABLE_EPSILON", crate::quality::STABLE_EPSILON)?;
         m.add("DEFAULT_FRICTION", crate::quality::DEFAULT_FRICTION)?;
         m.add("GRASPABLE_EXTENT", crate::grasp::GRASPABLE_EXTENT)?;
+        m.add("MAX_SURFACE_SAMPLES", crate::geometry::MAX_SURFACE_SAMPLES)?;
         m.add(
             "STRATEGIES",
             pyo3::types::PyTuple::new(m.py(), crate::plan::Strategy::NAMES)?,

@@ -6,7 +6,8 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2}
 use pyo3::prelude::*;
 
 use super::convert::{
-    matrix4_to_py, points_from, points_to_py, pose_from, values_to_py, vectors_to_py,
+    finite_points_from, matrix4_to_py, points_from, points_to_py, pose_from, saturating_int,
+    values_to_py, vectors_to_py,
 };
 use super::errors::{guarded, interruptible, to_py_err};
 use crate::error::input_err;
@@ -96,7 +97,7 @@ impl PySuperquadric {
         py: Python<'py>,
         points: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let pts = guarded(|| points_from(&points, "points"))?;
+        let pts = guarded(|| finite_points_from(&points, "points"))?;
         let v = py.detach(|| pts.iter().map(|p| self.inner.inside_outside(p)).collect());
         Ok(values_to_py(py, v))
     }
@@ -109,7 +110,7 @@ impl PySuperquadric {
         points: PyReadonlyArray2<'py, f64>,
         signed: bool,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let pts = guarded(|| points_from(&points, "points"))?;
+        let pts = guarded(|| finite_points_from(&points, "points"))?;
         let v = py.detach(|| {
             pts.iter()
                 .map(|p| self.inner.radial_distance(p, signed))
@@ -124,7 +125,7 @@ impl PySuperquadric {
         py: Python<'py>,
         points: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let pts = guarded(|| points_from(&points, "points"))?;
+        let pts = guarded(|| finite_points_from(&points, "points"))?;
         let v: Vec<Vector3<f64>> =
             py.detach(|| pts.iter().map(|p| self.inner.outward_normal(p)).collect());
         Ok(vectors_to_py(py, &v))
@@ -136,7 +137,7 @@ impl PySuperquadric {
         py: Python<'py>,
         points: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let pts = guarded(|| points_from(&points, "points"))?;
+        let pts = guarded(|| finite_points_from(&points, "points"))?;
         let v: Vec<Point3<f64>> = py.detach(|| {
             pts.iter()
                 .map(|p| self.inner.radial_projection(p))
@@ -400,6 +401,23 @@ pub fn fit_superquadric<'py>(
     Ok((PySuperquadric::from_core(report.superquadric), info))
 }
 
+/// Checks a surface-sampling request (`count` samples from `count × oversample` draws) against
+/// `max_samples` (default `MAX_SURFACE_SAMPLES`); raises `InputError` naming the limit.
+#[pyfunction]
+#[pyo3(signature = (count, oversample, max_samples=None))]
+pub fn check_sample_budget(
+    count: &Bound<'_, PyAny>,
+    oversample: &Bound<'_, PyAny>,
+    max_samples: Option<&Bound<'_, PyAny>>,
+) -> PyResult<()> {
+    let count = saturating_int(count, "count")?;
+    let oversample = saturating_int(oversample, "oversample")?;
+    let max = max_samples
+        .map(|m| saturating_int(m, "max_samples"))
+        .transpose()?;
+    guarded(|| crate::geometry::check_sample_budget(count, oversample, max))
+}
+
 /// Indices of an even farthest-point subsample of `count` points, starting at index `first`.
 #[pyfunction]
 #[pyo3(signature = (points, count, first=0))]
@@ -409,12 +427,7 @@ pub fn farthest_point_sample<'py>(
     count: usize,
     first: usize,
 ) -> PyResult<Bound<'py, PyArray1<i64>>> {
-    let pts = guarded(|| points_from(&points, "points"))?;
-    if pts.iter().any(|p| !p.coords.iter().all(|c| c.is_finite())) {
-        return Err(super::errors::to_py_err(input_err!(
-            "points contain NaN or infinite values"
-        )));
-    }
+    let pts = guarded(|| finite_points_from(&points, "points"))?;
     let first = first.min(pts.len().saturating_sub(1));
     let idx: Vec<i64> = interruptible(py, || {
         farthest_point_sampling(&pts, StopRule::Count(count), first)
