@@ -31,8 +31,13 @@ pub(crate) fn finite_points_from(
     name: &str,
 ) -> Result<Vec<Point3<f64>>> {
     let pts = points_from(arr, name)?;
-    match pts.iter().position(|p| !p.coords.iter().all(|c| c.is_finite())) {
-        Some(i) => Err(input_err!("{name} contain NaN or infinite values (row {i})")),
+    match pts
+        .iter()
+        .position(|p| !p.coords.iter().all(|c| c.is_finite()))
+    {
+        Some(i) => Err(input_err!(
+            "{name} contain NaN or infinite values (row {i})"
+        )),
         None => Ok(pts),
     }
 }
@@ -122,7 +127,10 @@ pub(crate) fn saturating_int(value: &Bound<'_, PyAny>, name: &str) -> PyResult<i
     if !is_int || value.is_instance_of::<pyo3::types::PyBool>() {
         return Err(to_py_err(input_err!(
             "{name} must be an integer, got {}",
-            value.get_type().name().map_or_else(|_| "?".into(), |n| n.to_string())
+            value
+                .get_type()
+                .name()
+                .map_or_else(|_| "?".into(), |n| n.to_string())
         )));
     }
     Ok(if value.gt(0)? { i128::MAX } else { i128::MIN })
