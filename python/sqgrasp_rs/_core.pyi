@@ -38,6 +38,7 @@ __all__ = [
     "Validation",
     "__version__",
     "check_sample_budget",
+    "check_seed",
     "decompose",
     "epsilon_at_least",
     "farthest_point_sample",
@@ -210,6 +211,7 @@ def fit_superquadric(
     warm_starts: list[Superquadric] = ...,
 ) -> tuple[Superquadric, FitReport]: ...
 def check_sample_budget(count: int, oversample: int, max_samples: int | None = None) -> None: ...
+def check_seed(seed: int) -> int: ...
 def farthest_point_sample(
     points: npt.NDArray[np.float64], count: int, first: int = 0
 ) -> npt.NDArray[np.int64]: ...

@@ -179,6 +179,7 @@ def sample_surface(
     if not isinstance(mesh, trimesh.Trimesh):
         raise InputError(f"mesh must be a trimesh.Trimesh, got {type(mesh).__name__}")
     _core.check_sample_budget(count, oversample, max_samples)
+    seed = _core.check_seed(seed)
     areas = np.asarray(mesh.area_faces, dtype=np.float64)
     total = float(areas.sum()) if len(areas) else 0.0
     if not np.isfinite(total) or total <= 0.0:

@@ -150,9 +150,7 @@ impl PlanOptions {
             ));
         }
         self.simulate.check()?;
-        if self.validate {
-            self.shake.check()?;
-        }
-        Ok(())
+        // Checked even when validate is off, so a bad mass fails where it is given.
+        self.shake.check()
     }
 }

@@ -135,3 +135,63 @@ pub(crate) fn saturating_int(value: &Bound<'_, PyAny>, name: &str) -> PyResult<i
     }
     Ok(if value.gt(0)? { i128::MAX } else { i128::MIN })
 }
+
+/// A count argument converted with the package's errors: a negative, huge or non-integer value
+/// is an `InputError` (pyo3's own conversion raises OverflowError or TypeError).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Count(pub usize);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Count {
+    type Error = PyErr;
+
+    fn extract(obj: pyo3::Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        let shown = obj.to_owned();
+        if obj.is_instance_of::<pyo3::types::PyBool>() {
+            return Err(to_py_err(input_err!("expected a count, got {shown}")));
+        }
+        obj.extract::<usize>()
+            .map(Count)
+            .map_err(|_| to_py_err(input_err!("expected a non-negative integer, got {shown}")))
+    }
+}
+
+impl From<Count> for usize {
+    fn from(c: Count) -> usize {
+        c.0
+    }
+}
+
+/// An optional real-number argument (`None` or anything `float()` takes) converted with the
+/// package's errors: a string, a list or any other object is an `InputError`. For
+/// `#[pyo3(from_py_with = optional_real)]`.
+pub(crate) fn optional_real(obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
+    if obj.is_none() {
+        return Ok(None);
+    }
+    if obj.is_instance_of::<pyo3::types::PyString>() || obj.is_instance_of::<pyo3::types::PyBool>()
+    {
+        return Err(to_py_err(input_err!("expected a real number, got {obj:?}")));
+    }
+    obj.extract::<f64>()
+        .map(Some)
+        .map_err(|_| to_py_err(input_err!("expected a real number, got {obj}")))
+}
+
+/// An optional dict argument, an `InputError` for anything else. For
+/// `#[pyo3(from_py_with = optional_dict)]`.
+pub(crate) fn optional_dict<'py>(
+    obj: &Bound<'py, PyAny>,
+) -> PyResult<Option<Bound<'py, pyo3::types::PyDict>>> {
+    if obj.is_none() {
+        return Ok(None);
+    }
+    obj.cast::<pyo3::types::PyDict>()
+        .map(|d| Some(d.clone()))
+        .map_err(|_| to_py_err(input_err!("expected a dict, got {obj}")))
+}
+
+/// A count argument with the package's errors, for `#[pyo3(from_py_with = count_arg)]` (keeps a
+/// literal default visible in the signature, unlike a [`Count`] parameter).
+pub(crate) fn count_arg(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    obj.extract::<Count>().map(|c| c.0)
+}

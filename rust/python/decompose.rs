@@ -4,6 +4,8 @@
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
+use super::convert::optional_real;
+
 use super::convert::{points_from, points_to_py};
 use super::errors::{guarded, interruptible, to_py_err};
 use super::options::{count_from, seed_from};
@@ -38,12 +40,12 @@ impl PyDecomposeOptions {
         n: Option<Bound<'_, PyAny>>,
         k: Option<Bound<'_, PyAny>>,
         seed: Option<Bound<'_, PyAny>>,
-        split_threshold: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] split_threshold: Option<f64>,
         min_region_points: Option<Bound<'_, PyAny>>,
         max_regions: Option<Bound<'_, PyAny>>,
         region_fit_points: Option<Bound<'_, PyAny>>,
         two_sided: Option<bool>,
-        surface_weight: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] surface_weight: Option<f64>,
     ) -> PyResult<Self> {
         let build = || -> Result<DecomposeOptions> {
             let mut o = DecomposeOptions::default();

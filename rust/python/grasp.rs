@@ -7,6 +7,8 @@ use numpy::{
 };
 use pyo3::prelude::*;
 
+use super::convert::optional_real;
+
 use super::convert::{points_from, poses_from, poses_to_py};
 use super::errors::{guarded, interruptible, interruptible_owned};
 use super::hand::PyHandModel;
@@ -67,7 +69,7 @@ impl PyScene {
         planes: Vec<([f64; 3], [f64; 3])>,
         meshes: Vec<(PyReadonlyArray2<'_, f64>, PyReadonlyArray2<'_, i64>)>,
         centre: Option<[f64; 3]>,
-        max_radius: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] max_radius: Option<f64>,
     ) -> PyResult<Self> {
         let parts = guarded(|| {
             let v = points_from(&vertices, "vertices")?;

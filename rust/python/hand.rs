@@ -9,6 +9,8 @@ use numpy::{
 };
 use pyo3::prelude::*;
 
+use super::convert::optional_real;
+
 use super::convert::pose_from;
 use super::convert::{points_from, poses_to_py};
 use super::errors::guarded;
@@ -57,7 +59,7 @@ impl PyHandModel {
         pieces: Vec<PieceSpec<'_>>,
         approach: Option<[f64; 3]>,
         thumb: Option<[f64; 3]>,
-        friction: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] friction: Option<f64>,
     ) -> PyResult<Self> {
         guarded(|| {
             let nj = joint_names.len();

@@ -25,7 +25,7 @@ mod _core {
     #[pymodule_export]
     use super::hand::PyHandModel;
     #[pymodule_export]
-    use super::options::{PyPlanOptions, PySimulateOptions};
+    use super::options::{check_seed, PyPlanOptions, PySimulateOptions};
     #[pymodule_export]
     use super::plan::{plan, PyPlanStats};
     #[pymodule_export]

@@ -3,6 +3,7 @@
 
 use pyo3::prelude::*;
 
+use super::convert::optional_real;
 use super::convert::{py_bool, py_option};
 use super::errors::to_py_err;
 use super::validate::PyShakeOptions;
@@ -15,6 +16,12 @@ pub(crate) fn seed_from(value: &Bound<'_, PyAny>) -> Result<u64> {
     value
         .extract::<u64>()
         .map_err(|_| input_err!("seed must be an integer in 0..2**64, got {value}"))
+}
+
+/// A seed as the package takes it everywhere: an integer in 0..2**64 (`InputError` otherwise).
+#[pyfunction]
+pub fn check_seed(seed: &Bound<'_, PyAny>) -> PyResult<u64> {
+    seed_from(seed).map_err(to_py_err)
 }
 
 /// A count given as a Python int (an `InputError` for negative or huge values).
@@ -74,9 +81,9 @@ impl PySimulateOptions {
     #[pyo3(signature = (*, contact_threshold=None, max_approach=None, friction=None, volume=None,
                         self_collision=None))]
     fn new(
-        contact_threshold: Option<f64>,
-        max_approach: Option<f64>,
-        friction: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] contact_threshold: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] max_approach: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] friction: Option<f64>,
         volume: Option<bool>,
         self_collision: Option<bool>,
     ) -> PyResult<Self> {
@@ -95,9 +102,9 @@ impl PySimulateOptions {
                         self_collision=None))]
     fn replace(
         &self,
-        contact_threshold: Option<f64>,
-        max_approach: Option<f64>,
-        friction: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] contact_threshold: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] max_approach: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] friction: Option<f64>,
         volume: Option<bool>,
         self_collision: Option<bool>,
     ) -> PyResult<Self> {
@@ -245,16 +252,16 @@ impl PyPlanOptions {
         n: Option<Bound<'py, PyAny>>,
         strategy: Option<String>,
         level: Option<Bound<'py, PyAny>>,
-        spacing: Option<f64>,
-        standoff: Option<f64>,
-        threshold: Option<f64>,
-        spread: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] spacing: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] standoff: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] threshold: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] spread: Option<f64>,
         screen: Option<bool>,
         validate: Option<bool>,
         seed: Option<Bound<'py, PyAny>>,
-        friction: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] friction: Option<f64>,
         self_collision: Option<bool>,
-        mass: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] mass: Option<f64>,
         simulate: Option<PySimulateOptions>,
         shake: Option<PyShakeOptions>,
     ) -> PyResult<Self> {
@@ -289,16 +296,16 @@ impl PyPlanOptions {
         n: Option<Bound<'py, PyAny>>,
         strategy: Option<String>,
         level: Option<Bound<'py, PyAny>>,
-        spacing: Option<f64>,
-        standoff: Option<f64>,
-        threshold: Option<f64>,
-        spread: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] spacing: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] standoff: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] threshold: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] spread: Option<f64>,
         screen: Option<bool>,
         validate: Option<bool>,
         seed: Option<Bound<'py, PyAny>>,
-        friction: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] friction: Option<f64>,
         self_collision: Option<bool>,
-        mass: Option<f64>,
+        #[pyo3(from_py_with = optional_real)] mass: Option<f64>,
         simulate: Option<PySimulateOptions>,
         shake: Option<PyShakeOptions>,
     ) -> PyResult<Self> {

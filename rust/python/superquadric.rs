@@ -6,8 +6,8 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2}
 use pyo3::prelude::*;
 
 use super::convert::{
-    finite_points_from, matrix4_to_py, points_from, points_to_py, pose_from, saturating_int,
-    values_to_py, vectors_to_py,
+    count_arg, finite_points_from, matrix4_to_py, points_from, points_to_py, pose_from,
+    saturating_int, values_to_py, vectors_to_py, Count,
 };
 use super::errors::{guarded, interruptible, to_py_err};
 use crate::error::input_err;
@@ -167,7 +167,7 @@ impl PySuperquadric {
     fn tessellate<'py>(
         &self,
         py: Python<'py>,
-        segments: usize,
+        #[pyo3(from_py_with = count_arg)] segments: usize,
     ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>)> {
         let mesh = guarded(|| self.inner.tessellate(segments))?;
         let faces = Array2::from_shape_fn((mesh.faces.len(), 3), |(i, k)| mesh.faces[i][k] as i64);
@@ -209,13 +209,13 @@ impl PartialEq for PyFitOptions {
 }
 
 macro_rules! fit_options_methods {
-    ($($field:ident: $ty:ty),* $(,)?) => {
+    ($($field:ident: $ty:ty => $arg:ty),* $(,)?) => {
         impl PyFitOptions {
             #[allow(clippy::too_many_arguments)]
-            fn overlay(mut self, seed: Option<Bound<'_, PyAny>>, $($field: Option<$ty>),*)
+            fn overlay(mut self, seed: Option<Bound<'_, PyAny>>, $($field: Option<$arg>),*)
                 -> PyResult<Self>
             {
-                $(if let Some(v) = $field { self.inner.$field = v; })*
+                $(if let Some(v) = $field { self.inner.$field = v.into(); })*
                 if let Some(s) = &seed {
                     self.inner.seed = super::options::seed_from(s).map_err(to_py_err)?;
                 }
@@ -229,7 +229,7 @@ macro_rules! fit_options_methods {
             #[new]
             #[pyo3(signature = (*, seed=None, $($field=None),*))]
             #[allow(clippy::too_many_arguments)]
-            fn new(seed: Option<Bound<'_, PyAny>>, $($field: Option<$ty>),*) -> PyResult<Self> {
+            fn new(seed: Option<Bound<'_, PyAny>>, $($field: Option<$arg>),*) -> PyResult<Self> {
                 PyFitOptions { inner: FitOptions { parallel: true, ..FitOptions::default() } }
                     .overlay(seed, $($field),*)
             }
@@ -237,7 +237,7 @@ macro_rules! fit_options_methods {
             /// A copy with the given fields replaced.
             #[pyo3(signature = (*, seed=None, $($field=None),*))]
             #[allow(clippy::too_many_arguments)]
-            fn replace(&self, seed: Option<Bound<'_, PyAny>>, $($field: Option<$ty>),*)
+            fn replace(&self, seed: Option<Bound<'_, PyAny>>, $($field: Option<$arg>),*)
                 -> PyResult<Self>
             {
                 self.clone().overlay(seed, $($field),*)
@@ -264,13 +264,13 @@ macro_rules! fit_options_methods {
 }
 
 fit_options_methods!(
-    volume_factor: bool,
-    max_points: usize,
-    screen_points: usize,
-    screen_iterations: usize,
-    max_iterations: usize,
-    two_sided: bool,
-    surface_weight: f64,
+    volume_factor: bool => bool,
+    max_points: usize => Count,
+    screen_points: usize => Count,
+    screen_iterations: usize => Count,
+    max_iterations: usize => Count,
+    two_sided: bool => bool,
+    surface_weight: f64 => f64,
 );
 
 /// How a fit went: the mean |radial distance| (m) over all the input points, the final cost,
@@ -424,8 +424,8 @@ pub fn check_sample_budget(
 pub fn farthest_point_sample<'py>(
     py: Python<'py>,
     points: PyReadonlyArray2<'py, f64>,
-    count: usize,
-    first: usize,
+    #[pyo3(from_py_with = count_arg)] count: usize,
+    #[pyo3(from_py_with = count_arg)] first: usize,
 ) -> PyResult<Bound<'py, PyArray1<i64>>> {
     let pts = guarded(|| finite_points_from(&points, "points"))?;
     let first = first.min(pts.len().saturating_sub(1));

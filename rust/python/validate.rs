@@ -4,6 +4,8 @@ use nalgebra::Vector3;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::prelude::*;
+
+use super::convert::{optional_dict, optional_real};
 use pyo3::types::PyDict;
 
 use super::convert::poses_from;
@@ -138,11 +140,11 @@ macro_rules! shake_options_methods {
                                 $($field=None),*))]
             #[allow(clippy::too_many_arguments)]
             fn new(
-                friction: Option<f64>,
+                #[pyo3(from_py_with = optional_real)] friction: Option<f64>,
                 seed: Option<Bound<'_, PyAny>>,
                 gravity: Option<[f64; 3]>,
-                solver: Option<Bound<'_, PyDict>>,
-                $($field: Option<$ty>),*
+                #[pyo3(from_py_with = optional_dict)] solver: Option<Bound<'_, PyDict>>,
+                $(#[pyo3(from_py_with = optional_real)] $field: Option<$ty>),*
             ) -> PyResult<Self> {
                 PyShakeOptions { inner: ShakeOptions::default(), friction: None }
                     .overlay(friction, seed, gravity, solver, $($field),*)
@@ -154,11 +156,11 @@ macro_rules! shake_options_methods {
             #[allow(clippy::too_many_arguments)]
             fn replace(
                 &self,
-                friction: Option<f64>,
+                #[pyo3(from_py_with = optional_real)] friction: Option<f64>,
                 seed: Option<Bound<'_, PyAny>>,
                 gravity: Option<[f64; 3]>,
-                solver: Option<Bound<'_, PyDict>>,
-                $($field: Option<$ty>),*
+                #[pyo3(from_py_with = optional_dict)] solver: Option<Bound<'_, PyDict>>,
+                $(#[pyo3(from_py_with = optional_real)] $field: Option<$ty>),*
             ) -> PyResult<Self> {
                 self.clone().overlay(friction, seed, gravity, solver, $($field),*)
             }
