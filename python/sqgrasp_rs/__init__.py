@@ -8,34 +8,38 @@
 >>> plan = sg.plan_grasps(mesh, validate=True)          # sg.GraspPlan, shake-tested grasps
 """
 
-from . import samples
-from ._core import __version__
-from .dataset import DatasetResult, plan_dataset
-from .decompose import (
-    DecomposeOptions,
-    DecompositionTree,
-    DecompositionWarning,
-    TreeNode,
-    decompose,
-)
-from .errors import FitError, HandError, InputError, MeshError, PlanError, SqgraspError
-from .grasp import Grasp, Plane, SimulateOptions, simulate_grasp
-from .hand import Hand
-from .mesh import SUPPORTED_FORMATS, UnitsWarning, load_mesh, sample_surface
-from .plan import GraspPlan, PlanOptions, load_plan, plan_grasps
-from .quality import (
-    STABLE_EPSILON,
-    GraspQuality,
-    epsilon_at_least,
-    grasp_quality,
-    grasp_wrenches,
-    object_frame,
-    wrench_space_quality,
-)
-from .samples import sample_object
-from .superquadric import FitInfo, FitOptions, FitReport, Superquadric, fit_superquadric
-from .validate import Validation, validate_grasp, validate_grasps
-from .viewer import view
+from ._interrupt import deferred_sigint
+
+# A Ctrl-C during the dependencies' imports is held, not swallowed (see _interrupt).
+with deferred_sigint():
+    from . import samples
+    from ._core import __version__
+    from .dataset import DatasetResult, plan_dataset
+    from .decompose import (
+        DecomposeOptions,
+        DecompositionTree,
+        DecompositionWarning,
+        TreeNode,
+        decompose,
+    )
+    from .errors import FitError, HandError, InputError, MeshError, PlanError, SqgraspError
+    from .grasp import Grasp, Plane, SimulateOptions, simulate_grasp
+    from .hand import Hand
+    from .mesh import SUPPORTED_FORMATS, UnitsWarning, load_mesh, sample_surface
+    from .plan import GraspPlan, PlanOptions, load_plan, plan_grasps
+    from .quality import (
+        STABLE_EPSILON,
+        GraspQuality,
+        epsilon_at_least,
+        grasp_quality,
+        grasp_wrenches,
+        object_frame,
+        wrench_space_quality,
+    )
+    from .samples import sample_object
+    from .superquadric import FitInfo, FitOptions, FitReport, Superquadric, fit_superquadric
+    from .validate import Validation, validate_grasp, validate_grasps
+    from .viewer import view
 
 __all__ = [
     "STABLE_EPSILON",

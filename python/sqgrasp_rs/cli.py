@@ -3,14 +3,20 @@
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import sys
+import tempfile
+import threading
 import time
+import traceback
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ._core import ShakeOptions
+from ._interrupt import INTERRUPTED_STATUS, interrupted_exit
 from .dataset import DEFAULT_TIMEOUT
-from .errors import SqgraspError
+from .errors import InputError, SqgraspError
 
 if TYPE_CHECKING:
     from .hand import Hand
@@ -273,9 +279,18 @@ class _ProgressBar:
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sqgrasp", description=__doc__)
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
+    # Also accepted after the subcommand; SUPPRESS keeps a top-level --debug.
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument(
+        "--debug",
+        action="store_true",
+        default=argparse.SUPPRESS,
+        help="show the traceback of an error",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
 
-    fit = sub.add_parser("fit", help="fit one superquadric to a mesh")
+    fit = sub.add_parser("fit", help="fit one superquadric to a mesh", parents=[common])
     fit.add_argument("mesh", type=Path)
     fit.add_argument("--units", default="auto")
     fit.add_argument("--points", type=int, default=2000)
@@ -283,20 +298,22 @@ def _parser() -> argparse.ArgumentParser:
     fit.add_argument("--render", type=Path, help="write a PNG of the mesh and the fit")
     fit.set_defaults(run=_fit, object=None)
 
-    dec = sub.add_parser("decompose", help="split-merge a mesh into a tree of superquadrics")
+    dec = sub.add_parser(
+        "decompose", help="split-merge a mesh into a tree of superquadrics", parents=[common]
+    )
     dec.add_argument("mesh", type=Path)
     _tree_options(dec)
     dec.add_argument("--out", type=Path, help="write the tree as JSON")
     dec.add_argument("--render", type=Path, help="write a PNG of the mesh and the cuts 1..n")
     dec.set_defaults(run=_decompose, object=None)
 
-    plan = sub.add_parser("plan", help="plan grasps on a mesh")
+    plan = sub.add_parser("plan", help="plan grasps on a mesh", parents=[common])
     plan.add_argument("mesh", type=Path)
-    _tree_options(plan)
+    _tree_options(plan, sampling=False)
     plan.add_argument("--hand", default="barrett", help="barrett or a grasp spec (TOML)")
     plan.add_argument("--strategy", default="tree", help="tree, greedy, level or uniform")
     plan.add_argument("--level", type=int, default=None, help="the level for --strategy level")
-    plan.add_argument("--top", type=int, default=3, help="distinct grasps to list")
+    plan.add_argument("--top", type=_count, default=3, help="distinct grasps to list (0: none)")
     plan.add_argument("--out", type=Path, help="write the plan (.json, or .npz for NumPy)")
     plan.add_argument("--validate", action="store_true", help="shake-test every grasp")
     plan.add_argument(
@@ -310,7 +327,9 @@ def _parser() -> argparse.ArgumentParser:
     )
     plan.set_defaults(run=_plan, object=None)
 
-    view = sub.add_parser("view", help="interactive 3-D viewer in the browser (viser)")
+    view = sub.add_parser(
+        "view", help="interactive 3-D viewer in the browser (viser)", parents=[common]
+    )
     view.add_argument("mesh", type=Path)
     view.add_argument("plan", type=Path, nargs="?", help="a saved plan (.json or .npz)")
     view.add_argument("--tree", type=Path, help="a saved decomposition tree (JSON)")
@@ -322,7 +341,9 @@ def _parser() -> argparse.ArgumentParser:
     )
     view.set_defaults(run=_view)
 
-    export = sub.add_parser("export", help="write a plan as glTF (.glb) or a grasp as MJCF")
+    export = sub.add_parser(
+        "export", help="write a plan as glTF (.glb) or a grasp as MJCF", parents=[common]
+    )
     export.add_argument("plan", type=Path, help="a saved plan (.json or .npz)")
     export.add_argument("--mesh", type=Path, required=True, help="the object the plan is for")
     export.add_argument("--glb", type=Path, help="write the object and the k best grasps")
@@ -335,9 +356,11 @@ def _parser() -> argparse.ArgumentParser:
     export.add_argument("--hand", default="barrett", help="barrett or a grasp spec (TOML)")
     export.add_argument("--units", default="auto", help="m, cm, mm, in or auto")
     export.set_defaults(run=_export)
-    _batch_parser(sub)
+    _batch_parser(sub, common)
 
-    demo = sub.add_parser("demo", help="run on a sample object shipped with the package")
+    demo = sub.add_parser(
+        "demo", help="run on a sample object shipped with the package", parents=[common]
+    )
     demo.add_argument("--object", default="flask", help="flask, bottle, hourglass or mug")
     _tree_options(demo)
     demo.add_argument("--out", type=Path, help="write the tree as JSON")
@@ -353,13 +376,15 @@ def _demo(args: argparse.Namespace) -> int:
         return 0
     args.hand, args.strategy, args.level, args.top, args.out = "barrett", "tree", None, 3, None
     args.validate, args.mass, args.screen = False, ShakeOptions().mass, False
-    args.grasp_render = args.render.with_name(args.render.stem + "_grasps.png")
+    args.grasp_render = _demo_picture(args.render)
     return _plan(args)
 
 
-def _batch_parser(sub: Any) -> None:
+def _batch_parser(sub: Any, common: argparse.ArgumentParser) -> None:
     batch = sub.add_parser(
-        "batch", help="plan every mesh of a folder or list into Parquet tables (a dataset)"
+        "batch",
+        help="plan every mesh of a folder or list into Parquet tables (a dataset)",
+        parents=[common],
     )
     batch.add_argument(
         "meshes", nargs="+", help="a folder or a list file (one path a line); or meshes, folders"
@@ -391,21 +416,138 @@ def _batch_parser(sub: Any) -> None:
     batch.set_defaults(run=_batch)
 
 
-def _tree_options(parser: argparse.ArgumentParser) -> None:
+def _tree_options(parser: argparse.ArgumentParser, sampling: bool = True) -> None:
+    """Options of the tree; ``sampling=False`` leaves out --k and --points (the planner
+    samples and merges with the decomposition's defaults)."""
     parser.add_argument("--units", default="auto", help="m, cm, mm, in or auto")
     parser.add_argument("--n", type=int, default=6, help="leaves of the tree (2n - 1 nodes)")
-    parser.add_argument("--k", type=int, default=7, help="nearest neighbours for merging")
-    parser.add_argument("--points", type=int, default=5000, help="surface samples")
+    if sampling:
+        parser.add_argument("--k", type=int, default=7, help="nearest neighbours for merging")
+        parser.add_argument("--points", type=int, default=5000, help="surface samples")
     parser.add_argument("--seed", type=int, default=0)
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
+def _count(text: str) -> int:
+    """An argparse type: an integer >= 0."""
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be 0 or more, got {value}")
+    return value
+
+
+#: Options naming files a command writes, checked before any work starts.
+OUTPUT_FILES = ("out", "render", "grasp_render", "glb", "mjcf", "screenshot")
+
+
+def _demo_picture(render: Path) -> Path:
+    """The grasp picture ``sqgrasp demo`` writes beside its tree picture."""
+    return render.with_name(render.stem + "_grasps.png")
+
+
+def _check_writable(path: Path, folder: bool = False) -> None:
+    """InputError unless ``path`` can be written: its directory exists and takes a new file
+    (tried with a temporary file); for a ``folder`` output, its nearest existing ancestor."""
+    if folder:
+        if path.exists() and not path.is_dir():
+            raise InputError(f"{path}: exists and is not a directory")
+        parent = path
+        while not parent.exists():
+            parent = parent.parent
+    else:
+        if path.is_dir():
+            raise InputError(f"{path}: is a directory; give a file name")
+        parent = path.parent
+        if not parent.is_dir():
+            raise InputError(f"{path}: the directory {parent} does not exist")
     try:
-        return int(args.run(args))
-    except SqgraspError as exc:
-        print(f"sqgrasp: error: {exc}", file=sys.stderr)
-        return 2
+        fd, probe = tempfile.mkstemp(prefix=".sqgrasp-probe.", dir=parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise InputError(f"{path}: cannot write in {parent}: {exc.strerror or exc}") from None
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """Check every output of the command before it starts (a plan is not lost at its end)."""
+    if args.command == "batch":
+        _check_writable(args.out, folder=True)
+        return
+    paths = [getattr(args, k) for k in OUTPUT_FILES if getattr(args, k, None) is not None]
+    if args.command == "demo" and not args.no_plan:
+        paths.append(_demo_picture(args.render))
+    for path in paths:
+        _check_writable(path)
+
+
+class _CtrlC:
+    """Ctrl-C on the command line: the first raises KeyboardInterrupt in the main thread
+    (which prints "interrupted" and exits with 130); if the main thread has not got there
+    within ``GRACE`` seconds (it is inside a long native call, or a dependency swallowed the
+    exception) or Ctrl-C comes again, a watcher thread prints it and leaves at once."""
+
+    GRACE = 1.0
+
+    def __init__(self) -> None:
+        self.done = threading.Event()
+        self.count = 0
+
+    def handler(self, signum: int, frame: Any) -> None:
+        self.count += 1
+        if self.count > 1:
+            interrupted_exit()
+        raise KeyboardInterrupt
+
+    def watch(self, fd: int) -> None:
+        try:
+            while data := os.read(fd, 64):
+                if signal.SIGINT in data and not self.done.wait(self.GRACE):
+                    interrupted_exit()
+        finally:
+            os.close(fd)
+
+    def __enter__(self) -> _CtrlC:
+        self.previous = signal.signal(signal.SIGINT, self.handler)
+        self.rfd, self.wfd = os.pipe()
+        os.set_blocking(self.wfd, False)
+        self.previous_fd = signal.set_wakeup_fd(self.wfd, warn_on_full_buffer=False)
+        threading.Thread(target=self.watch, args=(self.rfd,), daemon=True).start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.done.set()
+        signal.set_wakeup_fd(self.previous_fd)
+        signal.signal(signal.SIGINT, self.previous)
+        os.close(self.wfd)  # the watcher reads the end of the pipe and stops
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return text or type(exc).__name__
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; the exit status: 0 done, 2 a user error (one line on stderr, the
+    traceback with --debug), 130 interrupted by Ctrl-C."""
+    in_main = threading.current_thread() is threading.main_thread()
+    guard = _CtrlC() if in_main else None
+    try:
+        if guard is not None:
+            guard.__enter__()
+        args = _parser().parse_args(argv)
+        try:
+            check_outputs(args)
+            return int(args.run(args))
+        except (SqgraspError, OSError) as exc:
+            if getattr(args, "debug", False):
+                traceback.print_exc()
+            print(f"sqgrasp: error: {_one_line(exc)}", file=sys.stderr)
+            return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return INTERRUPTED_STATUS
+    finally:
+        if guard is not None:
+            guard.__exit__()
 
 
 if __name__ == "__main__":

@@ -115,9 +115,11 @@ class _Parsed:
 def _read_spec(spec: str | Path) -> dict[str, Any]:
     path = Path(spec)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise HandError(f"{path}: cannot read the grasp spec: {exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise HandError(f"{path}: the grasp spec is not UTF-8 text (TOML): {exc}") from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

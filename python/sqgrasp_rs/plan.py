@@ -49,8 +49,12 @@ class GraspPlan:
     ) -> list[Grasp]:
         """The ``k`` best grasps that are visually distinguishable: a grasp is skipped when a
         better one has its palm within ``position`` metres and its approach axis within
-        ``angle`` radians."""
+        ``angle`` radians. ``k = 0`` gives an empty list."""
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
+            raise InputError(f"k must be an integer >= 0, got {k!r}")
         chosen: list[Grasp] = []
+        if k == 0:
+            return chosen
         for g in self.grasps:
             p, a = g.pose[:3, 3], g.pose[:3, 2]
             if all(

@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from .plan_io import atomic_write
+
 __all__ = ["PALETTE", "render_panels", "shaded_colors"]
 
 #: Colours given to superquadrics in order (colour-blind-safe Okabe–Ito palette).
@@ -48,8 +50,9 @@ def render_panels(
     shared_bounds: bool = True,
 ) -> Path:
     """Draw one 3-D panel per ``(title, [(trimesh or (N, 3) points, colour, alpha), ...])`` in a
-    row (or rows of ``columns``) and save a PNG at ``path``. With ``shared_bounds`` all panels
-    share the bounds of everything drawn, so sizes compare; otherwise each panel fits its own."""
+    row (or rows of ``columns``) and save a PNG at ``path`` (atomically, whatever its suffix).
+    With ``shared_bounds`` all panels share the bounds of everything drawn, so sizes compare;
+    otherwise each panel fits its own."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -94,6 +97,11 @@ def render_panels(
         ax.set_title(title, fontsize=10)
     fig.tight_layout()
     out = Path(path)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    try:
+        # A PNG whatever the suffix, at exactly ``path`` (savefig would append ".png" to a
+        # name without one), written atomically.
+        with atomic_write(out, "wb") as f:
+            fig.savefig(f, dpi=110, format="png")
+    finally:
+        plt.close(fig)
     return out
