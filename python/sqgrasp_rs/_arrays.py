@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numbers
 from typing import Any
 
 import numpy as np
@@ -44,3 +45,18 @@ def as_pose(value: Any, name: str = "pose", error: type[Exception] = InputError)
     if arr.shape != (4, 4):
         raise error(f"{name} must be a 4x4 matrix, got shape {arr.shape}")
     return arr
+
+
+#: Integer arguments cross into the core as 32-bit counts.
+COUNT_LIMIT = 2**32
+
+
+def as_count(value: Any, name: str, error: type[Exception] = InputError) -> int:
+    """A whole number in 0..2**32 as a Python int (the core checks its own range); ``error``
+    for a bool, a fraction, a negative or a huge value instead of an OverflowError."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise error(f"{name} must be a whole number, got {value!r}")
+    count = int(value)
+    if not 0 <= count < COUNT_LIMIT:
+        raise error(f"{name} must be a whole number in 0..2**32, got {count}")
+    return count

@@ -126,7 +126,15 @@ class DecompositionTree(_core.DecompositionTree):
                 [str(w) for w in data.get("warnings", ())],
                 None if split is None else int(split),
             )
-        except (KeyError, TypeError, ValueError, IndexError, RecursionError) as exc:
+        except (
+            KeyError,
+            TypeError,
+            ValueError,
+            IndexError,
+            AttributeError,
+            OverflowError,
+            RecursionError,
+        ) as exc:
             if isinstance(exc, InputError):
                 raise FitError(f"malformed decomposition tree: {exc}") from None
             raise FitError(f"malformed decomposition tree: {exc!r}") from None
@@ -141,8 +149,8 @@ class DecompositionTree(_core.DecompositionTree):
     @classmethod
     def load(cls, path: str | Path) -> DecompositionTree:
         try:
-            data = json.loads(Path(path).read_text())
-        except (OSError, ValueError) as exc:
+            data = json.loads(Path(path).read_bytes())
+        except (OSError, ValueError, RecursionError) as exc:
             raise FitError(f"{path}: cannot read a decomposition tree: {exc}") from exc
         return cls.from_dict(data)
 

@@ -27,7 +27,7 @@ import trimesh
 
 from . import _core
 from .errors import HandError, InputError, MeshError, PlanError
-from .hand import Hand
+from .hand import Hand, as_hand
 
 if TYPE_CHECKING:
     from .grasp import Grasp
@@ -83,6 +83,7 @@ def _check_mesh(mesh: Any) -> trimesh.Trimesh:
 
 def check_grasp(hand: Hand, grasp: Grasp) -> None:
     """HandError unless ``grasp`` has a value for every joint of ``hand``."""
+    as_hand(hand, default=False)
     missing = sorted(set(hand.joint_names) - set(grasp.joints))
     if missing:
         raise HandError(
@@ -120,7 +121,7 @@ def _material(name: str, colour: Sequence[int]) -> Any:
 
 
 def _plan_hand(plan: GraspPlan, hand: Hand | None) -> Hand:
-    hand = Hand.barrett() if hand is None else hand
+    hand = as_hand(hand)
     if plan.hand_name and plan.hand_name != hand.name:
         raise HandError(
             f"the plan was made with hand {plan.hand_name!r}; pass that hand, not {hand.name!r}"

@@ -12,7 +12,7 @@ import trimesh
 from . import _core
 from ._arrays import as_pose, as_vector
 from .errors import InputError, MeshError
-from .hand import Hand
+from .hand import Hand, as_hand
 from .quality import object_frame
 
 __all__ = [
@@ -108,6 +108,7 @@ def simulate_grasp(
     (pieces that already touch when it starts closing, like neighbours at a joint, are exempt).
     ``scene`` (from :func:`make_scene`) saves rebuilding the mesh's collision structures.
     """
+    hand = as_hand(hand, default=False)
     start = as_pose(pose)
     preshape = np.array(
         hand.default_dofs if dofs is None else as_vector(dofs, len(hand.dofs), "dofs")

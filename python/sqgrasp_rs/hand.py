@@ -37,14 +37,14 @@ import numpy as np
 
 from . import _core
 from ._arrays import as_float_array, as_pose
-from .errors import HandError
+from .errors import HandError, InputError
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["BARRETT_SPEC", "BARRETT_URDF", "Hand"]
+__all__ = ["BARRETT_SPEC", "BARRETT_URDF", "Hand", "as_hand"]
 
 HANDS_DIR = Path(__file__).resolve().parent / "hands"
 BARRETT_URDF = HANDS_DIR / "barrett_bh8_280.urdf"
@@ -429,3 +429,17 @@ class Hand:
 
     def __repr__(self) -> str:
         return f"Hand({self.name!r}, dofs={self.dof_names}, links={len(self.link_names)})"
+
+
+def as_hand(hand: Any, default: bool = True) -> Hand:
+    """``hand`` checked to be an :class:`Hand`; ``None`` is the shipped Barrett where
+    ``default`` (and an :class:`InputError` otherwise, like any other value)."""
+    if hand is None and default:
+        return Hand.barrett()
+    if not isinstance(hand, Hand):
+        what = "an sg.Hand (or None for the Barrett)" if default else "an sg.Hand"
+        raise InputError(
+            f"hand must be {what}, got {hand!r}; load one with sg.Hand.barrett() or "
+            "sg.Hand.from_urdf(...)"
+        )
+    return hand

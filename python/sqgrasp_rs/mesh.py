@@ -10,9 +10,17 @@ import numpy as np
 import trimesh
 
 from . import _core
+from ._arrays import as_count
 from .errors import InputError, MeshError
 
-__all__ = ["SUPPORTED_FORMATS", "UNIT_SCALES", "UnitsWarning", "load_mesh", "sample_surface"]
+__all__ = [
+    "MAX_FACES",
+    "SUPPORTED_FORMATS",
+    "UNIT_SCALES",
+    "UnitsWarning",
+    "load_mesh",
+    "sample_surface",
+]
 
 #: File extensions load_mesh reads (through trimesh's own loaders).
 SUPPORTED_FORMATS = ("obj", "stl", "ply", "off", "glb", "gltf")
@@ -33,13 +41,39 @@ class UnitsWarning(UserWarning):
     """load_mesh guessed or doubted the units of a file."""
 
 
-def _single_mesh(loaded: Any, path: Path) -> trimesh.Trimesh:
+#: Default of ``max_faces`` in :func:`load_mesh`: the most triangles a loaded mesh may have,
+#: counted after a scene's instances are expanded (a 2 M-face scan plans in minutes).
+MAX_FACES = 4_000_000
+
+
+def _scene_faces(scene: trimesh.Scene) -> int:
+    """Triangles of a scene once every instance is expanded: the sum over the graph's nodes
+    of their geometry's faces, counted without copying anything."""
+    total = 0
+    for node in scene.graph.nodes_geometry:
+        geometry = scene.geometry.get(scene.graph[node][1])
+        if isinstance(geometry, trimesh.Trimesh):
+            total += len(geometry.faces)
+    return total
+
+
+def _check_faces(faces: int, max_faces: int | None, path: Path) -> None:
+    if max_faces is not None and faces > max_faces:
+        raise MeshError(
+            f"{path}: the mesh has {faces} faces (instances expanded), more than "
+            f"max_faces = {max_faces}; simplify it or pass a larger max_faces (None: no limit)"
+        )
+
+
+def _single_mesh(loaded: Any, path: Path, max_faces: int | None) -> trimesh.Trimesh:
     if isinstance(loaded, trimesh.Scene):
+        _check_faces(_scene_faces(loaded), max_faces, path)
         meshes = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh) and len(g.faces)]
         if not meshes:
             raise MeshError(f"{path}: the file holds no triangle geometry")
         return trimesh.util.concatenate(meshes)
     if isinstance(loaded, trimesh.Trimesh):
+        _check_faces(len(loaded.faces), max_faces, path)
         return loaded
     raise MeshError(
         f"{path}: the file holds a {type(loaded).__name__}, not a surface mesh; "
@@ -103,7 +137,9 @@ def clean_mesh(mesh: trimesh.Trimesh, source: str = "<mesh>") -> dict[str, Any]:
     }
 
 
-def load_mesh(path: str | Path, units: str = "auto") -> trimesh.Trimesh:
+def load_mesh(
+    path: str | Path, units: str = "auto", max_faces: int | None = MAX_FACES
+) -> trimesh.Trimesh:
     """Load a mesh file (OBJ, STL, PLY, OFF, GLB/GLTF) as one clean ``trimesh.Trimesh`` in metres.
 
     Scenes are flattened into one mesh; duplicate vertices merged; degenerate faces dropped.
@@ -112,9 +148,16 @@ def load_mesh(path: str | Path, units: str = "auto") -> trimesh.Trimesh:
     :class:`UnitsWarning` when it converts. What was done is recorded in
     ``mesh.metadata["sqgrasp"]`` (units, scale, watertight, bodies, ...).
 
+    ``max_faces`` (default :data:`MAX_FACES`, 4 M; ``None``: no limit) bounds the triangles,
+    counted in a scene after its instances are expanded but before anything is copied, so a
+    small file that instances one part many times is refused at once instead of filling the
+    memory.
+
     Raises :class:`MeshError` for a missing, empty, corrupt or unsupported file, NaN
-    coordinates, or a mesh without area.
+    coordinates, a mesh without area or with more than ``max_faces`` faces.
     """
+    if max_faces is not None:
+        max_faces = as_count(max_faces, "max_faces")
     path = Path(path)
     if not path.exists():
         raise MeshError(f"{path}: no such file")
@@ -134,7 +177,7 @@ def load_mesh(path: str | Path, units: str = "auto") -> trimesh.Trimesh:
             loaded = trimesh.load(str(path), file_type=ext, process=False)
     except Exception as exc:  # trimesh raises many kinds of error on corrupt files
         raise MeshError(f"{path}: cannot be read as {ext.upper()}: {exc}") from exc
-    mesh = _single_mesh(loaded, path)
+    mesh = _single_mesh(loaded, path, max_faces)
     report = clean_mesh(mesh, str(path))
     extent = float(np.max(mesh.extents))
     unit, guessed = _pick_units(extent, units, path)

@@ -15,11 +15,12 @@ import trimesh
 
 from . import _core
 from .decompose import DecompositionTree, DecompositionWarning, decompose
-from .errors import InputError, PlanError
+from .errors import InputError, MeshError, PlanError
 from .grasp import Grasp, make_scene
-from .hand import Hand
+from .hand import Hand, as_hand
 from .mesh import sample_surface
-from .plan_io import plan_document, read_plan, save_plan
+from .plan_io import MAX_PLAN_BYTES, plan_document, read_plan, save_plan
+from .quality import is_flat
 
 __all__ = ["STRATEGIES", "GraspPlan", "PlanOptions", "load_plan", "plan_grasps"]
 
@@ -74,7 +75,7 @@ class GraspPlan:
         titled with the level and ε (like the paper's Fig. 3). Headless."""
         from .render import render_panels
 
-        hand = Hand.barrett() if hand is None else hand
+        hand = as_hand(hand)
         panels = []
         for g in self.distinct(k):
             items = [(mesh, "#BBBBBB", 1.0)]
@@ -106,10 +107,12 @@ class GraspPlan:
         return save_plan(path, self.grasps, self.hand_name, self.stats)
 
 
-def load_plan(path: str | Path) -> GraspPlan:
+def load_plan(path: str | Path, max_bytes: int = MAX_PLAN_BYTES) -> GraspPlan:
     """Read a plan written by :meth:`GraspPlan.save` (JSON or NPZ); :class:`PlanError` for
-    anything else."""
-    grasps, stats, hand = read_plan(path)
+    anything else. Every field is checked (shapes, dtypes, one row per grasp, the version).
+    ``max_bytes`` (default 1 GiB) bounds a JSON file's size and the sizes an NPZ's members
+    declare, checked before anything is read or decompressed; raise it for a bigger plan."""
+    grasps, stats, hand = read_plan(path, max_bytes)
     return GraspPlan(grasps, stats, hand)
 
 
@@ -136,6 +139,13 @@ def _candidate_source(
         warnings.simplefilter("ignore", DecompositionWarning)
         tree = decompose(mesh, n=opts.n, seed=opts.seed)
     timings["decompose"] = time.perf_counter() - t
+    if tree.n < opts.n:  # the one note of the tree that changes the plan asked for
+        warnings.warn(
+            f"the tree has {tree.n} leaves, fewer than n = {opts.n}: the mesh's "
+            f"{len(tree.points)} samples allow no more; the plan uses levels 1..{tree.n}",
+            DecompositionWarning,
+            stacklevel=3,
+        )
     return {"tree": tree}
 
 
@@ -210,9 +220,12 @@ def plan_grasps(
             self_collision=self_collision,
         ),
     )
-    hand = Hand.barrett() if hand is None else hand
-    if not isinstance(hand, Hand):
-        raise InputError(f"hand must be an sg.Hand (or None for the Barrett), got {hand!r}")
+    hand = as_hand(hand)
+    if opts.strategy != "uniform" and isinstance(mesh, trimesh.Trimesh) and is_flat(mesh):
+        raise MeshError(
+            "the mesh is flat (all its vertices in a plane): a decomposition tree needs a 3-D "
+            "object; strategy='uniform' plans on the surface itself"
+        )
     scene = make_scene(mesh, obstacles)
     timings: dict[str, float] = {}
     source = _candidate_source(mesh, opts, timings)

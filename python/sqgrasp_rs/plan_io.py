@@ -69,25 +69,58 @@ def _grasp_to_dict(g: _core.Grasp) -> dict[str, Any]:
     }
 
 
+def _pose(d: dict[str, Any], key: str) -> np.ndarray:
+    pose = np.asarray(d[key], dtype=np.float64)
+    if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
+        raise PlanError(f"{key} must be a finite 4x4 matrix, got shape {pose.shape}")
+    return pose
+
+
+def _rows(d: dict[str, Any], key: str, width: int | None) -> np.ndarray:
+    """A float array of shape (K, width), or a flat one for ``width=None``."""
+    a = np.asarray(d[key], dtype=np.float64)
+    if a.size == 0:
+        return a.reshape((0,) if width is None else (0, width))
+    if (width is None and a.ndim != 1) or (width is not None and a.shape[1:] != (width,)):
+        raise PlanError(f"{key} has shape {a.shape}")
+    return a
+
+
+def _index(value: Any, key: str) -> int | None:
+    """A node id or level: None or an integer >= 0."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise PlanError(f"{key} must be an integer >= 0 or null, got {value!r}")
+    return int(value)
+
+
 def _grasp_from_dict(d: dict[str, Any]) -> _core.Grasp:
+    if not isinstance(d, dict):
+        raise PlanError(f"a grasp must be an object, got {type(d).__name__}")
     quality = _core.GraspQuality(
         float(d["epsilon"]),
         float(d["volume"]),
         "force_closed" if d["force_closure"] else "not_force_closed",
     )
     v = d.get("validation")
+    if v is not None and not isinstance(v, dict):
+        raise PlanError(f"validation must be an object or null, got {type(v).__name__}")
+    links = d["contact_links"]
+    if not isinstance(links, list) or not all(isinstance(k, str) for k in links):
+        raise PlanError("contact_links must be a list of link names")
     return _core.Grasp(
-        np.asarray(d["start_pose"], float),
-        np.asarray(d["pose"], float),
-        np.asarray(d["dofs"], float).reshape(-1),
+        _pose(d, "start_pose"),
+        _pose(d, "pose"),
+        _rows(d, "dofs", None),
         [(str(k), float(x)) for k, x in d["joints"].items()],
-        np.asarray(d["contact_points"], float).reshape(-1, 3),
-        np.asarray(d["contact_normals"], float).reshape(-1, 3),
-        [str(k) for k in d["contact_links"]],
+        _rows(d, "contact_points", 3),
+        _rows(d, "contact_normals", 3),
+        links,
         str(d["status"]),
         quality,
-        None if d["node"] is None else int(d["node"]),
-        None if d["level"] is None else int(d["level"]),
+        _index(d["node"], "node"),
+        _index(d["level"], "level"),
         None if v is None else _core.Validation(**v),
     )
 
@@ -159,32 +192,91 @@ def save_plan(
     return path
 
 
-#: NPZ members of a plan and their expected number of dimensions.
+#: Default of ``max_bytes`` in :func:`read_plan`: the most bytes a plan file may hold (a JSON
+#: file's size; the declared, uncompressed sizes of an NPZ's members together), 1 GiB.
+MAX_PLAN_BYTES = 2**30
+
+#: NPZ members of a plan: their number of dimensions and the dtype kinds they may have.
 _MEMBERS = {
-    "meta": 0,
-    "start_poses": 3,
-    "poses": 3,
-    "dofs": 2,
-    "joint_names": 1,
-    "joints": 2,
-    "epsilon": 1,
-    "volume": 1,
-    "force_closure": 1,
-    "status": 1,
-    "node": 1,
-    "level": 1,
-    "contact_offsets": 1,
-    "contact_points": 2,
-    "contact_normals": 2,
-    "contact_links": 1,
-    "validated": 1,
-    "held": 1,
-    "slip": 1,
-    "rotation": 1,
-    "time_held": 1,
-    "lost_in": 1,
-    "duration": 1,
+    "meta": (0, "U"),
+    "start_poses": (3, "f"),
+    "poses": (3, "f"),
+    "dofs": (2, "f"),
+    "joint_names": (1, "U"),
+    "joints": (2, "f"),
+    "epsilon": (1, "f"),
+    "volume": (1, "f"),
+    "force_closure": (1, "b"),
+    "status": (1, "U"),
+    "node": (1, "iu"),
+    "level": (1, "iu"),
+    "contact_offsets": (1, "iu"),
+    "contact_points": (2, "f"),
+    "contact_normals": (2, "f"),
+    "contact_links": (1, "U"),
+    "validated": (1, "b"),
+    "held": (1, "b"),
+    "slip": (1, "f"),
+    "rotation": (1, "f"),
+    "time_held": (1, "f"),
+    "lost_in": (1, "U"),
+    "duration": (1, "f"),
 }
+#: Members with one row per grasp (the first dimension is the grasp count).
+_PER_GRASP = [k for k in _MEMBERS if k not in ("meta", "joint_names") and "contact" not in k]
+
+
+def check_npz_sizes(z: Any, max_bytes: int) -> None:
+    """PlanError unless the members' declared sizes (zip directory and .npy headers) add up to
+    at most ``max_bytes``, each header matching its data: checked before anything is
+    decompressed, so that a small archive declaring huge members (a zip bomb) is refused."""
+    total = 0
+    for info in z.zip.infolist():
+        total += info.file_size
+        if total > max_bytes:
+            raise PlanError(
+                f"the members declare more than {max_bytes} bytes (max_bytes); "
+                "pass a larger max_bytes to read a plan this big"
+            )
+        with z.zip.open(info) as f:
+            major, minor = np.lib.format.read_magic(f)
+            if (major, minor) == (1, 0):
+                shape, _, dtype = np.lib.format.read_array_header_1_0(f)
+            else:
+                shape, _, dtype = np.lib.format.read_array_header_2_0(f)
+            data = info.file_size - f.tell()
+        if int(np.prod(shape, dtype=object)) * dtype.itemsize > data:
+            raise PlanError(f"member {info.filename!r} declares shape {shape}, beyond its data")
+
+
+def _check_members(a: dict[str, np.ndarray]) -> int:
+    """PlanError unless every member has its dimensions, dtype and length; the grasp count."""
+    for k, (ndim, kinds) in _MEMBERS.items():
+        if a[k].ndim != ndim:
+            raise PlanError(f"member {k!r} has {a[k].ndim} dimensions, expected {ndim}")
+        if a[k].size and a[k].dtype.kind not in kinds:
+            raise PlanError(f"member {k!r} has dtype {a[k].dtype}")
+    n = len(a["epsilon"])
+    wrong = [k for k in _PER_GRASP if len(a[k]) != n]
+    if wrong:
+        raise PlanError(f"members {wrong} do not have one row per grasp ({n})")
+    for k in ("start_poses", "poses"):
+        if a[k].shape[1:] != (4, 4):
+            raise PlanError(f"member {k!r} has shape {a[k].shape}, expected ({n}, 4, 4)")
+    if a["joints"].shape[1] != len(a["joint_names"]):
+        raise PlanError("joints do not match joint_names")
+    off = a["contact_offsets"]
+    m = len(a["contact_links"])
+    if (
+        len(off) != n + 1
+        or off[0] != 0
+        or off[-1] != m
+        or np.any(np.diff(off) < 0)
+        or a["contact_points"].shape != (m, 3)
+        or a["contact_normals"].shape != (m, 3)
+    ):
+        raise PlanError("contact offsets, points, normals and links do not match")
+    return n
 
 
 def _dicts_from_npz(z: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
@@ -193,15 +285,10 @@ def _dicts_from_npz(z: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     if missing:
         raise PlanError(f"missing members {missing}")
     a = {k: z[k] for k in _MEMBERS}
-    for k, ndim in _MEMBERS.items():
-        if a[k].ndim != ndim:
-            raise PlanError(f"member {k!r} has {a[k].ndim} dimensions, expected {ndim}")
+    n = _check_members(a)
     meta = json.loads(str(a["meta"]))
-    n = len(a["epsilon"])
     names = [str(x) for x in a["joint_names"]]
     off = a["contact_offsets"].astype(int)
-    if len(off) != n + 1 or a["poses"].shape[1:] != (4, 4) or a["start_poses"].shape[1:] != (4, 4):
-        raise PlanError("poses or contact offsets do not match the grasp count")
     lists = {k: a[k].tolist() for k in _MEMBERS if k not in ("meta", "joint_names")}
     out = []
     for g in range(n):
@@ -237,31 +324,47 @@ def _dicts_from_npz(z: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     return meta, out
 
 
-def read_plan(path: str | Path) -> tuple[list[_core.Grasp], dict[str, Any], str]:
+def _read_document(path: Path, max_bytes: int) -> tuple[Any, Any]:
+    """(meta or JSON document, grasp dicts) of a plan file, sizes checked first."""
+    if path.suffix.lower() == ".npz":
+        with np.load(path, allow_pickle=False) as z:
+            check_npz_sizes(z, max_bytes)
+            return _dicts_from_npz(z)
+    size = path.stat().st_size
+    if size > max_bytes:
+        raise PlanError(f"the file holds {size} bytes, more than max_bytes = {max_bytes}")
+    data = json.loads(path.read_bytes())
+    return data, data.get("grasps", []) if isinstance(data, dict) else []
+
+
+def read_plan(
+    path: str | Path, max_bytes: int = MAX_PLAN_BYTES
+) -> tuple[list[_core.Grasp], dict[str, Any], str]:
     """(grasps, stats, hand name) of a plan file written by :func:`save_plan`; a
-    :class:`PlanError` for anything that is not a well-formed plan."""
+    :class:`PlanError` for anything that is not a well-formed plan, or one larger than
+    ``max_bytes`` (see :data:`MAX_PLAN_BYTES`)."""
     path = Path(path)
     try:
-        if path.suffix.lower() == ".npz":
-            with np.load(path, allow_pickle=False) as z:
-                data, grasp_dicts = _dicts_from_npz(z)
-        else:
-            data = json.loads(path.read_text())
-            grasp_dicts = data.get("grasps", []) if isinstance(data, dict) else []
+        data, grasp_dicts = _read_document(path, int(max_bytes))
     except PlanError as exc:
         raise PlanError(f"{path}: malformed grasp plan: {exc}") from None
-    except (OSError, ValueError, KeyError, EOFError, TypeError) as exc:
-        raise PlanError(f"{path}: cannot read a grasp plan: {exc}") from exc
-    except Exception as exc:  # zipfile.BadZipFile and other archive damage
+    except MemoryError:
+        raise PlanError(f"{path}: the plan does not fit in memory") from None
+    except Exception as exc:  # OSError, ValueError, zipfile.BadZipFile, RecursionError, ...
         raise PlanError(f"{path}: cannot read a grasp plan: {exc}") from exc
     if not isinstance(data, dict) or data.get("format") != PLAN_FORMAT:
         raise PlanError(f"{path}: not a grasp plan")
-    if not isinstance(data.get("version"), int) or data["version"] > PLAN_VERSION:
-        raise PlanError(f"{path}: plan format version {data.get('version')!r} is not supported")
+    version = data.get("version")
+    if isinstance(version, bool) or not isinstance(version, int) or version > PLAN_VERSION:
+        raise PlanError(f"{path}: plan format version {version!r} is not supported")
     if not isinstance(data.get("stats"), dict) or not isinstance(grasp_dicts, list):
         raise PlanError(f"{path}: malformed grasp plan (stats or grasps)")
+    if not isinstance(data.get("hand", ""), str):
+        raise PlanError(f"{path}: malformed grasp plan (the hand's name)")
     try:
         grasps = [_grasp_from_dict(d) for d in grasp_dicts]
-    except (KeyError, TypeError, ValueError, AttributeError) as exc:
-        raise PlanError(f"{path}: malformed grasp entry: {exc}") from exc
+    except PlanError as exc:
+        raise PlanError(f"{path}: malformed grasp entry: {exc}") from None
+    except Exception as exc:  # KeyError, TypeError, ValueError, OverflowError, InputError...
+        raise PlanError(f"{path}: malformed grasp entry: {exc!r}") from None
     return grasps, data["stats"], str(data.get("hand", ""))

@@ -8,7 +8,7 @@ import numpy as np
 import trimesh
 
 from . import _core
-from ._arrays import as_points, as_vector
+from ._arrays import as_count, as_points, as_vector
 from .errors import InputError
 
 __all__ = [
@@ -74,7 +74,7 @@ def grasp_quality(
         c,
         float(max_radius),
         friction=float(friction),
-        cone_edges=int(cone_edges),
+        cone_edges=as_count(cone_edges, "cone_edges"),
         gws=str(gws),
         torsion=float(torsion),
         gravity=_optional(gravity, 3, "gravity"),
@@ -113,7 +113,7 @@ def epsilon_at_least(
             float(max_radius),
             float(threshold),
             friction=float(friction),
-            cone_edges=int(cone_edges),
+            cone_edges=as_count(cone_edges, "cone_edges"),
             gws=str(gws),
             torsion=float(torsion),
             gravity=_optional(gravity, 3, "gravity"),
@@ -142,7 +142,7 @@ def grasp_wrenches(
         c,
         float(max_radius),
         friction=float(friction),
-        cone_edges=int(cone_edges),
+        cone_edges=as_count(cone_edges, "cone_edges"),
         gws=str(gws),
         torsion=float(torsion),
         gravity=_optional(gravity, 3, "gravity"),
@@ -167,13 +167,16 @@ def object_frame(mesh: trimesh.Trimesh) -> tuple[np.ndarray, float]:
 
     The centre of mass is the volume centroid when the mesh is watertight with positive volume;
     otherwise (open or non-manifold meshes such as a wine glass) the volume centroid of its
-    convex hull, which is what a solid of the same outline would have. The max radius is the
-    largest distance from that centre to a vertex (GraspIt!'s convention).
+    convex hull, which is what a solid of the same outline would have; for a flat mesh (no hull)
+    the mean of its vertices. The max radius is the largest distance from that centre to a
+    vertex (GraspIt!'s convention).
     """
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise InputError("object_frame needs a non-empty trimesh.Trimesh")
     if mesh.is_watertight and mesh.volume > 0:
         center = np.asarray(mesh.center_mass, dtype=np.float64)
+    elif is_flat(mesh):
+        center = np.asarray(mesh.vertices.mean(axis=0), dtype=np.float64)
     else:
         hull = mesh.convex_hull
         center = np.asarray(
@@ -181,3 +184,18 @@ def object_frame(mesh: trimesh.Trimesh) -> tuple[np.ndarray, float]:
         )
     radius = float(np.max(np.linalg.norm(mesh.vertices - center, axis=1)))
     return center, radius
+
+
+#: A mesh is flat when its thinnest extent (the smallest singular value of its centred
+#: vertices) is below this fraction of its widest.
+FLAT_RATIO = 1e-9
+
+
+def is_flat(mesh: trimesh.Trimesh) -> bool:
+    """Whether all the vertices lie in a plane (or on a line): the mesh encloses no volume and
+    has no 3-D convex hull."""
+    v = np.asarray(mesh.vertices, dtype=np.float64)
+    if len(v) < 4:
+        return True
+    s = np.linalg.svd(v - v.mean(axis=0), compute_uv=False)
+    return bool(s[2] <= FLAT_RATIO * s[0])

@@ -38,7 +38,7 @@ from . import _core
 from ._arrays import as_vector
 from .errors import InputError
 from .grasp import Grasp, make_scene
-from .hand import Hand
+from .hand import Hand, as_hand
 
 __all__ = [
     "ROTATION_TOLERANCE",
@@ -100,6 +100,7 @@ def validate_grasps(
     ``friction_in_bias_pass``, ``motor_damping_time``, ``link_density``, ``motor_saturation``).
     ``control=True`` also runs the no-load control of every grasp (twice the time; see
     :class:`Validation`). ``obj`` (from :func:`dynamic_object`) saves rebuilding the body."""
+    hand = as_hand(hand, default=False)
     grasps = list(grasps)
     if not all(isinstance(g, Grasp) for g in grasps):
         raise InputError("validate_grasps needs sg.Grasp objects (from simulate_grasp or a plan)")
