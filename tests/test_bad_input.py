@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import trimesh
 
 import sqgrasp_rs as sg
 
@@ -100,6 +101,38 @@ CASES = {
     "plan hand='barrett'": lambda: sg.plan_grasps(_bottle(), hand="barrett"),
     "plan mesh=None": lambda: sg.plan_grasps(None),
     "simulate spread on a hand without one": lambda: sg.plan_grasps(_bottle(), spread=1.0e9),
+    # hands that are not an sg.Hand
+    "simulate hand=None": lambda: sg.simulate_grasp(None, _bottle(), _pose()),
+    "simulate hand='barrett'": lambda: sg.simulate_grasp("barrett", _bottle(), _pose()),
+    "validate_grasps hand='barrett'": lambda: sg.validate_grasps("barrett", _bottle(), []),
+    "plan hand=3": lambda: sg.plan_grasps(_bottle(), hand=3),
+    "render hand='barrett'": lambda: sg.GraspPlan([], {}).render("x.png", _bottle(), "barrett"),
+    # counts that do not fit the core's integers
+    "to_trimesh(-1)": lambda: sg.Superquadric((0.05,) * 3, (1, 1)).to_trimesh(-1),
+    "to_trimesh(2**70)": lambda: sg.Superquadric((0.05,) * 3, (1, 1)).to_trimesh(2**70),
+    "to_trimesh(16.5)": lambda: sg.Superquadric((0.05,) * 3, (1, 1)).to_trimesh(16.5),
+    "grasp_quality cone_edges=-1": lambda: sg.grasp_quality(
+        CONTACTS, INWARD, (0, 0, 0), 0.05, cone_edges=-1
+    ),
+    "grasp_quality cone_edges=2**70": lambda: sg.grasp_quality(
+        CONTACTS, INWARD, (0, 0, 0), 0.05, cone_edges=2**70
+    ),
+    "grasp_wrenches cone_edges=-1": lambda: sg.grasp_wrenches(
+        CONTACTS, INWARD, (0, 0, 0), 0.05, cone_edges=-1
+    ),
+    "epsilon_at_least cone_edges=-1": lambda: sg.epsilon_at_least(
+        CONTACTS, INWARD, (0, 0, 0), 0.05, 0.1, cone_edges=-1
+    ),
+    "load_mesh max_faces=-1": lambda: sg.load_mesh("any.obj", max_faces=-1),
+    "distinct(-1)": lambda: sg.GraspPlan([], {}).distinct(-1),
+    # seeds outside 0..2**64
+    "fit seed=2**70": lambda: sg.fit_superquadric(POINTS, seed=2**70),
+    "decompose seed=-1": lambda: sg.decompose(POINTS, seed=-1),
+    "decompose seed=2**70": lambda: sg.decompose(POINTS, seed=2**70),
+    "PlanOptions seed=-1": lambda: sg.PlanOptions(seed=-1),
+    # the spread beyond the Barrett's joint limit
+    "simulate spread=100": lambda: sg.simulate_grasp(_barrett(), _bottle(), _pose(), spread=100.0),
+    "plan spread=100": lambda: sg.plan_grasps(_bottle(), spread=100.0),
 }
 
 
@@ -108,7 +141,43 @@ def test_bad_argument_is_an_input_error(case):
     with pytest.raises(sg.InputError) as err:
         CASES[case]()
     assert isinstance(err.value, ValueError)
-    assert str(err.value)
+    assert str(err.value) and "\n" not in str(err.value)
+
+
+def test_hand_none_is_the_barrett():
+    plan = sg.plan_grasps(_bottle(), hand=None, n=2)
+    assert plan.hand_name == _barrett().name and plan.grasps
+
+
+def test_distinct_zero_is_empty():
+    plan = sg.plan_grasps(_bottle(), n=2)
+    assert plan.distinct(0) == [] and len(plan.distinct(1)) == 1
+
+
+def _triangle():
+    return trimesh.Trimesh([[0, 0, 0], [0.05, 0, 0], [0, 0.05, 0]], [[0, 1, 2]], process=False)
+
+
+def test_single_triangle_mesh(tmp_path):
+    path = tmp_path / "triangle.obj"
+    _triangle().export(path)
+    mesh = sg.load_mesh(path)
+    with pytest.raises(sg.MeshError, match="flat"):
+        sg.plan_grasps(mesh, n=2)
+    centre, radius = sg.object_frame(mesh)  # the vertex mean, no hull needed
+    assert np.allclose(centre, [0.05 / 3, 0.05 / 3, 0]) and radius > 0
+    plan = sg.plan_grasps(mesh, strategy="uniform")  # the documented way to plan on a sheet
+    assert plan.stats["candidates"] > 0
+
+
+def test_fewer_leaves_than_asked_is_a_visible_warning(monkeypatch):
+    real = sg.plan.decompose
+    # A tree of 2 leaves standing for a cloud that allows fewer leaves than asked (n = 3):
+    # the real case (n = 10000 on 5000 samples) takes half a minute.
+    monkeypatch.setattr(sg.plan, "decompose", lambda mesh, n, seed: real(mesh, n=2, seed=seed))
+    with pytest.warns(sg.DecompositionWarning, match="2 leaves, fewer than n = 3"):
+        plan = sg.plan_grasps(_bottle(), n=3)
+    assert plan.tree is not None and plan.tree.n == 2
 
 
 @pytest.mark.parametrize(
