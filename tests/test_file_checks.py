@@ -1,0 +1,252 @@
+"""Files read back with every field checked, and bounded: a malformed plan is a PlanError, a
+malformed tree a FitError (one line each); an NPZ declaring huge members and a GLB instancing
+one part thousands of times are refused before anything is expanded."""
+
+from __future__ import annotations
+
+import copy
+import functools
+import json
+import struct
+import zipfile
+
+import numpy as np
+import pytest
+import trimesh
+
+import sqgrasp_rs as sg
+from sqgrasp_rs.plan_io import plan_arrays
+
+
+@functools.cache
+def _plan() -> sg.GraspPlan:
+    return sg.plan_grasps(sg.sample_object("bottle"), n=2)
+
+
+@functools.cache
+def _tree() -> sg.DecompositionTree:
+    return sg.decompose(sg.sample_object("bottle"), n=3, count=800)
+
+
+def _first(key, value):
+    return lambda d: d["grasps"][0].__setitem__(key, value)
+
+
+JSON_CASES = {
+    "pose 3x3": _first("pose", np.eye(3).tolist()),
+    "start_pose flat 16": _first("start_pose", np.eye(4).ravel().tolist()),
+    "pose NaN": _first("pose", [[float("nan")] * 4] * 4),
+    "pose text": _first("pose", "eye"),
+    "dofs nested": _first("dofs", [[[0.1]]]),
+    "contact points (K, 2)": _first("contact_points", [[0.0, 0.0]]),
+    "contact links a number": _first("contact_links", 5),
+    "joints a list": _first("joints", [1, 2]),
+    "validation a list": _first("validation", [1]),
+    "validation unknown field": _first("validation", {"x": 1}),
+    "node negative": _first("node", -1),
+    "node 2**80": _first("node", 2**80),
+    "node text": _first("node", "a"),
+    "epsilon a list": _first("epsilon", [1]),
+    "status a number": _first("status", 5),
+    "no status": lambda d: d["grasps"][0].pop("status"),
+    "grasp a number": lambda d: d.__setitem__("grasps", [1]),
+    "grasp a list": lambda d: d.__setitem__("grasps", [[1, 2]]),
+    "grasps an object": lambda d: d.__setitem__("grasps", {"a": 1}),
+    "stats a list": lambda d: d.__setitem__("stats", []),
+    "hand an object": lambda d: d.__setitem__("hand", {}),
+    "version 1.0": lambda d: d.__setitem__("version", 1.0),
+    "version true": lambda d: d.__setitem__("version", True),
+    "version 2**80": lambda d: d.__setitem__("version", 2**80),
+    "format missing": lambda d: d.pop("format"),
+}
+
+
+@pytest.mark.parametrize("case", list(JSON_CASES), ids=list(JSON_CASES))
+def test_malformed_plan_json_is_a_plan_error(case, tmp_path):
+    doc = copy.deepcopy(_plan().to_dict())
+    JSON_CASES[case](doc)
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(sg.PlanError) as err:
+        sg.load_plan(path)
+    assert str(err.value).startswith(str(path)) and "\n" not in str(err.value)
+
+
+def _npz_members():
+    p = _plan()
+    return plan_arrays(p.grasps, p.hand_name, p.stats)
+
+
+NPZ_CASES = {
+    "poses (N, 3, 3)": lambda a: a.__setitem__("poses", np.zeros((len(a["epsilon"]), 3, 3))),
+    "poses one short": lambda a: a.__setitem__("poses", a["poses"][:-1]),
+    "dofs one short": lambda a: a.__setitem__("dofs", a["dofs"][:-1]),
+    "held one short": lambda a: a.__setitem__("held", a["held"][:-1]),
+    "epsilon text": lambda a: a.__setitem__("epsilon", a["status"]),
+    "node float": lambda a: a.__setitem__("node", a["epsilon"]),
+    "joints without a column": lambda a: a.__setitem__("joints", a["joints"][:, :-1]),
+    "contact offsets reversed": lambda a: a.__setitem__(
+        "contact_offsets", a["contact_offsets"][::-1].copy()
+    ),
+    "contact offsets beyond the contacts": lambda a: a.__setitem__(
+        "contact_offsets", a["contact_offsets"] * 1000
+    ),
+    "contact normals one short": lambda a: a.__setitem__(
+        "contact_normals", a["contact_normals"][:-1]
+    ),
+    "meta not JSON": lambda a: a.__setitem__("meta", np.array("{")),
+    "meta a list": lambda a: a.__setitem__("meta", np.array("[1]")),
+    "member missing": lambda a: a.pop("level"),
+}
+
+
+@pytest.mark.parametrize("case", list(NPZ_CASES), ids=list(NPZ_CASES))
+def test_malformed_plan_npz_is_a_plan_error(case, tmp_path):
+    members = dict(_npz_members())
+    NPZ_CASES[case](members)
+    path = tmp_path / "plan.npz"
+    np.savez(path, **members)
+    with pytest.raises(sg.PlanError) as err:
+        sg.load_plan(path)
+    assert str(err.value).startswith(str(path)) and "\n" not in str(err.value)
+
+
+def test_valid_files_still_load(tmp_path):
+    plan = _plan()
+    for name in ("plan.json", "plan.npz"):
+        back = sg.load_plan(plan.save(tmp_path / name))
+        assert len(back.grasps) == len(plan.grasps)
+        assert np.array_equal(back.grasps[0].pose, plan.grasps[0].pose)
+
+
+TREE_CASES = {
+    "nodes a number": lambda d: d.__setitem__("nodes", 5),
+    "node a list": lambda d: d.__setitem__("nodes", [[1]]),
+    "one child": lambda d: d["nodes"][-1].__setitem__("children", [0]),
+    "child 2**70": lambda d: d["nodes"][-1].__setitem__("children", [0, 2**70]),
+    "scale of 2": lambda d: d["nodes"][0]["superquadric"].__setitem__("scale", [1, 2]),
+    "superquadric a list": lambda d: d["nodes"][0].__setitem__("superquadric", [1]),
+    "point index beyond the cloud": lambda d: d["nodes"][0].__setitem__("point_indices", [10**9]),
+    "points (N, 2)": lambda d: d.__setitem__("points", [[1, 2]]),
+    "warnings a number": lambda d: d.__setitem__("warnings", 5),
+    "id text": lambda d: d["nodes"][0].__setitem__("id", "x"),
+    "version 99": lambda d: d.__setitem__("version", 99),
+}
+
+
+@pytest.mark.parametrize("case", list(TREE_CASES), ids=list(TREE_CASES))
+def test_malformed_tree_json_is_a_fit_error(case, tmp_path):
+    doc = copy.deepcopy(_tree().to_dict())
+    TREE_CASES[case](doc)
+    path = tmp_path / "tree.json"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(sg.FitError) as err:
+        sg.DecompositionTree.load(path)
+    assert "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("suffix", [".json", ".npz"])
+def test_deep_nesting_and_binary_garbage(suffix, tmp_path):
+    deep = tmp_path / f"deep{suffix}"
+    deep.write_text("[" * 100_000 + "]" * 100_000)
+    garbage = tmp_path / f"garbage{suffix}"
+    garbage.write_bytes(bytes(range(256)) * 64)
+    for path in (deep, garbage):
+        with pytest.raises(sg.PlanError):
+            sg.load_plan(path)
+        if suffix == ".json":
+            with pytest.raises(sg.FitError):
+                sg.DecompositionTree.load(path)
+
+
+# -- sizes -----------------------------------------------------------------------------------
+
+
+def _declare_size(path, member, size):
+    """Rewrite the uncompressed size the zip's local header and central directory declare
+    for ``member`` (a small file that says it holds a huge member)."""
+    data = bytearray(path.read_bytes())
+    with zipfile.ZipFile(path) as zf:
+        offset = zf.getinfo(member).header_offset
+    assert data[offset : offset + 4] == b"PK\x03\x04"
+    struct.pack_into("<I", data, offset + 22, size)
+    at = data.find(b"PK\x01\x02")
+    while at >= 0:
+        name_len = struct.unpack_from("<H", data, at + 28)[0]
+        if data[at + 46 : at + 46 + name_len] == member.encode():
+            struct.pack_into("<I", data, at + 24, size)
+        at = data.find(b"PK\x01\x02", at + 4)
+    path.write_bytes(bytes(data))
+
+
+def test_npz_declaring_huge_members_is_refused_before_reading(tmp_path):
+    path = tmp_path / "bomb.npz"
+    np.savez(path, **_npz_members())
+    _declare_size(path, "poses.npy", 0xF000_0000)  # 3.75 GiB in a file of kilobytes
+    with pytest.raises(sg.PlanError, match="declare more than 1073741824 bytes"):
+        sg.load_plan(path)  # refused from the zip directory: nothing was decompressed
+
+
+def test_npy_header_declaring_a_huge_shape_is_refused(tmp_path):
+    members = dict(_npz_members())
+    path = tmp_path / "header.npz"
+    np.savez(path, **members)
+    # Same zip, its poses member replaced by a header claiming 10**9 poses over 128 bytes.
+    head = np.lib.format.header_data_from_array_1_0(members["poses"])
+    head["shape"] = (10**9, 4, 4)
+    with zipfile.ZipFile(path) as zf:
+        items = {i.filename: zf.read(i) for i in zf.infolist()}
+    with zipfile.ZipFile(path, "w") as zf:
+        for name, data in items.items():
+            if name == "poses.npy":
+                with zf.open(name, "w") as f:
+                    np.lib.format.write_array_header_1_0(f, head)
+                    f.write(bytes(128))
+            else:
+                zf.writestr(name, data)
+    with pytest.raises(sg.PlanError, match="beyond its data"):
+        sg.load_plan(path)
+
+
+def test_max_bytes_is_overridable(tmp_path):
+    path = _plan().save(tmp_path / "plan.npz")
+    json_path = _plan().save(tmp_path / "plan.json")
+    for p in (path, json_path):
+        with pytest.raises(sg.PlanError, match="max_bytes"):
+            sg.load_plan(p, max_bytes=1000)
+        assert len(sg.load_plan(p, max_bytes=10**9).grasps) == len(_plan().grasps)
+
+
+def _instanced_balls(path, count):
+    """A GLB holding one ball (1280 faces) instanced ``count`` times."""
+    ball = trimesh.creation.icosphere(subdivisions=3, radius=0.005)
+    scene = trimesh.Scene()
+    scene.add_geometry(ball, geom_name="ball", node_name="ball0")
+    rng = np.random.default_rng(0)
+    for i in range(1, count):
+        pose = np.eye(4)
+        pose[:3, 3] = rng.uniform(-0.1, 0.1, 3)
+        scene.graph.update(
+            frame_to=f"ball{i}", frame_from=scene.graph.base_frame, matrix=pose, geometry="ball"
+        )
+    path.write_bytes(scene.export(file_type="glb"))
+    return path, len(ball.faces) * count
+
+
+def test_instanced_scene_beyond_max_faces_is_refused_before_expanding(tmp_path):
+    path, faces = _instanced_balls(tmp_path / "balls.glb", 3200)
+    assert faces > sg.mesh.MAX_FACES and path.stat().st_size < 1_000_000
+    with pytest.raises(sg.MeshError, match=f"{faces} faces .* max_faces = {sg.mesh.MAX_FACES}"):
+        sg.load_mesh(path)
+
+
+def test_max_faces_is_overridable(tmp_path):
+    path, faces = _instanced_balls(tmp_path / "balls.glb", 20)
+    with pytest.raises(sg.MeshError, match="max_faces = 10000"):
+        sg.load_mesh(path, max_faces=10_000)
+    assert len(sg.load_mesh(path, max_faces=faces).faces) == faces
+    assert len(sg.load_mesh(path, max_faces=None).faces) == faces
+    stl = tmp_path / "ball.stl"
+    trimesh.creation.icosphere(subdivisions=3, radius=0.05).export(stl)
+    with pytest.raises(sg.MeshError, match="1280 faces"):
+        sg.load_mesh(stl, max_faces=1000)
