@@ -49,13 +49,13 @@ def bottle(tmp_path_factory) -> Path:
     return path
 
 
-def test_missing_output_directory_fails_before_planning(bottle, tmp_path):
-    run = _cli("plan", str(bottle), "--out", str(tmp_path / "nope" / "plan.json"), cwd=tmp_path)
-    assert run.returncode == 2
-    assert run.stdout == ""  # nothing was loaded or planned
-    assert run.stderr.strip().splitlines() == [
-        f"sqgrasp: error: {tmp_path / 'nope' / 'plan.json'}: the directory "
-        f"{tmp_path / 'nope'} does not exist"
+def test_missing_output_directory_fails_before_planning(bottle, tmp_path, capsys):
+    out = tmp_path / "nope" / "plan.json"
+    assert main(["plan", str(bottle), "--out", str(out)]) == 2
+    printed = capsys.readouterr()
+    assert printed.out == ""  # nothing was loaded or planned
+    assert printed.err.splitlines() == [
+        f"sqgrasp: error: {out}: the directory {tmp_path / 'nope'} does not exist"
     ]
 
 
@@ -74,7 +74,7 @@ def test_every_output_is_checked(bottle, tmp_path):
         assert main(argv) == 2, argv
 
 
-def test_user_error_is_one_line_and_debug_shows_the_traceback(bottle, tmp_path):
+def test_user_error_is_one_line_and_debug_shows_the_traceback(bottle, tmp_path, capsys):
     spec = tmp_path / "hand.toml"
     spec.write_bytes(bytes(range(128, 256)) * 8)  # a binary file, not TOML
     run = _cli("plan", str(bottle), "--hand", str(spec), cwd=tmp_path)
@@ -82,10 +82,10 @@ def test_user_error_is_one_line_and_debug_shows_the_traceback(bottle, tmp_path):
     lines = run.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("sqgrasp: error: ")
     assert "not UTF-8" in lines[0] and "Traceback" not in run.stderr
-    run = _cli("plan", str(bottle), "--hand", str(spec), "--debug", cwd=tmp_path)
-    assert run.returncode == 2
-    assert "Traceback (most recent call last)" in run.stderr and "HandError" in run.stderr
-    assert run.stderr.strip().splitlines()[-1] == lines[0]
+    assert main(["plan", str(bottle), "--hand", str(spec), "--debug"]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback (most recent call last)" in err and "HandError" in err
+    assert err.strip().splitlines()[-1] == lines[0]
 
 
 def test_out_npz_in_capitals_is_written_where_reported(bottle, tmp_path, capsys):

@@ -1,0 +1,186 @@
+"""Saves survive kill -9 and a full disk: plan NPZ and JSON, tree JSON and PNG pictures are
+written to a temporary file renamed over the target, so the old file stays intact and loads.
+
+The test runs this file as a script in a child process (fresh, no core threads started): the
+child forks a writer per time offset into a large save and kills it with SIGKILL, then looks at
+the target; and it writes under a tiny RLIMIT_FSIZE (a full disk). It prints one JSON line per
+trial for the test to check."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import resource
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import sqgrasp_rs as sg
+
+HERE = Path(__file__).resolve()
+PYTHON_DIR = Path(sg.__file__).resolve().parents[1]
+#: Offsets per kind: evenly over the length of one save, and a little beyond.
+OFFSETS = 5
+#: The largest file a process may write in the full-disk trials (every new file is larger).
+FULL_DISK = 4096
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _big_objects(source: Path) -> dict[str, tuple[object, object]]:
+    """(old, new) objects per kind, the new one large (a real plan's grasps replicated)."""
+    plan = sg.load_plan(source)
+    tree = sg.decompose(sg.sample_object("bottle"), n=3, count=800)
+    big_tree = sg.DecompositionTree(
+        tree.nodes, np.tile(tree.points, (30, 1)), tree.warnings, tree.split_regions
+    )
+    return {
+        "plan.npz": (plan, sg.GraspPlan(plan.grasps * 12, plan.stats, plan.hand_name)),
+        "plan.json": (plan, sg.GraspPlan(plan.grasps * 3, plan.stats, plan.hand_name)),
+        "tree.json": (tree, big_tree),
+        "picture.png": (tree, big_tree),
+    }
+
+
+def _write(kind: str, obj, path: Path) -> None:
+    if kind == "picture.png":
+        obj.render(path, levels=1)
+    else:
+        obj.save(path)
+
+
+def _state(kind: str, path: Path, old: str, new_len: int) -> str:
+    """'old' (intact), 'new' (complete) or what else was found."""
+    if _digest(path) == old:
+        return "old"
+    try:
+        if kind.startswith("plan"):
+            return "new" if len(sg.load_plan(path).grasps) == new_len else "other plan"
+        if kind == "tree.json":
+            return "new" if len(sg.DecompositionTree.load(path).points) == new_len else "other"
+        return "new" if path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" else "not a PNG"
+    except sg.SqgraspError as exc:
+        return f"broken: {exc}"
+
+
+def _temporaries(folder: Path) -> list[Path]:
+    return [p for p in folder.iterdir() if p.name.endswith(".tmp")]
+
+
+def _child(source: Path, folder: Path) -> None:
+    for kind, (old_obj, new_obj) in _big_objects(source).items():
+        target = folder / kind
+        _write(kind, old_obj, target)
+        old = _digest(target)
+        new_len = len(getattr(new_obj, "grasps", None) or getattr(new_obj, "points", []))
+        t = time.perf_counter()
+        _write(kind, new_obj, folder / f"timing-{kind}")
+        seconds = time.perf_counter() - t
+        for k in range(OFFSETS):
+            _write(kind, old_obj, target)  # the old file again, whatever the last trial left
+            old = _digest(target)
+            pid = os.fork()
+            if pid == 0:
+                _write(kind, new_obj, target)
+                os._exit(0)
+            time.sleep(seconds * 1.2 * k / (OFFSETS - 1))
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+            left = _temporaries(folder)
+            state = _state(kind, target, old, new_len)
+            print(json.dumps({"kind": kind, "trial": "kill", "state": state, "tmp": len(left)}))
+            for p in left:
+                p.unlink()
+        _write(kind, old_obj, target)
+        old = _digest(target)
+        _full_disk(kind, new_obj, target, old, new_len)
+
+
+def _full_disk(kind: str, new_obj, target: Path, old: str, new_len: int) -> None:
+    pid = os.fork()
+    if pid == 0:
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # a write past the limit fails (EFBIG)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (FULL_DISK, FULL_DISK))
+        try:
+            _write(kind, new_obj, target)
+            os._exit(3)
+        except OSError:
+            os._exit(0)
+        except BaseException:
+            os._exit(4)
+    _, status = os.waitpid(pid, 0)
+    state = _state(kind, target, old, new_len)
+    tmp = len(_temporaries(target.parent))
+    code = os.waitstatus_to_exitcode(status)
+    print(json.dumps({"kind": kind, "trial": "full", "state": state, "tmp": tmp, "code": code}))
+
+
+def _env() -> dict[str, str]:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(PYTHON_DIR), env.get("PYTHONPATH", "")])
+    return env
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork")
+def test_kill_and_full_disk_leave_the_old_file(tmp_path):
+    source = sg.plan_grasps(sg.sample_object("bottle"), n=2).save(tmp_path / "source.npz")
+    folder = tmp_path / "out"
+    folder.mkdir()
+    run = subprocess.run(
+        [sys.executable, str(HERE), str(source), str(folder)],
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert run.returncode == 0, run.stderr
+    trials = [json.loads(line) for line in run.stdout.splitlines()]
+    kinds = {"plan.npz", "plan.json", "tree.json", "picture.png"}
+    for kind in kinds:
+        kills = [t for t in trials if t["kind"] == kind and t["trial"] == "kill"]
+        assert len(kills) == OFFSETS
+        assert all(t["state"] in ("old", "new") for t in kills), kills
+        # Some kills landed inside the write (a temporary file was left behind) ...
+        assert any(t["tmp"] for t in kills), kills
+        # ... and the old file was intact after every one of those.
+        assert all(t["state"] == "old" for t in kills if t["tmp"]), kills
+        (full,) = [t for t in trials if t["kind"] == kind and t["trial"] == "full"]
+        assert full == {"kind": kind, "trial": "full", "state": "old", "tmp": 0, "code": 0}
+
+
+def test_cli_on_a_full_disk_keeps_the_old_plan(tmp_path):
+    mesh = tmp_path / "bottle.obj"
+    sg.sample_object("bottle").export(mesh)
+    old = sg.plan_grasps(sg.sample_object("bottle"), n=2)
+    target = sg.GraspPlan([], old.stats, old.hand_name).save(tmp_path / "p.json")
+    before = _digest(target)
+
+    def full_disk() -> None:
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (FULL_DISK, FULL_DISK))
+
+    run = subprocess.run(
+        [sys.executable, "-m", "sqgrasp_rs.cli", "plan", str(mesh), "--n", "2", "--out", target],
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=300,
+        preexec_fn=full_disk,
+    )
+    assert run.returncode == 2
+    (line,) = [s for s in run.stderr.splitlines() if s.startswith("sqgrasp: error:")]
+    assert "File too large" in line and "Traceback" not in run.stderr
+    assert _digest(target) == before and sg.load_plan(target).grasps == []
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bottle.obj", "p.json"]
+
+
+if __name__ == "__main__":
+    _child(Path(sys.argv[1]), Path(sys.argv[2]))
