@@ -60,3 +60,11 @@ def as_count(value: Any, name: str, error: type[Exception] = InputError) -> int:
     if not 0 <= count < COUNT_LIMIT:
         raise error(f"{name} must be a whole number in 0..2**32, got {count}")
     return count
+
+
+def as_real(value: Any, name: str, error: type[Exception] = InputError) -> float:
+    """A real number as a Python float (NaN and inf pass: the core checks the range); ``error``
+    for text, None, arrays and the like instead of a TypeError or ValueError."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise error(f"{name} must be a number, got {value!r}")
+    return float(value)

@@ -196,6 +196,43 @@ def _parse_urdf(urdf: Path, packages: dict[str, Path]) -> _Parsed:
     return _Parsed(robot.name, [link.name for link in robot.links], list(robot.joints), shapes)
 
 
+def _spec_number(table: dict[str, Any], key: str, default: float, where: str) -> float:
+    value = table.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise HandError(f"{where}: {key} must be a number, got {value!r}")
+    return float(value)
+
+
+def _spec_dofs(entries: Any, source: str) -> list[DofSpec]:
+    """The [[dof]] tables of a grasp spec, checked."""
+    if not isinstance(entries, list) or not all(isinstance(d, dict) for d in entries):
+        raise HandError(f"{source}: dof must be an array of tables ([[dof]])")
+    dofs = []
+    for k, d in enumerate(entries):
+        where = f"{source}: dof {k} ({d.get('name', '?')!r})"
+        if not isinstance(d.get("name"), str) or not isinstance(d.get("joints"), dict):
+            raise HandError(f"{where}: needs a name and a joints table")
+        for joint, ratio in d["joints"].items():
+            if not isinstance(ratio, (int, float)) or ratio == 0 or not np.isfinite(ratio):
+                raise HandError(f"{where}: joint {joint!r} ratio must be a non-zero number")
+        force = _spec_number(d, "force", DEFAULT_FINGER_FORCE, where)
+        if not (np.isfinite(force) and force > 0):
+            raise HandError(f"{where}: force must be a positive number of newtons")
+        dofs.append(
+            DofSpec(
+                name=d["name"],
+                joints={str(j): float(r) for j, r in d["joints"].items()},
+                closes=bool(d.get("closes", True)),
+                breakaway=bool(d.get("breakaway", False)),
+                default=_spec_number(d, "default", 0.0, where),
+                force=force,
+            )
+        )
+    if not dofs:
+        raise HandError(f"{source}: the spec declares no [[dof]]")
+    return dofs
+
+
 class Hand:
     """A robot hand: kinematics in the Rust core, geometry and names here.
 
@@ -318,19 +355,21 @@ class Hand:
             raise HandError("a grasp spec (TOML) is needed: URDF cannot say which joints close")
         spec_path = Path(spec)
         data = _read_spec(spec_path)
+        source = f"{spec_path}"
         hand = data.get("hand")
         if not isinstance(hand, dict):
             raise HandError(f"{spec_path}: missing [hand] table")
         base = spec_path.parent
         if urdf is None:
-            if "urdf" not in hand:
-                raise HandError(f"{spec_path}: [hand] has no urdf and none was given")
+            if not isinstance(hand.get("urdf"), str):
+                raise HandError(f"{spec_path}: [hand] has no urdf (a file name) and none was given")
             urdf = base / hand["urdf"]
-        packages = {k: (base / v).resolve() for k, v in data.get("packages", {}).items()}
-        parsed = _parse_urdf(Path(urdf), packages)
+        packages = data.get("packages", {})
+        if not isinstance(packages, dict) or not all(isinstance(v, str) for v in packages.values()):
+            raise HandError(f"{source}: [packages] must map package names to folders")
+        parsed = _parse_urdf(Path(urdf), {k: (base / v).resolve() for k, v in packages.items()})
         if "name" in hand:
             parsed.name = str(hand["name"])
-        source = f"{spec_path}"
 
         def vector(key: str, default: list[float]) -> np.ndarray:
             try:
@@ -341,36 +380,14 @@ class Hand:
                 raise HandError(f"{source}: [hand].{key} must be a non-zero finite vector")
             return v / np.linalg.norm(v)
 
-        dofs = []
-        for k, d in enumerate(data.get("dof", [])):
-            where = f"{source}: dof {k} ({d.get('name', '?')!r})"
-            if not isinstance(d.get("name"), str) or not isinstance(d.get("joints"), dict):
-                raise HandError(f"{where}: needs a name and a joints table")
-            for joint, ratio in d["joints"].items():
-                if not isinstance(ratio, (int, float)) or ratio == 0 or not np.isfinite(ratio):
-                    raise HandError(f"{where}: joint {joint!r} ratio must be a non-zero number")
-            force = d.get("force", DEFAULT_FINGER_FORCE)
-            if not isinstance(force, (int, float)) or not (np.isfinite(force) and force > 0):
-                raise HandError(f"{where}: force must be a positive number of newtons")
-            dofs.append(
-                DofSpec(
-                    name=d["name"],
-                    joints={str(j): float(r) for j, r in d["joints"].items()},
-                    closes=bool(d.get("closes", True)),
-                    breakaway=bool(d.get("breakaway", False)),
-                    default=float(d.get("default", 0.0)),
-                    force=float(force),
-                )
-            )
-        if not dofs:
-            raise HandError(f"{source}: the spec declares no [[dof]]")
-        friction = float(hand.get("friction", 1.0))
+        dofs = _spec_dofs(data.get("dof", []), source)
+        friction = _spec_number(hand, "friction", 1.0, f"{source}: [hand]")
         if not (np.isfinite(friction) and friction >= 0):
             raise HandError(f"{source}: [hand].friction must be a non-negative number")
         return cls(
             parsed,
             dofs,
-            str(hand.get("palm_link", parsed.links[0])),
+            str(hand.get("palm_link", parsed.links[0] if parsed.links else "")),
             vector("approach", [0.0, 0.0, 1.0]),
             vector("thumb", [0.0, 1.0, 0.0]),
             friction,

@@ -8,7 +8,7 @@ import numpy as np
 import trimesh
 
 from . import _core
-from ._arrays import as_count, as_points, as_vector
+from ._arrays import as_count, as_points, as_real, as_vector
 from .errors import InputError
 
 __all__ = [
@@ -72,11 +72,11 @@ def grasp_quality(
         pts,
         nrm,
         c,
-        float(max_radius),
-        friction=float(friction),
+        as_real(max_radius, "max_radius"),
+        friction=as_real(friction, "friction"),
         cone_edges=as_count(cone_edges, "cone_edges"),
         gws=str(gws),
-        torsion=float(torsion),
+        torsion=as_real(torsion, "torsion"),
         gravity=_optional(gravity, 3, "gravity"),
         task_wrench=_optional(task_wrench, 6, "task_wrench"),
         volume=bool(volume),
@@ -110,12 +110,12 @@ def epsilon_at_least(
             pts,
             nrm,
             c,
-            float(max_radius),
-            float(threshold),
-            friction=float(friction),
+            as_real(max_radius, "max_radius"),
+            as_real(threshold, "threshold"),
+            friction=as_real(friction, "friction"),
             cone_edges=as_count(cone_edges, "cone_edges"),
             gws=str(gws),
-            torsion=float(torsion),
+            torsion=as_real(torsion, "torsion"),
             gravity=_optional(gravity, 3, "gravity"),
             task_wrench=_optional(task_wrench, 6, "task_wrench"),
         )
@@ -140,11 +140,11 @@ def grasp_wrenches(
         pts,
         nrm,
         c,
-        float(max_radius),
-        friction=float(friction),
+        as_real(max_radius, "max_radius"),
+        friction=as_real(friction, "friction"),
         cone_edges=as_count(cone_edges, "cone_edges"),
         gws=str(gws),
-        torsion=float(torsion),
+        torsion=as_real(torsion, "torsion"),
         gravity=_optional(gravity, 3, "gravity"),
     )
 

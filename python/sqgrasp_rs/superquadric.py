@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._arrays import as_count, as_points, as_pose, as_vector
+from ._arrays import as_count, as_points, as_pose, as_real, as_vector
 from .errors import InputError
 
 __all__ = ["FitInfo", "FitOptions", "FitReport", "Superquadric", "fit_superquadric"]
@@ -70,7 +70,7 @@ class Superquadric(_core.Superquadric):
 
     def sample_surface(self, spacing: float = 0.0254) -> tuple[np.ndarray, np.ndarray]:
         """Surface points about ``spacing`` metres apart and their outward normals."""
-        return super().sample_surface(float(spacing))
+        return super().sample_surface(as_real(spacing, "spacing"))
 
     def to_trimesh(self, segments: int = 64) -> Any:
         """A closed, outward-oriented ``trimesh.Trimesh`` of the surface."""
