@@ -10,6 +10,7 @@ from __future__ import annotations
 import functools
 import io
 import json
+import os
 import tempfile
 import warnings
 from collections import Counter
@@ -27,17 +28,31 @@ import sqgrasp_rs as sg
 from sqgrasp_rs.hand import BARRETT_SPEC, BARRETT_URDF
 from sqgrasp_rs.plan_io import plan_arrays
 
-#: Inputs tried per property (the soak counts them).
+#: Inputs tried per property, and calls into the package (the soak reports both).
+INPUTS: Counter[str] = Counter()
 CALLS: Counter[str] = Counter()
-#: Budget of the normal test run: derandomized, so every run tries the same inputs.
+#: Inputs a property in the normal test run, derandomized so every run tries the same ones;
+#: the soak (benches/fuzz_soak.py) sets SQGRASP_FUZZ_EXAMPLES and random seeds instead.
+SOAK_EXAMPLES = os.environ.get("SQGRASP_FUZZ_EXAMPLES")
 BUDGET = settings(
-    max_examples=40,
+    max_examples=40 if SOAK_EXAMPLES is None else int(SOAK_EXAMPLES),
     deadline=None,
-    derandomize=True,
+    derandomize=SOAK_EXAMPLES is None,
     database=None,
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+    suppress_health_check=list(HealthCheck),
 )
 WORK = Path(tempfile.mkdtemp(prefix="sqgrasp-fuzz-"))
+
+
+def counted(test: Callable[..., None]) -> Callable[..., None]:
+    """Count the inputs a property is run on (under @given)."""
+
+    @functools.wraps(test)
+    def run(*args: Any, **kwargs: Any) -> None:
+        INPUTS[test.__name__] += 1
+        test(*args, **kwargs)
+
+    return run
 
 
 def package_errors_only(name: str, call: Callable[[], Any]) -> Any:
@@ -171,6 +186,7 @@ def _write(name: str, data: bytes) -> Path:
 
 @BUDGET
 @given(st.sampled_from([".json", ".npz"]), st.data())
+@counted
 def test_load_plan_of_mutated_bytes(suffix, data):
     path = _write(f"plan{suffix}", data.draw(mutated(_seed_bytes(suffix))))
     package_errors_only("load_plan bytes", lambda: sg.load_plan(path))
@@ -178,6 +194,7 @@ def test_load_plan_of_mutated_bytes(suffix, data):
 
 @BUDGET
 @given(st.data())
+@counted
 def test_load_plan_of_a_mutated_document(data):
     doc = data.draw(mutated_document(_plan().to_dict()))
     path = _write("doc.json", json.dumps(doc).encode())
@@ -192,6 +209,7 @@ MEMBER_ARRAYS = hnp.arrays(
 
 @BUDGET
 @given(st.data())
+@counted
 def test_load_plan_npz_with_replaced_members(data):
     p = _plan()
     members = plan_arrays(p.grasps, p.hand_name, p.stats)
@@ -212,6 +230,7 @@ def test_load_plan_npz_with_replaced_members(data):
 
 @BUDGET
 @given(st.booleans(), st.data())
+@counted
 def test_tree_load_of_mutated_files(structural, data):
     if structural:
         raw = json.dumps(data.draw(mutated_document(json.loads(_tree_doc())))).encode()
@@ -223,6 +242,7 @@ def test_tree_load_of_mutated_files(structural, data):
 
 @BUDGET
 @given(st.sampled_from(["obj", "ply", "stl", "off"]), st.data())
+@counted
 def test_load_mesh_of_mutated_bytes(ext, data):
     path = _write(f"mesh.{ext}", data.draw(mutated(_seed_bytes(ext))))
     package_errors_only("load_mesh", lambda: sg.load_mesh(path))
@@ -250,6 +270,7 @@ def mutated_toml(draw: st.DrawFn) -> bytes:
 
 @BUDGET
 @given(mutated_toml())
+@counted
 def test_hand_from_a_mutated_spec(raw):
     path = _write("hand.toml", raw)
     package_errors_only("Hand.from_urdf", lambda: sg.Hand.from_urdf(BARRETT_URDF, spec=path))
@@ -277,6 +298,7 @@ def _cloud(rows: st.SearchStrategy[int], cols: st.SearchStrategy[int]) -> Any:
     st.sampled_from(["L1", "Linf", "L2"]),
     st.floats(-1, 1) | REALS,
 )
+@counted
 def test_grasp_quality(points, normals, radius, friction, edges, gws, torsion):
     def call():
         return sg.grasp_quality(
@@ -295,6 +317,7 @@ def test_grasp_quality(points, normals, radius, friction, edges, gws, torsion):
     st.floats(0.01, 1.0) | REALS | ODD,
     st.integers(-5, 80) | st.integers(-(2**70), 2**70) | ODD,
 )
+@counted
 def test_superquadric_methods(scale, shape, pose, points, spacing, segments):
     sq = package_errors_only("Superquadric", lambda: sg.Superquadric(scale, shape, pose))
     if sq is None:
@@ -319,6 +342,7 @@ OPTION_FIELDS = {
 
 @BUDGET
 @given(st.sampled_from(sorted(OPTION_FIELDS, key=lambda c: c.__name__)), st.data())
+@counted
 def test_option_constructors(cls, data):
     fields = data.draw(st.lists(st.sampled_from(OPTION_FIELDS[cls]), max_size=3, unique=True))
     values = {f: data.draw(OPTION_VALUES) for f in fields}
@@ -327,12 +351,14 @@ def test_option_constructors(cls, data):
 
 @BUDGET
 @given(_cloud(st.integers(0, 40), st.sampled_from([3, 3, 3, 2])), st.integers(0, 2**64 - 1))
+@counted
 def test_fit_superquadric(points, seed):
     package_errors_only("fit_superquadric", lambda: sg.fit_superquadric(points, seed=seed))
 
 
 @BUDGET
 @given(hnp.arrays(np.float64, st.sampled_from([(4, 4), (4, 4), (3, 3), (16,)]), elements=REALS))
+@counted
 def test_simulate_grasp_poses(pose):
     hand, mesh = _hand_and_mesh()
     package_errors_only("simulate_grasp", lambda: sg.simulate_grasp(hand, mesh, pose))

@@ -117,9 +117,19 @@ def clean_mesh(mesh: trimesh.Trimesh, source: str = "<mesh>") -> dict[str, Any]:
     """Clean ``mesh`` in place: merge duplicate vertices (texture seams), drop degenerate and
     duplicate faces and unused vertices, orient faces consistently (outward where watertight).
     Returns what it did. Raises MeshError for NaN coordinates or a mesh with no area."""
-    vertices = np.asarray(mesh.vertices)
-    if len(mesh.faces) == 0 or len(vertices) == 0:
+    vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+    if len(faces) == 0 or len(vertices) == 0:
         raise MeshError(f"{source}: the mesh has no faces")
+    if vertices.ndim != 2 or vertices.shape[1] != 3 or faces.ndim != 2 or faces.shape[1] != 3:
+        raise MeshError(
+            f"{source}: malformed mesh: vertices {vertices.shape} and faces {faces.shape} "
+            "must be (N, 3) and (M, 3)"
+        )
+    if faces.min() < 0 or faces.max() >= len(vertices):
+        raise MeshError(
+            f"{source}: malformed mesh: faces refer to vertices {faces.min()}..{faces.max()}, "
+            f"but there are {len(vertices)}"
+        )
     if not np.all(np.isfinite(vertices)):
         bad = int(np.count_nonzero(~np.all(np.isfinite(vertices), axis=1)))
         raise MeshError(f"{source}: {bad} vertices have NaN or infinite coordinates")
