@@ -4,7 +4,7 @@
     python benches/fuzz_soak.py --examples 200 --seed 7
 
 Each input must return or raise a package error (SqgraspError); the run prints, per property,
-the inputs tried (and calls into the package), the seconds and the first failure hypothesis found (shrunk), then the totals.
+the inputs tried, the calls into the package (and how many raised a package error), the seconds and the first failure hypothesis found (shrunk), then the totals.
 Exit status 1 when any property failed.
 """
 
@@ -47,6 +47,7 @@ def main() -> int:
     for name in names:
         before = sum(suite.CALLS.values())
         inputs_before = suite.INPUTS[name]
+        refused_before = sum(suite.REFUSED.values())
         test = seed(run_seed)(getattr(suite, name))
         t = time.perf_counter()
         try:
@@ -58,12 +59,18 @@ def main() -> int:
             traceback.print_exc()
         calls = sum(suite.CALLS.values()) - before
         inputs = suite.INPUTS[name] - inputs_before
+        refused = sum(suite.REFUSED.values()) - refused_before
         seconds = time.perf_counter() - t
-        print(f"{name:42s} {inputs:6d} inputs {calls:6d} calls {seconds:7.1f} s  {outcome}")
+        print(
+            f"{name:42s} {inputs:6d} inputs {calls:6d} calls ({refused:6d} refused) "
+            f"{seconds:7.1f} s  {outcome}"
+        )
         sys.stdout.flush()
     inputs, calls = sum(suite.INPUTS.values()), sum(suite.CALLS.values())
+    refused = sum(suite.REFUSED.values())
     print(
-        f"total {inputs} inputs ({calls} calls) on {len(names)} properties in "
+        f"total {inputs} inputs, {calls} calls ({refused} refused with a package error, "
+        f"{calls - refused} returned) on {len(names)} properties in "
         f"{time.perf_counter() - t_all:.1f} s, {len(failures)} failing properties"
     )
     return 1 if failures else 0

@@ -31,6 +31,7 @@ from sqgrasp_rs.plan_io import plan_arrays
 #: Inputs tried per property, and calls into the package (the soak reports both).
 INPUTS: Counter[str] = Counter()
 CALLS: Counter[str] = Counter()
+REFUSED: Counter[str] = Counter()  # calls that raised a package error
 #: Inputs a property in the normal test run, derandomized so every run tries the same ones;
 #: the soak (benches/fuzz_soak.py) sets SQGRASP_FUZZ_EXAMPLES and random seeds instead.
 SOAK_EXAMPLES = os.environ.get("SQGRASP_FUZZ_EXAMPLES")
@@ -64,6 +65,7 @@ def package_errors_only(name: str, call: Callable[[], Any]) -> Any:
             return call()
         except sg.SqgraspError as exc:
             assert str(exc), "an error without a message"
+            REFUSED[name] += 1
             return None
 
 
@@ -282,24 +284,70 @@ REALS = st.floats(allow_nan=True, allow_infinity=True, width=64) | st.integers(-
 ODD = st.none() | st.text(max_size=3) | st.booleans() | st.lists(st.floats(), max_size=3)
 
 
+def mostly(valid: st.SearchStrategy[Any], invalid: st.SearchStrategy[Any]) -> Any:
+    """``valid`` seven times in eight, so that most calls get past their first check."""
+    return st.integers(0, 7).flatmap(lambda k: invalid if k == 0 else valid)
+
+
 def _cloud(rows: st.SearchStrategy[int], cols: st.SearchStrategy[int]) -> Any:
-    return st.tuples(rows, cols).flatmap(
-        lambda shape: hnp.arrays(np.float64, shape, elements=st.floats(-1.0, 1.0) | REALS)
-    )
+    """Point arrays: mostly finite coordinates within 0.2 m, otherwise any float64."""
+
+    def arrays(shape: tuple[int, int]) -> Any:
+        return mostly(
+            hnp.arrays(np.float64, shape, elements=st.floats(-0.2, 0.2), fill=st.nothing()),
+            hnp.arrays(np.float64, shape, elements=REALS),
+        )
+
+    return st.tuples(rows, cols).flatmap(arrays)
+
+
+@st.composite
+def contacts(draw: st.DrawFn) -> tuple[np.ndarray, np.ndarray]:
+    """Contact points and normals: mostly K of each, the normals pointing at the centre."""
+    k = draw(st.integers(0, 8))
+    points = draw(_cloud(st.just(k), mostly(st.just(3), st.sampled_from([2, 4]))))
+    if draw(st.integers(0, 3)) and points.shape[1:] == (3,):
+        norms = np.linalg.norm(points, axis=1, keepdims=True)
+        normals = -points / np.where(norms > 0, norms, 1.0)
+    else:
+        normals = draw(_cloud(st.integers(0, 8), mostly(st.just(3), st.just(2))))
+    return points, normals
+
+
+@st.composite
+def rigid_poses(draw: st.DrawFn) -> np.ndarray:
+    q = np.array(draw(st.lists(st.floats(-1, 1), min_size=4, max_size=4)))
+    if np.linalg.norm(q) < 1e-3:
+        q = np.array([1.0, 0, 0, 0])
+    w, x, y, z = q / np.linalg.norm(q)
+    pose = np.eye(4)
+    pose[:3, :3] = [
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ]
+    pose[:3, 3] = draw(st.lists(st.floats(-0.3, 0.3), min_size=3, max_size=3))
+    return pose
+
+
+ANY_POSE = mostly(
+    rigid_poses(), hnp.arrays(np.float64, st.sampled_from([(4, 4), (3, 3), (16,)]), elements=REALS)
+)
 
 
 @BUDGET
 @given(
-    _cloud(st.integers(0, 8), st.sampled_from([3, 3, 3, 2])),
-    _cloud(st.integers(0, 8), st.sampled_from([3, 3, 3, 4])),
-    REALS | ODD,
-    REALS | ODD,
-    st.integers(-(2**40), 2**40) | ODD,
-    st.sampled_from(["L1", "Linf", "L2"]),
-    st.floats(-1, 1) | REALS,
+    contacts(),
+    mostly(st.floats(0.01, 1.0), REALS | ODD),
+    mostly(st.floats(0.0, 2.0), REALS | ODD),
+    mostly(st.integers(3, 64), st.integers(-(2**40), 2**40) | ODD),
+    mostly(st.sampled_from(["L1", "Linf"]), st.sampled_from(["L2", ""]) | ODD),
+    mostly(st.floats(0.0, 0.05), REALS),
 )
 @counted
-def test_grasp_quality(points, normals, radius, friction, edges, gws, torsion):
+def test_grasp_quality(contact, radius, friction, edges, gws, torsion):
+    points, normals = contact
+
     def call():
         return sg.grasp_quality(
             points, normals, (0, 0, 0), radius, friction, edges, gws, torsion=torsion
@@ -310,12 +358,12 @@ def test_grasp_quality(points, normals, radius, friction, edges, gws, torsion):
 
 @BUDGET
 @given(
-    st.lists(st.floats(0.001, 0.2) | REALS, min_size=3, max_size=3) | ODD,
-    st.lists(st.floats(0.01, 2.0) | REALS, min_size=2, max_size=2) | ODD,
-    st.none() | hnp.arrays(np.float64, (4, 4), elements=st.floats(-1, 1)) | ODD,
-    _cloud(st.integers(0, 6), st.sampled_from([3, 3, 2])),
-    st.floats(0.01, 1.0) | REALS | ODD,
-    st.integers(-5, 80) | st.integers(-(2**70), 2**70) | ODD,
+    mostly(st.lists(st.floats(0.005, 0.2), min_size=3, max_size=3), st.lists(REALS) | ODD),
+    mostly(st.lists(st.floats(0.01, 2.0), min_size=2, max_size=2), st.lists(REALS) | ODD),
+    st.none() | ANY_POSE,
+    _cloud(st.integers(0, 6), mostly(st.just(3), st.just(2))),
+    mostly(st.floats(0.01, 1.0), REALS | ODD),
+    mostly(st.integers(4, 80), st.integers(-(2**70), 2**70) | ODD),
 )
 @counted
 def test_superquadric_methods(scale, shape, pose, points, spacing, segments):
@@ -350,14 +398,17 @@ def test_option_constructors(cls, data):
 
 
 @BUDGET
-@given(_cloud(st.integers(0, 40), st.sampled_from([3, 3, 3, 2])), st.integers(0, 2**64 - 1))
+@given(
+    _cloud(mostly(st.integers(11, 60), st.integers(0, 10)), mostly(st.just(3), st.just(2))),
+    st.integers(0, 2**64 - 1),
+)
 @counted
 def test_fit_superquadric(points, seed):
     package_errors_only("fit_superquadric", lambda: sg.fit_superquadric(points, seed=seed))
 
 
 @BUDGET
-@given(hnp.arrays(np.float64, st.sampled_from([(4, 4), (4, 4), (3, 3), (16,)]), elements=REALS))
+@given(ANY_POSE)
 @counted
 def test_simulate_grasp_poses(pose):
     hand, mesh = _hand_and_mesh()
