@@ -13,6 +13,7 @@ and stats).
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from collections.abc import Callable, Iterator
@@ -71,7 +72,8 @@ def _grasp_to_dict(g: _core.Grasp) -> dict[str, Any]:
 
 def _pose(d: dict[str, Any], key: str) -> np.ndarray:
     pose = np.asarray(d[key], dtype=np.float64)
-    if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
+    # The sum is finite iff every entry is (short of overflow, which no pose reaches).
+    if pose.shape != (4, 4) or not math.isfinite(pose.sum()):
         raise PlanError(f"{key} must be a finite 4x4 matrix, got shape {pose.shape}")
     return pose
 
@@ -106,14 +108,16 @@ def _grasp_from_dict(d: dict[str, Any]) -> _core.Grasp:
     v = d.get("validation")
     if v is not None and not isinstance(v, dict):
         raise PlanError(f"validation must be an object or null, got {type(v).__name__}")
-    links = d["contact_links"]
+    links, joints = d["contact_links"], d["joints"]
     if not isinstance(links, list) or not all(isinstance(k, str) for k in links):
         raise PlanError("contact_links must be a list of link names")
+    if not isinstance(joints, dict):
+        raise PlanError("joints must map joint names to angles")
     return _core.Grasp(
         _pose(d, "start_pose"),
         _pose(d, "pose"),
         _rows(d, "dofs", None),
-        [(str(k), float(x)) for k, x in d["joints"].items()],
+        joints,
         _rows(d, "contact_points", 3),
         _rows(d, "contact_normals", 3),
         links,
@@ -289,7 +293,8 @@ def _dicts_from_npz(z: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     meta = json.loads(str(a["meta"]))
     names = [str(x) for x in a["joint_names"]]
     off = a["contact_offsets"].astype(int)
-    lists = {k: a[k].tolist() for k in _MEMBERS if k not in ("meta", "joint_names")}
+    arrays = ("meta", "joint_names", "start_poses", "poses", "dofs", "contact_points")
+    lists = {k: a[k].tolist() for k in _MEMBERS if k not in (*arrays, "contact_normals")}
     out = []
     for g in range(n):
         lo, hi = off[g], off[g + 1]
