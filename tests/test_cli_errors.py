@@ -166,6 +166,30 @@ def test_ctrl_c_while_planning(bottle, tmp_path):
     assert not (tmp_path / "plan.json").exists()
 
 
+#: The -X importtime line of the package itself: every import is done.
+PACKAGE_IMPORTED = re.compile(r"^import time:.*\|\s*sqgrasp_rs$")
+
+
+def test_ctrl_c_inside_a_long_core_call(bottle, tmp_path):
+    # Sampling 150 000 points runs for seconds in the core, which does not look at signals;
+    # the watcher thread leaves with 130 a second after the Ctrl-C.
+    def a_second_after_the_imports(line: str) -> bool:
+        if PACKAGE_IMPORTED.match(line):
+            time.sleep(1.0)
+            return True
+        return False
+
+    status, err, seconds = _interrupt_when(
+        ["decompose", str(bottle), "--points", "150000", "--out", "tree.json"],
+        tmp_path,
+        a_second_after_the_imports,
+        python_flags=("-X", "importtime"),
+    )
+    assert (status, err) == (130, "interrupted")
+    assert seconds < 20.0
+    assert not (tmp_path / "tree.json").exists()
+
+
 def test_ctrl_c_while_a_library_imports_is_a_keyboard_interrupt(tmp_path):
     child = subprocess.Popen(
         [sys.executable, "-X", "importtime", "-c", "import sqgrasp_rs; print('went on')"],

@@ -481,11 +481,13 @@ def check_outputs(args: argparse.Namespace) -> None:
 
 class _CtrlC:
     """Ctrl-C on the command line: the first raises KeyboardInterrupt in the main thread
-    (which prints "interrupted" and exits with 130); if the main thread has not got there
-    within ``GRACE`` seconds (it is inside a long native call, or a dependency swallowed the
-    exception) or Ctrl-C comes again, a watcher thread prints it and leaves at once."""
+    (which prints "interrupted" and exits with 130). A watcher thread prints it and leaves at
+    once if the main thread has not taken the signal within ``GRACE`` seconds (it is inside a
+    long native call), or has not finished within ``CLEANUP`` seconds more (a dependency
+    swallowed the exception); a second Ctrl-C leaves at once too."""
 
     GRACE = 1.0
+    CLEANUP = 10.0
 
     def __init__(self) -> None:
         self.done = threading.Event()
@@ -500,7 +502,9 @@ class _CtrlC:
     def watch(self, fd: int) -> None:
         try:
             while data := os.read(fd, 64):
-                if signal.SIGINT in data and not self.done.wait(self.GRACE):
+                if signal.SIGINT not in data or self.done.wait(self.GRACE):
+                    continue
+                if self.count == 0 or not self.done.wait(self.CLEANUP):
                     interrupted_exit()
         finally:
             os.close(fd)
