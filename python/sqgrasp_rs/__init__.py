@@ -8,10 +8,10 @@
 >>> plan = sg.plan_grasps(mesh, validate=True)          # sg.GraspPlan, shake-tested grasps
 """
 
-from ._interrupt import deferred_sigint
+from ._interrupt import deferred_sigint as _deferred_sigint
 
 # A Ctrl-C during the dependencies' imports is held, not swallowed (see _interrupt).
-with deferred_sigint():
+with _deferred_sigint():
     from . import samples
     from ._core import __version__
     from .dataset import DatasetResult, plan_dataset
