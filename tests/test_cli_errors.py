@@ -74,6 +74,22 @@ def test_every_output_is_checked(bottle, tmp_path):
         assert main(argv) == 2, argv
 
 
+def test_unwritable_directory_fails_before_planning(bottle, tmp_path, capsys, monkeypatch):
+    # Root writes through any mode bits, so the refusal of the directory is simulated where
+    # the check creates its probe file.
+    def refuse(*args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr("sqgrasp_rs.cli.tempfile.mkstemp", refuse)
+    out = tmp_path / "plan.npz"
+    assert main(["plan", str(bottle), "--out", str(out)]) == 2
+    printed = capsys.readouterr()
+    assert printed.out == ""
+    assert printed.err.splitlines() == [
+        f"sqgrasp: error: {out}: cannot write in {tmp_path}: Permission denied"
+    ]
+
+
 def test_user_error_is_one_line_and_debug_shows_the_traceback(bottle, tmp_path, capsys):
     spec = tmp_path / "hand.toml"
     spec.write_bytes(bytes(range(128, 256)) * 8)  # a binary file, not TOML
