@@ -10,9 +10,11 @@ import numpy as np
 import trimesh
 
 from . import _core
+from ._arrays import as_count
 from .errors import InputError, MeshError
 
 __all__ = [
+    "MAX_FACES",
     "MAX_SURFACE_SAMPLES",
     "SUPPORTED_FORMATS",
     "UNIT_SCALES",
@@ -42,13 +44,39 @@ class UnitsWarning(UserWarning):
     """load_mesh guessed or doubted the units of a file."""
 
 
-def _single_mesh(loaded: Any, path: Path) -> trimesh.Trimesh:
+#: Default of ``max_faces`` in :func:`load_mesh`: the most triangles a loaded mesh may have,
+#: counted after a scene's instances are expanded (a 2 M-face scan plans in minutes).
+MAX_FACES = 4_000_000
+
+
+def _scene_faces(scene: trimesh.Scene) -> int:
+    """Triangles of a scene once every instance is expanded: the sum over the graph's nodes
+    of their geometry's faces, counted without copying anything."""
+    total = 0
+    for node in scene.graph.nodes_geometry:
+        geometry = scene.geometry.get(scene.graph[node][1])
+        if isinstance(geometry, trimesh.Trimesh):
+            total += len(geometry.faces)
+    return total
+
+
+def _check_faces(faces: int, max_faces: int | None, path: Path) -> None:
+    if max_faces is not None and faces > max_faces:
+        raise MeshError(
+            f"{path}: the mesh has {faces} faces (instances expanded), more than "
+            f"max_faces = {max_faces}; simplify it or pass a larger max_faces (None: no limit)"
+        )
+
+
+def _single_mesh(loaded: Any, path: Path, max_faces: int | None) -> trimesh.Trimesh:
     if isinstance(loaded, trimesh.Scene):
+        _check_faces(_scene_faces(loaded), max_faces, path)
         meshes = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh) and len(g.faces)]
         if not meshes:
             raise MeshError(f"{path}: the file holds no triangle geometry")
         return trimesh.util.concatenate(meshes)
     if isinstance(loaded, trimesh.Trimesh):
+        _check_faces(len(loaded.faces), max_faces, path)
         return loaded
     raise MeshError(
         f"{path}: the file holds a {type(loaded).__name__}, not a surface mesh; "
@@ -92,9 +120,19 @@ def clean_mesh(mesh: trimesh.Trimesh, source: str = "<mesh>") -> dict[str, Any]:
     """Clean ``mesh`` in place: merge duplicate vertices (texture seams), drop degenerate and
     duplicate faces and unused vertices, orient faces consistently (outward where watertight).
     Returns what it did. Raises MeshError for NaN coordinates or a mesh with no area."""
-    vertices = np.asarray(mesh.vertices)
-    if len(mesh.faces) == 0 or len(vertices) == 0:
+    vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+    if len(faces) == 0 or len(vertices) == 0:
         raise MeshError(f"{source}: the mesh has no faces")
+    if vertices.ndim != 2 or vertices.shape[1] != 3 or faces.ndim != 2 or faces.shape[1] != 3:
+        raise MeshError(
+            f"{source}: malformed mesh: vertices {vertices.shape} and faces {faces.shape} "
+            "must be (N, 3) and (M, 3)"
+        )
+    if faces.min() < 0 or faces.max() >= len(vertices):
+        raise MeshError(
+            f"{source}: malformed mesh: faces refer to vertices {faces.min()}..{faces.max()}, "
+            f"but there are {len(vertices)}"
+        )
     if not np.all(np.isfinite(vertices)):
         bad = int(np.count_nonzero(~np.all(np.isfinite(vertices), axis=1)))
         raise MeshError(f"{source}: {bad} vertices have NaN or infinite coordinates")
@@ -112,7 +150,9 @@ def clean_mesh(mesh: trimesh.Trimesh, source: str = "<mesh>") -> dict[str, Any]:
     }
 
 
-def load_mesh(path: str | Path, units: str = "auto") -> trimesh.Trimesh:
+def load_mesh(
+    path: str | Path, units: str = "auto", max_faces: int | None = MAX_FACES
+) -> trimesh.Trimesh:
     """Load a mesh file (OBJ, STL, PLY, OFF, GLB/GLTF) as one clean ``trimesh.Trimesh`` in metres.
 
     Scenes are flattened into one mesh; duplicate vertices merged; degenerate faces dropped.
@@ -121,9 +161,16 @@ def load_mesh(path: str | Path, units: str = "auto") -> trimesh.Trimesh:
     :class:`UnitsWarning` when it converts. What was done is recorded in
     ``mesh.metadata["sqgrasp"]`` (units, scale, watertight, bodies, ...).
 
+    ``max_faces`` (default :data:`MAX_FACES`, 4 M; ``None``: no limit) bounds the triangles,
+    counted in a scene after its instances are expanded but before anything is copied, so a
+    small file that instances one part many times is refused at once instead of filling the
+    memory.
+
     Raises :class:`MeshError` for a missing, empty, corrupt or unsupported file, NaN
-    coordinates, or a mesh without area.
+    coordinates, a mesh without area or with more than ``max_faces`` faces.
     """
+    if max_faces is not None:
+        max_faces = as_count(max_faces, "max_faces")
     path = Path(path)
     if not path.exists():
         raise MeshError(f"{path}: no such file")
@@ -143,7 +190,7 @@ def load_mesh(path: str | Path, units: str = "auto") -> trimesh.Trimesh:
             loaded = trimesh.load(str(path), file_type=ext, process=False)
     except Exception as exc:  # trimesh raises many kinds of error on corrupt files
         raise MeshError(f"{path}: cannot be read as {ext.upper()}: {exc}") from exc
-    mesh = _single_mesh(loaded, path)
+    mesh = _single_mesh(loaded, path, max_faces)
     report = clean_mesh(mesh, str(path))
     extent = float(np.max(mesh.extents))
     unit, guessed = _pick_units(extent, units, path)
