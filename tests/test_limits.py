@@ -4,6 +4,10 @@ the textbook algorithm picks."""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 import trimesh
@@ -102,3 +106,20 @@ def test_a_fine_mesh_plans_like_its_coarse_original() -> None:
     for g in stable[:10]:
         _, distance, _ = trimesh.proximity.closest_point(box, np.asarray(g.contact_points))
         assert distance.max() < 1e-3
+
+
+def test_farthest_point_sample_is_the_same_on_one_thread() -> None:
+    """Above 65k points the k-d tree builds its halves in parallel: the same picks either way."""
+    code = (
+        "import numpy as np, trimesh, sqgrasp_rs as sg\n"
+        "pts, _ = trimesh.sample.sample_surface(sg.sample_object('mug'), 200000, seed=5)\n"
+        "idx = sg._core.farthest_point_sample(np.ascontiguousarray(pts), 3000, 11)\n"
+        "print(' '.join(map(str, idx)))\n"
+    )
+    env = dict(os.environ, RAYON_NUM_THREADS="1")
+    one = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    ).stdout.split()
+    pts, _ = trimesh.sample.sample_surface(sg.sample_object("mug"), 200000, seed=5)
+    many = _core.farthest_point_sample(np.ascontiguousarray(pts), 3000, 11)
+    assert [int(i) for i in one] == many.tolist()

@@ -101,8 +101,10 @@ impl FarthestTree {
             index: i as u32,
         }));
         let mut nodes = Vec::new();
-        reserve(&mut nodes, 2 * n.div_ceil(LEAF_SIZE) + 1, "tree")?;
-        build(&mut items, 0, &mut nodes)?;
+        let count = node_count(n);
+        reserve(&mut nodes, count, "tree")?;
+        nodes.resize(count, UNBUILT);
+        build(&mut items, 0, &mut nodes, 0)?;
         Ok(FarthestTree { items, nodes })
     }
 
@@ -136,7 +138,18 @@ impl FarthestTree {
 
     fn update(&mut self, node: usize, centre: &[f64; 3], reach2: f64) {
         let n = self.nodes[node];
-        if box_distance2(&n.lo, &n.hi, centre) > reach2 {
+        // A distance only drops where the new pick is nearer than it: nowhere in a node whose
+        // box is farther from the pick than its own farthest point is from its picks.
+        let own = n.best.dist;
+        if own == f64::NEG_INFINITY {
+            return;
+        }
+        let limit2 = if own.is_finite() {
+            (own * own * (1.0 + PRUNE_SLACK)).min(reach2)
+        } else {
+            reach2
+        };
+        if box_distance2(&n.lo, &n.hi, centre) > limit2 {
             return;
         }
         let best = if n.right == u32::MAX {
@@ -187,9 +200,33 @@ fn box_distance2(lo: &[f64; 3], hi: &[f64; 3], c: &[f64; 3]) -> f64 {
     s
 }
 
-/// Builds the subtree over `items` (whose first element is at tree position `start`) in
-/// pre-order, the left child next to its parent, the right child's index in `right`.
-fn build(items: &mut [Item], start: usize, nodes: &mut Vec<Node>) -> Result<()> {
+/// Nodes of the tree over `n` points: one, or one plus both halves' (a deterministic shape, so
+/// the halves can be built in parallel into their own ranges).
+fn node_count(n: usize) -> usize {
+    if n <= LEAF_SIZE {
+        1
+    } else {
+        1 + node_count(n / 2) + node_count(n - n / 2)
+    }
+}
+
+/// A node slot before the build writes it.
+const UNBUILT: Node = Node {
+    lo: [0.0; 3],
+    hi: [0.0; 3],
+    start: 0,
+    end: 0,
+    right: u32::MAX,
+    best: Best::NONE,
+};
+
+/// Subtrees at least this large build their halves in parallel.
+const PARALLEL_BUILD_POINTS: usize = 1 << 16;
+
+/// Builds the subtree over `items` (whose first element is at tree position `start`) into
+/// `nodes`, its own pre-order range whose first slot is node `id`: the left child next to its
+/// parent, the right child's index in `right`.
+fn build(items: &mut [Item], start: usize, nodes: &mut [Node], id: usize) -> Result<()> {
     if items.len() >= INTERRUPT_POLL_POINTS {
         crate::interrupt::check()?;
     }
@@ -201,15 +238,18 @@ fn build(items: &mut [Item], start: usize, nodes: &mut Vec<Node>) -> Result<()> 
             hi[k] = hi[k].max(it.point[k]);
         }
     }
-    let id = nodes.len();
-    nodes.push(Node {
+    nodes[0] = Node {
         lo,
         hi,
         start: start as u32,
         end: (start + items.len()) as u32,
         right: u32::MAX,
-        best: Best::NONE,
-    });
+        // Every distance starts infinite, so the first pick visits every node.
+        best: Best {
+            dist: f64::INFINITY,
+            ..Best::NONE
+        },
+    };
     if items.len() <= LEAF_SIZE {
         return Ok(());
     }
@@ -222,8 +262,19 @@ fn build(items: &mut [Item], start: usize, nodes: &mut Vec<Node>) -> Result<()> 
             .total_cmp(&b.point[axis])
             .then(a.index.cmp(&b.index))
     });
+    let left_nodes = node_count(mid);
+    nodes[0].right = (id + 1 + left_nodes) as u32;
     let (left, right) = items.split_at_mut(mid);
-    build(left, start, nodes)?;
-    nodes[id].right = nodes.len() as u32;
-    build(right, start + mid, nodes)
+    let (left_slots, right_slots) = nodes[1..].split_at_mut(left_nodes);
+    let (right_start, right_id) = (start + mid, id + 1 + left_nodes);
+    if mid >= PARALLEL_BUILD_POINTS / 2 {
+        let (a, b) = rayon::join(
+            || build(left, start, left_slots, id + 1),
+            || build(right, right_start, right_slots, right_id),
+        );
+        a.and(b)
+    } else {
+        build(left, start, left_slots, id + 1)?;
+        build(right, right_start, right_slots, right_id)
+    }
 }

@@ -7,7 +7,7 @@ use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
 use super::convert::{count_arg, points_from};
-use super::errors::guarded;
+use super::errors::{guarded, interruptible};
 use super::results::PyGraspQuality;
 use crate::error::input_err;
 use crate::quality::{self, QualityOptions, WrenchSpace};
@@ -99,7 +99,7 @@ pub fn grasp_quality<'py>(
     let (p, n, c) = guarded(|| contacts(&points, &normals, &center))?;
     let mut opts = guarded(|| options(friction, cone_edges, gws, torsion, &gravity, &task_wrench))?;
     opts.volume = volume;
-    let q = py.detach(|| guarded(|| quality::grasp_quality(&p, &n, &c, max_radius, &opts)))?;
+    let q = interruptible(py, || quality::grasp_quality(&p, &n, &c, max_radius, &opts))?;
     Ok(q.into())
 }
 
@@ -124,7 +124,9 @@ pub fn epsilon_at_least<'py>(
 ) -> PyResult<bool> {
     let (p, n, c) = guarded(|| contacts(&points, &normals, &center))?;
     let opts = guarded(|| options(friction, cone_edges, gws, torsion, &gravity, &task_wrench))?;
-    py.detach(|| guarded(|| quality::epsilon_at_least(&p, &n, &c, max_radius, &opts, threshold)))
+    interruptible(py, || {
+        quality::epsilon_at_least(&p, &n, &c, max_radius, &opts, threshold)
+    })
 }
 
 /// The (W, 6) wrenches whose hull is the grasp wrench space.
@@ -172,7 +174,8 @@ pub fn wrench_space_quality<'py>(
         .map(|r| [r[0], r[1], r[2], r[3], r[4], r[5]])
         .collect();
     let opts = guarded(|| options(1.0, 8, "L1", 0.0, &None, &task_wrench))?;
-    let q =
-        py.detach(|| guarded(|| Ok(quality::wrench_space_quality(&w, opts.task_wrench, volume))))?;
+    let q = interruptible(py, || {
+        Ok(quality::wrench_space_quality(&w, opts.task_wrench, volume))
+    })?;
     Ok(q.into())
 }

@@ -32,6 +32,8 @@ pub enum HullError {
     Flat(usize),
     /// More than [`MAX_POINTS`] points.
     TooManyPoints(usize),
+    /// Cancelled by [`crate::interrupt::cancel_running`] (Ctrl-C).
+    Interrupted,
 }
 
 /// One simplicial facet: its vertices (indices into the input) and its plane n·x = offset with

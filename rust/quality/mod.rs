@@ -28,8 +28,10 @@ pub const DEFAULT_CONE_EDGES: usize = 8;
 pub const DEFAULT_FRICTION: f64 = 1.0;
 /// The paper's threshold for a "stable" grasp.
 pub const STABLE_EPSILON: f64 = 0.1;
-/// Most points the L∞ GWS (a Minkowski sum of the contact cones) may have before it is refused.
-pub const MAX_LINF_POINTS: usize = 200_000;
+/// Most points the L∞ GWS (a Minkowski sum of the contact cones) may have before it is refused:
+/// its 6-D hull grows fast with the points (64 000 took two minutes on a 2-core machine), and
+/// 10 000 admits 4 contacts of 8 cone edges or 5 of 6.
+pub const MAX_LINF_POINTS: usize = 10_000;
 
 /// How the contact cones make the grasp wrench space.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -266,6 +268,9 @@ pub fn wrench_space_quality(
                 k,
                 with_volume,
             )
+        }
+        Err(HullError::Interrupted) => {
+            return GraspQuality::degenerate("interrupted".into(), pts.len(), with_volume)
         }
         Err(HullError::NotFinite) => {
             return GraspQuality::degenerate(

@@ -82,6 +82,9 @@ pub(crate) struct Polytope {
     stack: Vec<u32>,
 }
 
+/// Facet expansions between two looks for a cancellation.
+const INTERRUPT_POLL: usize = 256;
+
 /// A total order on f64 for the heap (input is checked finite).
 #[derive(Clone, Copy, PartialEq)]
 struct Ordered(f64);
@@ -512,7 +515,12 @@ impl Polytope {
         self.start(points, true)?;
         self.stack.clear();
         self.stack.extend(0..self.faces.len() as u32);
+        let mut steps = 0usize;
         while let Some(f) = self.stack.pop() {
+            steps += 1;
+            if steps % INTERRUPT_POLL == 0 {
+                crate::interrupt::check().map_err(|_| HullError::Interrupted)?;
+            }
             let face = &self.faces[f as usize];
             if face.alive && face.out_len > 0 {
                 let new = self.expand(f, face.far, true)?;
@@ -562,7 +570,12 @@ impl Polytope {
                 .push(Reverse((Ordered(f.d - dot(&f.n, x)), i as u32)));
         }
         let mut upper = f64::INFINITY;
+        let mut steps = 0usize;
         while let Some(Reverse((Ordered(slack), f))) = self.heap.pop() {
+            steps += 1;
+            if steps % INTERRUPT_POLL == 0 {
+                crate::interrupt::check().map_err(|_| HullError::Interrupted)?;
+            }
             let face = self.faces[f as usize];
             if !face.alive {
                 continue;
