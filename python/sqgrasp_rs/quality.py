@@ -8,7 +8,7 @@ import numpy as np
 import trimesh
 
 from . import _core
-from ._arrays import as_count, as_points, as_real, as_vector
+from ._arrays import as_points, as_real, as_vector
 from .errors import InputError
 
 __all__ = [
@@ -74,7 +74,7 @@ def grasp_quality(
         c,
         as_real(max_radius, "max_radius"),
         friction=as_real(friction, "friction"),
-        cone_edges=as_count(cone_edges, "cone_edges"),
+        cone_edges=cone_edges,  # checked by the core
         gws=str(gws),
         torsion=as_real(torsion, "torsion"),
         gravity=_optional(gravity, 3, "gravity"),
@@ -113,7 +113,7 @@ def epsilon_at_least(
             as_real(max_radius, "max_radius"),
             as_real(threshold, "threshold"),
             friction=as_real(friction, "friction"),
-            cone_edges=as_count(cone_edges, "cone_edges"),
+            cone_edges=cone_edges,  # checked by the core
             gws=str(gws),
             torsion=as_real(torsion, "torsion"),
             gravity=_optional(gravity, 3, "gravity"),
@@ -142,7 +142,7 @@ def grasp_wrenches(
         c,
         as_real(max_radius, "max_radius"),
         friction=as_real(friction, "friction"),
-        cone_edges=as_count(cone_edges, "cone_edges"),
+        cone_edges=cone_edges,  # checked by the core
         gws=str(gws),
         torsion=as_real(torsion, "torsion"),
         gravity=_optional(gravity, 3, "gravity"),

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._arrays import as_count, as_points, as_pose, as_real, as_vector
+from ._arrays import as_points, as_pose, as_real, as_vector
 from .errors import InputError
 
 __all__ = ["FitInfo", "FitOptions", "FitReport", "Superquadric", "fit_superquadric"]
@@ -76,7 +76,7 @@ class Superquadric(_core.Superquadric):
         """A closed, outward-oriented ``trimesh.Trimesh`` of the surface."""
         import trimesh
 
-        vertices, faces = self.tessellate(as_count(segments, "segments"))
+        vertices, faces = self.tessellate(segments)  # checked by the core
         return trimesh.Trimesh(vertices=vertices, faces=faces, process=False)
 
     def to_dict(self) -> dict[str, Any]:
