@@ -170,23 +170,34 @@ pub struct PyPlanOptions {
     pub(crate) inner: PlanOptions,
 }
 
-/// The keyword arguments of `PlanOptions(...)` and `PlanOptions.replace(...)`.
-struct PlanArgs<'py> {
-    n: Option<Bound<'py, PyAny>>,
-    strategy: Option<String>,
-    level: Option<Bound<'py, PyAny>>,
-    spacing: Option<f64>,
-    standoff: Option<f64>,
-    threshold: Option<f64>,
-    spread: Option<f64>,
-    screen: Option<bool>,
-    validate: Option<bool>,
-    seed: Option<Bound<'py, PyAny>>,
-    friction: Option<f64>,
-    self_collision: Option<bool>,
-    mass: Option<f64>,
-    simulate: Option<PySimulateOptions>,
-    shake: Option<PyShakeOptions>,
+/// The keyword arguments of `PlanOptions(...)` and `PlanOptions.replace(...)`, written once:
+/// the macro defines `PlanArgs` and gives both methods the same signature, then the rest of the
+/// `#[pymethods]` block.
+macro_rules! plan_options_methods {
+    ($($(#[$attr:meta])* $field:ident: $ty:ty),* $(,)?; $($methods:tt)*) => {
+        struct PlanArgs<'py> {
+            $($field: $ty),*
+        }
+
+        #[pymethods]
+        impl PyPlanOptions {
+            #[new]
+            #[pyo3(signature = (*, $($field=None),*))]
+            #[allow(clippy::too_many_arguments)]
+            fn new<'py>($($(#[$attr])* $field: $ty),*) -> PyResult<Self> {
+                Self::overlay(PlanOptions::default(), PlanArgs { $($field),* }).map_err(to_py_err)
+            }
+
+            /// A copy with the given fields replaced.
+            #[pyo3(signature = (*, $($field=None),*))]
+            #[allow(clippy::too_many_arguments)]
+            fn replace<'py>(&self, $($(#[$attr])* $field: $ty),*) -> PyResult<Self> {
+                Self::overlay(self.inner.clone(), PlanArgs { $($field),* }).map_err(to_py_err)
+            }
+
+            $($methods)*
+        }
+    };
 }
 
 impl PyPlanOptions {
@@ -240,94 +251,22 @@ impl PyPlanOptions {
     }
 }
 
-#[pymethods]
-impl PyPlanOptions {
-    #[new]
-    #[pyo3(signature = (*, n=None, strategy=None, level=None, spacing=None, standoff=None,
-                        threshold=None, spread=None, screen=None, validate=None, seed=None,
-                        friction=None, self_collision=None, mass=None, simulate=None,
-                        shake=None))]
-    #[allow(clippy::too_many_arguments)]
-    fn new<'py>(
-        n: Option<Bound<'py, PyAny>>,
-        strategy: Option<String>,
-        level: Option<Bound<'py, PyAny>>,
-        #[pyo3(from_py_with = optional_real)] spacing: Option<f64>,
-        #[pyo3(from_py_with = optional_real)] standoff: Option<f64>,
-        #[pyo3(from_py_with = optional_real)] threshold: Option<f64>,
-        #[pyo3(from_py_with = optional_real)] spread: Option<f64>,
-        screen: Option<bool>,
-        validate: Option<bool>,
-        seed: Option<Bound<'py, PyAny>>,
-        #[pyo3(from_py_with = optional_real)] friction: Option<f64>,
-        self_collision: Option<bool>,
-        #[pyo3(from_py_with = optional_real)] mass: Option<f64>,
-        simulate: Option<PySimulateOptions>,
-        shake: Option<PyShakeOptions>,
-    ) -> PyResult<Self> {
-        let args = PlanArgs {
-            n,
-            strategy,
-            level,
-            spacing,
-            standoff,
-            threshold,
-            spread,
-            screen,
-            validate,
-            seed,
-            friction,
-            self_collision,
-            mass,
-            simulate,
-            shake,
-        };
-        Self::overlay(PlanOptions::default(), args).map_err(to_py_err)
-    }
-
-    /// A copy with the given fields replaced.
-    #[pyo3(signature = (*, n=None, strategy=None, level=None, spacing=None, standoff=None,
-                        threshold=None, spread=None, screen=None, validate=None, seed=None,
-                        friction=None, self_collision=None, mass=None, simulate=None,
-                        shake=None))]
-    #[allow(clippy::too_many_arguments)]
-    fn replace<'py>(
-        &self,
-        n: Option<Bound<'py, PyAny>>,
-        strategy: Option<String>,
-        level: Option<Bound<'py, PyAny>>,
-        #[pyo3(from_py_with = optional_real)] spacing: Option<f64>,
-        #[pyo3(from_py_with = optional_real)] standoff: Option<f64>,
-        #[pyo3(from_py_with = optional_real)] threshold: Option<f64>,
-        #[pyo3(from_py_with = optional_real)] spread: Option<f64>,
-        screen: Option<bool>,
-        validate: Option<bool>,
-        seed: Option<Bound<'py, PyAny>>,
-        #[pyo3(from_py_with = optional_real)] friction: Option<f64>,
-        self_collision: Option<bool>,
-        #[pyo3(from_py_with = optional_real)] mass: Option<f64>,
-        simulate: Option<PySimulateOptions>,
-        shake: Option<PyShakeOptions>,
-    ) -> PyResult<Self> {
-        let args = PlanArgs {
-            n,
-            strategy,
-            level,
-            spacing,
-            standoff,
-            threshold,
-            spread,
-            screen,
-            validate,
-            seed,
-            friction,
-            self_collision,
-            mass,
-            simulate,
-            shake,
-        };
-        Self::overlay(self.inner.clone(), args).map_err(to_py_err)
-    }
+plan_options_methods!(
+    n: Option<Bound<'py, PyAny>>,
+    strategy: Option<String>,
+    level: Option<Bound<'py, PyAny>>,
+    #[pyo3(from_py_with = optional_real)] spacing: Option<f64>,
+    #[pyo3(from_py_with = optional_real)] standoff: Option<f64>,
+    #[pyo3(from_py_with = optional_real)] threshold: Option<f64>,
+    #[pyo3(from_py_with = optional_real)] spread: Option<f64>,
+    screen: Option<bool>,
+    validate: Option<bool>,
+    seed: Option<Bound<'py, PyAny>>,
+    #[pyo3(from_py_with = optional_real)] friction: Option<f64>,
+    self_collision: Option<bool>,
+    #[pyo3(from_py_with = optional_real)] mass: Option<f64>,
+    simulate: Option<PySimulateOptions>,
+    shake: Option<PyShakeOptions>;
 
     /// n: leaves of the decomposition tree.
     #[getter]
@@ -425,4 +364,4 @@ impl PyPlanOptions {
             o.shake.mass
         )
     }
-}
+);
