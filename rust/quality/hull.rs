@@ -499,9 +499,10 @@ impl<'a> Builder<'a> {
     }
 }
 
-/// A total order on f64 for the heap (NaN never occurs: input is checked finite).
+/// A total order on f64 for the heaps here and in `polytope` (NaN never occurs: input is
+/// checked finite).
 #[derive(Clone, Copy, PartialEq)]
-struct Ordered(f64);
+pub(super) struct Ordered(pub(super) f64);
 impl Eq for Ordered {}
 impl PartialOrd for Ordered {
     fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {

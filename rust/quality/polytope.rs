@@ -14,7 +14,7 @@ use std::cell::RefCell;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use super::hull::{HullError, DIM, PLANE_TOLERANCE, RANK_TOLERANCE};
+use super::hull::{HullError, Ordered, DIM, PLANE_TOLERANCE, RANK_TOLERANCE};
 
 pub(crate) type V6 = [f64; DIM];
 const NONE: u32 = u32::MAX;
@@ -84,21 +84,6 @@ pub(crate) struct Polytope {
 
 /// Facet expansions between two looks for a cancellation.
 const INTERRUPT_POLL: usize = 256;
-
-/// A total order on f64 for the heap (input is checked finite).
-#[derive(Clone, Copy, PartialEq)]
-struct Ordered(f64);
-impl Eq for Ordered {}
-impl PartialOrd for Ordered {
-    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Ordered {
-    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        self.0.total_cmp(&other.0)
-    }
-}
 
 thread_local! {
     static WORKSPACE: RefCell<Polytope> = RefCell::new(Polytope::default());
