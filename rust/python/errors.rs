@@ -109,6 +109,20 @@ pub(crate) fn interruptible<T: Send>(
     })
 }
 
+/// [`interruptible`] when `long`, else the work on this thread without the GIL (a worker thread
+/// costs tens of microseconds, more than a small call itself).
+pub(crate) fn interruptible_if<T: Send>(
+    py: Python<'_>,
+    long: bool,
+    work: impl FnOnce() -> crate::Result<T> + Send,
+) -> PyResult<T> {
+    if long {
+        interruptible(py, work)
+    } else {
+        py.detach(|| guarded(work))
+    }
+}
+
 /// [`interruptible`] for work that owns its data and may be abandoned: on a signal the
 /// KeyboardInterrupt is raised at once and the worker's result, when it comes, is dropped (for
 /// library calls that cannot poll, such as building parry's collision structures).

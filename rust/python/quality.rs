@@ -7,7 +7,7 @@ use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
 use super::convert::{count_arg, points_from};
-use super::errors::{guarded, interruptible};
+use super::errors::{guarded, interruptible_if};
 use super::results::PyGraspQuality;
 use crate::error::input_err;
 use crate::quality::{self, QualityOptions, WrenchSpace};
@@ -23,6 +23,15 @@ fn vec3(v: &Option<PyReadonlyArray1<'_, f64>>, name: &str) -> crate::Result<Opti
             Ok(Some(Vector3::new(a[0], a[1], a[2])))
         }
     }
+}
+
+/// Wrenches from which a hull may take long enough to want Ctrl-C (12 contacts × 8 edges, 96
+/// wrenches, take about 13 ms; ε of a few thousand, seconds).
+const LONG_HULL_WRENCHES: usize = 1024;
+
+/// Whether a quality call should run interruptibly: many L1 wrenches, or any L∞ space.
+fn is_long(contacts: usize, cone_edges: usize, gws: &str) -> bool {
+    gws != "L1" || contacts.saturating_mul(cone_edges) >= LONG_HULL_WRENCHES
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -99,7 +108,10 @@ pub fn grasp_quality<'py>(
     let (p, n, c) = guarded(|| contacts(&points, &normals, &center))?;
     let mut opts = guarded(|| options(friction, cone_edges, gws, torsion, &gravity, &task_wrench))?;
     opts.volume = volume;
-    let q = interruptible(py, || quality::grasp_quality(&p, &n, &c, max_radius, &opts))?;
+    let long = is_long(p.len(), cone_edges, gws);
+    let q = interruptible_if(py, long, || {
+        quality::grasp_quality(&p, &n, &c, max_radius, &opts)
+    })?;
     Ok(q.into())
 }
 
@@ -124,7 +136,7 @@ pub fn epsilon_at_least<'py>(
 ) -> PyResult<bool> {
     let (p, n, c) = guarded(|| contacts(&points, &normals, &center))?;
     let opts = guarded(|| options(friction, cone_edges, gws, torsion, &gravity, &task_wrench))?;
-    interruptible(py, || {
+    interruptible_if(py, is_long(p.len(), cone_edges, gws), || {
         quality::epsilon_at_least(&p, &n, &c, max_radius, &opts, threshold)
     })
 }
@@ -174,7 +186,7 @@ pub fn wrench_space_quality<'py>(
         .map(|r| [r[0], r[1], r[2], r[3], r[4], r[5]])
         .collect();
     let opts = guarded(|| options(1.0, 8, "L1", 0.0, &None, &task_wrench))?;
-    let q = interruptible(py, || {
+    let q = interruptible_if(py, w.len() >= LONG_HULL_WRENCHES, || {
         Ok(quality::wrench_space_quality(&w, opts.task_wrench, volume))
     })?;
     Ok(q.into())
