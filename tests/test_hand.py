@@ -198,8 +198,19 @@ def test_a_toy_hand_loads(tmp_path):
         ),
         ({"spec": "[hand\npalm_link = 1"}, "TOML"),
         ({"spec": "[hand]\npalm_link = 'nope'\n[[dof]]\nname='a'\njoints={j1=1.0}"}, "nope"),
+        ({"spec": SPEC.format(joint="j1", ratio=1.0) + 'closes = "x"\n'}, "closes must be true"),
+        ({"spec": SPEC.format(joint="j1", ratio=1.0) + "breakaway = 1\n"}, "breakaway must be"),
     ],
-    ids=["unknown-joint", "zero-ratio", "missing-mesh", "joint-loop", "bad-toml", "bad-palm"],
+    ids=[
+        "unknown-joint",
+        "zero-ratio",
+        "missing-mesh",
+        "joint-loop",
+        "bad-toml",
+        "bad-palm",
+        "closes-not-a-flag",
+        "breakaway-not-a-flag",
+    ],
 )
 def test_bad_hand_input_raises_hand_error(tmp_path, kwargs, match):
     urdf, toml = _toy(tmp_path, **kwargs)

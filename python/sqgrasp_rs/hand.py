@@ -203,6 +203,13 @@ def _spec_number(table: dict[str, Any], key: str, default: float, where: str) ->
     return float(value)
 
 
+def _spec_flag(table: dict[str, Any], key: str, default: bool, where: str) -> bool:
+    value = table.get(key, default)
+    if not isinstance(value, bool):
+        raise HandError(f"{where}: {key} must be true or false, got {value!r}")
+    return value
+
+
 def _spec_dofs(entries: Any, source: str) -> list[DofSpec]:
     """The [[dof]] tables of a grasp spec, checked."""
     if not isinstance(entries, list) or not all(isinstance(d, dict) for d in entries):
@@ -222,8 +229,8 @@ def _spec_dofs(entries: Any, source: str) -> list[DofSpec]:
             DofSpec(
                 name=d["name"],
                 joints={str(j): float(r) for j, r in d["joints"].items()},
-                closes=bool(d.get("closes", True)),
-                breakaway=bool(d.get("breakaway", False)),
+                closes=_spec_flag(d, "closes", True, where),
+                breakaway=_spec_flag(d, "breakaway", False, where),
                 default=_spec_number(d, "default", 0.0, where),
                 force=force,
             )
