@@ -29,9 +29,11 @@ def test_plan_finds_stable_grasps_with_their_tree_origin(bottle_plan):
     assert eps == sorted(eps, reverse=True)
     st = plan.stats
     assert st["simulated"] == st["candidates"] > 0
-    assert st["touched"] == len(plan.grasps)
+    # Refinement adds one grasp per improved seed, outside the counts of the candidates' pass.
+    assert 1 <= st["refined"] <= 10 and st["refine_simulated"] > 0
+    assert st["touched"] + st["refined"] == len(plan.grasps)
     assert st["touched"] + sum(st["rejected"].values()) == st["simulated"]
-    assert st["stable"] == sum(g.epsilon >= 0.1 for g in plan.grasps)
+    assert st["stable"] <= sum(g.epsilon >= 0.1 for g in plan.grasps)
     assert all(g.node is not None and 1 <= g.level <= 4 for g in plan.grasps)
     assert {"decompose", "candidates", "simulate"} <= set(st["stage_seconds"])
 
@@ -39,8 +41,12 @@ def test_plan_finds_stable_grasps_with_their_tree_origin(bottle_plan):
 def test_returned_grasps_resimulate_to_the_same_epsilon(barrett, bottle_plan):
     mesh = sg.sample_object("bottle")
     assert len(bottle_plan.grasps) > 100
+    closes = np.array([d.closes for d in barrett.dofs])
+    default = np.array([d.default for d in barrett.dofs])
     for g in bottle_plan.grasps:
-        again = sg.simulate_grasp(barrett, mesh, g.start_pose)
+        # A refined grasp may close from another spread: the preshape is in its DOFs.
+        preshape = np.where(closes, default, g.dofs)
+        again = sg.simulate_grasp(barrett, mesh, g.start_pose, dofs=preshape)
         assert again.epsilon == pytest.approx(g.epsilon, rel=1e-9, abs=1e-12)
         np.testing.assert_allclose(again.pose, g.pose)
 
@@ -116,7 +122,8 @@ def test_validated_plan_records_the_shake_test(barrett, tmp_path):
     assert st["validated"] == len(plan.grasps) > 0
     assert all(g.validation is not None for g in plan.grasps)
     assert st["held"] == sum(g.validation.held for g in plan.grasps)
-    assert 0 <= st["stable_held"] <= min(st["stable"], st["held"])
+    stable = sum(g.epsilon >= st["threshold"] for g in plan.grasps)  # refined ones included
+    assert 0 <= st["stable_held"] <= min(stable, st["held"])
     assert "validate" in st["stage_seconds"]
     assert calls[-1][0] == "validate" and calls[-1][1] == calls[-1][2] == len(plan.grasps)
     assert any(stage == "simulate" for stage, _, _ in calls)
@@ -256,8 +263,9 @@ def test_a_hand_that_cannot_reach_around_the_object_gives_a_reason(barrett):
 
 def test_screening_keeps_only_candidates_stable_on_their_superquadric(barrett):
     mesh = sg.sample_object("bottle")
-    plain = sg.plan_grasps(mesh, barrett, n=2)
-    screened = sg.plan_grasps(mesh, barrett, n=2, screen=True)
+    # Without refinement, whose seeds depend on what survives the screen.
+    plain = sg.plan_grasps(mesh, barrett, n=2, refine=0)
+    screened = sg.plan_grasps(mesh, barrett, n=2, screen=True, refine=0)
     st = screened.stats
     assert st["candidates"] == plain.stats["candidates"]
     assert 0 < st["simulated"] < st["candidates"]
@@ -342,8 +350,9 @@ def test_plan_uses_the_hands_friction(tmp_path):
     hand = sg.Hand.from_urdf(BARRETT_URDF, spec=tmp_path / "half.toml")
     assert hand.friction == 0.5
     mesh = sg.sample_object("bottle")
-    plan = sg.plan_grasps(mesh, hand, n=2, spacing=0.04)
-    full = sg.plan_grasps(mesh, sg.Hand.barrett(), n=2, spacing=0.04)
+    # Without refinement, whose moves differ with the friction.
+    plan = sg.plan_grasps(mesh, hand, n=2, spacing=0.04, refine=0)
+    full = sg.plan_grasps(mesh, sg.Hand.barrett(), n=2, spacing=0.04, refine=0)
     assert plan.grasps and len(plan.grasps) == len(full.grasps)
     # Less friction, smaller friction cones: no grasp gains.
     by_start = {g.start_pose.tobytes(): g.epsilon for g in full.grasps}

@@ -10,6 +10,8 @@ from typing_extensions import disjoint_base
 __all__ = [
     "CONTACT_THRESHOLD",
     "DEFAULT_FRICTION",
+    "DISTINCT_ANGLE",
+    "DISTINCT_POSITION",
     "GRASPABLE_EXTENT",
     "MAX_SURFACE_SAMPLES",
     "PRISMATIC_LEVER",
@@ -41,6 +43,7 @@ __all__ = [
     "check_sample_budget",
     "check_seed",
     "decompose",
+    "distinct",
     "epsilon_at_least",
     "farthest_point_sample",
     "fit_superquadric",
@@ -58,6 +61,8 @@ __all__ = [
 __version__: str
 CONTACT_THRESHOLD: float
 DEFAULT_FRICTION: float
+DISTINCT_ANGLE: float
+DISTINCT_POSITION: float
 GRASPABLE_EXTENT: tuple[float, float]
 MAX_SURFACE_SAMPLES: int
 PRISMATIC_LEVER: float
@@ -129,6 +134,7 @@ class HandModel:
         friction: float | None = None,
         dof_offsets: list[list[float]] | None = None,
         torsion: float | None = None,
+        dof_preshapes: list[list[float]] | None = None,
     ) -> HandModel: ...
     @property
     def approach(self) -> list[float]: ...
@@ -484,6 +490,12 @@ class PlanOptions:
         screen: bool | None = None,
         validate: bool | None = None,
         seed: int | None = None,
+        preshapes: bool | None = None,
+        thumbs: int | None = None,
+        refine: int | None = None,
+        refine_rounds: int | None = None,
+        refine_translation: float | None = None,
+        refine_rotation: float | None = None,
         friction: float | None = None,
         self_collision: bool | None = None,
         mass: float | None = None,
@@ -503,12 +515,32 @@ class PlanOptions:
         screen: bool | None = None,
         validate: bool | None = None,
         seed: int | None = None,
+        preshapes: bool | None = None,
+        thumbs: int | None = None,
+        refine: int | None = None,
+        refine_rounds: int | None = None,
+        refine_translation: float | None = None,
+        refine_rotation: float | None = None,
         friction: float | None = None,
         self_collision: bool | None = None,
         mass: float | None = None,
         simulate: SimulateOptions | None = None,
         shake: ShakeOptions | None = None,
     ) -> PlanOptions: ...
+    @staticmethod
+    def paper() -> PlanOptions: ...
+    @property
+    def preshapes(self) -> bool: ...
+    @property
+    def thumbs(self) -> int: ...
+    @property
+    def refine(self) -> int: ...
+    @property
+    def refine_rounds(self) -> int: ...
+    @property
+    def refine_translation(self) -> float: ...
+    @property
+    def refine_rotation(self) -> float: ...
     @property
     def n(self) -> int: ...
     @property
@@ -564,6 +596,13 @@ def plan(
     normals: npt.NDArray[np.float64] | None = None,
     progress: Callable[[str, int, int], object] | None = None,
 ) -> tuple[list[Grasp], PlanStats]: ...
+def distinct(
+    poses: npt.NDArray[np.float64],
+    approach: tuple[float, float, float],
+    k: int,
+    position: float | None = None,
+    angle: float | None = None,
+) -> list[int]: ...
 def grasp_quality(
     points: npt.NDArray[np.float64],
     normals: npt.NDArray[np.float64],

@@ -23,6 +23,8 @@ Grasp spec format (TOML)::
     closes = true               # advances while grasping (false: holds a preshape)
     breakaway = true            # a contact on an earlier link stops only that joint
     default = 0.0               # preshape / open value (clamped to the joint limits)
+    preshapes = [0.0, 1.571]    # optional, a DOF that does not close: further preshape values
+                                #   the planner tries (PlanOptions.preshapes; within the limits)
     force = 20.0                # fingertip force limit in newtons (the shake test's motors)
 
 Joints are revolute, continuous, prismatic (limits in metres, moving along ``axis``) or fixed;
@@ -164,6 +166,9 @@ class DofSpec:
     default: float
     force: float = DEFAULT_FINGER_FORCE
     offsets: dict[str, float] = field(default_factory=dict)
+    #: Further preshape values the planner tries (a DOF that does not close; the core checks
+    #: them against the limits).
+    preshapes: tuple[float, ...] = ()
 
 
 @dataclass
@@ -390,6 +395,15 @@ def _spec_offsets(d: dict[str, Any], where: str) -> dict[str, float]:
     return {str(j): float(v) for j, v in offsets.items()}
 
 
+def _spec_preshapes(d: dict[str, Any], where: str) -> tuple[float, ...]:
+    values = d.get("preshapes", [])
+    if not isinstance(values, list) or not all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) for v in values
+    ):
+        raise HandError(f"{where}: preshapes must be a list of numbers")
+    return tuple(float(v) for v in values)
+
+
 def _spec_dofs(entries: Any, source: str) -> list[DofSpec]:
     """The [[dof]] tables of a grasp spec, checked."""
     if not isinstance(entries, list) or not all(isinstance(d, dict) for d in entries):
@@ -414,6 +428,7 @@ def _spec_dofs(entries: Any, source: str) -> list[DofSpec]:
                 default=_spec_number(d, "default", 0.0, where),
                 force=force,
                 offsets=_spec_offsets(d, where),
+                preshapes=_spec_preshapes(d, where),
             )
         )
     if not dofs:
@@ -636,6 +651,7 @@ class Hand:
             friction=float(self.friction),
             dof_offsets=[[d.offsets.get(j, 0.0) for j in d.joints] for d in self.dofs],
             torsion=float(self.torsion),
+            dof_preshapes=[list(d.preshapes) for d in self.dofs],
         )
 
     # -- construction ----------------------------------------------------------------------

@@ -29,11 +29,11 @@ PlanOptions = _core.PlanOptions
 #: Planning strategies (see plan_grasps).
 STRATEGIES: tuple[str, ...] = _core.STRATEGIES
 #: Two grasps look alike when their palms are closer than this (metres) ...
-DISTINCT_POSITION = 0.02
+DISTINCT_POSITION: float = _core.DISTINCT_POSITION
 #: ... and their approach directions differ by less than this (radians, 20 degrees).
-DISTINCT_ANGLE = np.radians(20.0)
+DISTINCT_ANGLE: float = _core.DISTINCT_ANGLE
 #: Stages in the order the planner runs them (the order of ``stats["stage_seconds"]``).
-STAGES = ("scene", "decompose", "candidates", "screen", "simulate", "validate")
+STAGES = ("scene", "decompose", "candidates", "screen", "simulate", "refine", "validate")
 
 
 @dataclass
@@ -60,29 +60,15 @@ class GraspPlan:
         approach direction, posed) within ``angle`` radians. ``k = 0`` gives an empty list."""
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
             raise InputError(f"k must be an integer >= 0, got {k!r}")
-        chosen: list[Grasp] = []
-        if k == 0:
-            return chosen
+        if k == 0 or not self.grasps:
+            return []
         if self.approach is not None and hand is None:
             approach = np.asarray(self.approach, dtype=float)
         else:
             approach = np.asarray(plan_hand(hand, self.hand_name).approach, dtype=float)
-        approach = approach / np.linalg.norm(approach)
-
-        def axis(g: Grasp) -> np.ndarray:
-            return g.pose[:3, :3] @ approach
-
-        for g in self.grasps:
-            p, a = g.pose[:3, 3], axis(g)
-            if all(
-                np.linalg.norm(p - c.pose[:3, 3]) > position
-                or np.arccos(np.clip(a @ axis(c), -1, 1)) > angle
-                for c in chosen
-            ):
-                chosen.append(g)
-                if len(chosen) >= k:
-                    break
-        return chosen
+        poses = np.stack([g.pose for g in self.grasps])
+        picked = _core.distinct(poses, tuple(approach), int(k), position, angle)
+        return [self.grasps[i] for i in picked]
 
     def render(
         self, path: str | Path, mesh: trimesh.Trimesh, hand: Hand | None = None, k: int = 3
@@ -190,13 +176,29 @@ def plan_grasps(
     mass: float | None = None,
     seed: int | None = None,
     self_collision: bool | None = None,
+    preshapes: bool | None = None,
+    thumbs: int | None = None,
+    refine: int | None = None,
+    paper: bool = False,
 ) -> GraspPlan:
     """Plan grasps on ``mesh`` (metres) with ``hand`` (default: the shipped Barrett).
 
     The knobs are :class:`PlanOptions` fields: pass ``options=sg.PlanOptions(...)`` and/or
     any field as a keyword (it overrides ``options``); a keyword left at ``None`` keeps the
     core's default, shown by ``sg.PlanOptions()``: n = 6 leaves, strategy "tree", spacing
-    0.0254 m, standoff 0.08 m, threshold ε 0.1, friction the hand's, seed 0.
+    0.0254 m, standoff 0.08 m, threshold ε 0.1, friction the hand's, seed 0, every preshape
+    of the hand's spec, 3 thumb orientations, the 10 best distinct grasps refined.
+    ``paper=True`` starts from ``sg.PlanOptions.paper()`` instead, the paper's heuristic
+    exactly (one preshape, three thumbs, no refinement), for the paper's experiments.
+
+    Beyond the paper: ``preshapes=True`` closes every candidate from each preshape of the
+    hand's spec (the Barrett's spread at 0°, 60°, 90° and 180°; ``spread=`` gives one
+    instead); ``thumbs=6`` adds the opposite thumb orientation at every approach point;
+    ``refine=k`` runs a deterministic local search around the k best distinct grasps (palm
+    steps across the approach, roll, tilts about the palm, the spread; each move simulated
+    on the mesh, improvements kept, steps halved when none helps) and adds each improved grasp
+    (``stats["refined"]``; its simulations are ``stats["refine_simulated"]``, not counted in
+    ``stats["simulated"]`` or the yield).
 
     Strategies: ``"tree"`` plans on all 2n − 1 nodes of the decomposition tree; ``"greedy"``
     goes top-down and stops at the first level holding a grasp with ε ≥ ``threshold``;
@@ -223,6 +225,15 @@ def plan_grasps(
     Bad arguments raise :class:`InputError`; an empty or mis-scaled mesh :class:`MeshError`.
     """
     t_start = time.perf_counter()
+    if not isinstance(paper, bool):
+        raise InputError(f"paper must be True or False, got {paper!r}")
+    if paper:
+        if options is not None:
+            raise InputError(
+                "give paper=True or options=, not both (options.replace(...) "
+                "on sg.PlanOptions.paper() combines them)"
+            )
+        options = PlanOptions.paper()
     opts = _options(
         options,
         dict(
@@ -239,6 +250,9 @@ def plan_grasps(
             mass=mass,
             seed=seed,
             self_collision=self_collision,
+            preshapes=preshapes,
+            thumbs=thumbs,
+            refine=refine,
         ),
     )
     hand = as_hand(hand)

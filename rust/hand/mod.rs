@@ -87,6 +87,9 @@ pub struct Dof {
     pub breakaway: bool,
     /// The preshape value (rad, or m for prismatic joints).
     pub default: f64,
+    /// Further preshape values the planner may try for a DOF that does not close (the
+    /// Barrett's spread: 0°, 60°, 90°, 180°); empty: only `default`.
+    pub preshapes: Vec<f64>,
     /// Largest force the DOF's finger exerts at its tip (N); the shake test's motor limit.
     pub force: f64,
     /// Range of the DOF value allowed by the limits of all its joints.
@@ -99,6 +102,26 @@ pub struct Dof {
 /// limit, about 2 kg (reference/barrett-bh8-280.md).
 pub const DEFAULT_FINGER_FORCE: f64 = 20.0;
 
+/// A DOF's preshape list: finite, inside its range, and only on a DOF that does not close.
+fn check_preshapes(dof: &Dof) -> Result<()> {
+    if dof.closes && !dof.preshapes.is_empty() {
+        return Err(hand_err(format!(
+            "dof {}: closes, so it has no preshapes to try (only a DOF that holds its value \
+             while the fingers close, like the spread, has)",
+            dof.name
+        )));
+    }
+    for &v in &dof.preshapes {
+        if !(v.is_finite() && (dof.lower - 1e-9..=dof.upper + 1e-9).contains(&v)) {
+            return Err(hand_err(format!(
+                "dof {}: preshape {v} is outside its range [{}, {}]",
+                dof.name, dof.lower, dof.upper
+            )));
+        }
+    }
+    Ok(())
+}
+
 impl Dof {
     /// A closing DOF without breakaway, default 0, the default fingertip force; set the other
     /// fields with struct update syntax. The range is filled in by [`HandModel::new`].
@@ -110,6 +133,7 @@ impl Dof {
             closes: true,
             breakaway: false,
             default: 0.0,
+            preshapes: Vec::new(),
             force: DEFAULT_FINGER_FORCE,
             lower: 0.0,
             upper: 0.0,
@@ -347,6 +371,7 @@ impl HandModel {
                 )));
             }
             dof.default = dof.default.clamp(dof.lower, dof.upper);
+            check_preshapes(dof)?;
         }
         let kinematics = HandKinematics::new(&HandParts {
             links: &links,
@@ -444,6 +469,36 @@ impl HandModel {
     /// The DOF defaults (the preshape and open fingers).
     pub fn default_dofs(&self) -> Vec<f64> {
         self.dofs.iter().map(|d| d.default).collect()
+    }
+
+    /// The preshapes the planner tries: every combination of the non-closing DOFs' preshape
+    /// lists (a DOF without a list keeps its default), in list order, the default first.
+    pub fn preshapes(&self) -> Vec<Vec<f64>> {
+        let default = self.default_dofs();
+        let mut out = vec![default.clone()];
+        for (d, dof) in self.dofs.iter().enumerate() {
+            if dof.closes || dof.preshapes.is_empty() {
+                continue;
+            }
+            out = out
+                .iter()
+                .flat_map(|base| {
+                    dof.preshapes.iter().map(move |&v| {
+                        let mut q = base.clone();
+                        q[d] = v.clamp(dof.lower, dof.upper);
+                        q
+                    })
+                })
+                .collect();
+        }
+        // The default first, then the others once each, in order.
+        let mut unique: Vec<Vec<f64>> = vec![default];
+        for q in out {
+            if !unique.contains(&q) {
+                unique.push(q);
+            }
+        }
+        unique
     }
 
     /// Refuses a joint vector of the wrong length or with a non-finite value.
@@ -554,6 +609,57 @@ mod tests {
 
     fn names(n: usize) -> Vec<String> {
         (0..n).map(|i| format!("l{i}")).collect()
+    }
+
+    #[test]
+    fn preshapes_combine_the_non_closing_lists_default_first() {
+        let joints = vec![
+            joint("a", 0, 1, 1.0),
+            joint("b", 0, 2, 1.0),
+            joint("c", 0, 3, 1.0),
+        ];
+        let spread = |name: &str, j: usize, default: f64, list: Vec<f64>| Dof {
+            closes: false,
+            default,
+            preshapes: list,
+            ..Dof::new(name, vec![(j, 1.0)])
+        };
+        let make = |second: Vec<f64>| {
+            HandModel::new(
+                "toy".into(),
+                names(4),
+                joints.clone(),
+                vec![
+                    spread("s", 0, 0.5, vec![0.0, 0.5, 1.0]),
+                    dof("close", vec![(1, 1.0)]),
+                    spread("t", 2, 0.0, second),
+                ],
+                0,
+            )
+        };
+        let hand = make(vec![0.0, 2.0]).unwrap();
+        let got = hand.preshapes();
+        // The default (0.5, 0, 0) first, then the other five of the 3 × 2 combinations once.
+        assert_eq!(got[0], vec![0.5, 0.0, 0.0]);
+        assert_eq!(got.len(), 6);
+        for s in [0.0, 0.5, 1.0] {
+            for t in [0.0, 2.0] {
+                assert_eq!(got.iter().filter(|q| **q == vec![s, 0.0, t]).count(), 1);
+            }
+        }
+        // Outside the joint's range [0, 2], or on a closing DOF: hand errors.
+        assert!(matches!(make(vec![2.5]), Err(Error::Hand(_))));
+        let closing = HandModel::new(
+            "toy".into(),
+            names(2),
+            vec![joint("a", 0, 1, 1.0)],
+            vec![Dof {
+                preshapes: vec![1.0],
+                ..dof("close", vec![(0, 1.0)])
+            }],
+            0,
+        );
+        assert!(matches!(closing, Err(Error::Hand(_))));
     }
 
     #[test]

@@ -96,8 +96,19 @@ fn palm_rotation(
     ))
 }
 
-/// Palm poses of the candidates on one superquadric; with a parallel `jaw`, only those that
-/// fit its opening, then its antipodal candidates.
+/// The reference axes of the thumb orientations: the three `axes`, and with `thumbs` = 6 each
+/// one's opposite too (the thumb on the other side of the approach).
+pub fn thumb_axes(axes: &[Vector3<f64>], thumbs: usize) -> Vec<Vector3<f64>> {
+    let mut out = axes.to_vec();
+    if thumbs > axes.len() {
+        out.extend(axes.iter().map(|e| -e));
+    }
+    out
+}
+
+/// Palm poses of the candidates on one superquadric (`thumbs` orientations per approach
+/// point, see [`thumb_axes`]); with a parallel `jaw`, only those that fit its opening, then
+/// its antipodal candidates.
 pub fn superquadric_candidates(
     sq: &Superquadric,
     spacing: f64,
@@ -105,6 +116,7 @@ pub fn superquadric_candidates(
     approach: &Vector3<f64>,
     thumb: &Vector3<f64>,
     jaw: Option<&JawStroke>,
+    thumbs: usize,
 ) -> Result<Vec<Isometry3<f64>>> {
     if !(standoff.is_finite() && standoff >= 0.0) {
         return Err(input_err!("standoff must be non-negative, got {standoff}"));
@@ -113,7 +125,14 @@ pub fn superquadric_candidates(
     let axes: Vec<Vector3<f64>> = (0..3)
         .map(|k| sq.pose().rotation * Vector3::ith(k, 1.0))
         .collect();
-    let poses = surface_candidates(&points, &normals, &axes, standoff, approach, thumb);
+    let poses = surface_candidates(
+        &points,
+        &normals,
+        &thumb_axes(&axes, thumbs),
+        standoff,
+        approach,
+        thumb,
+    );
     let Some(jaw) = jaw else {
         return Ok(poses);
     };
@@ -244,8 +263,8 @@ mod tests {
     #[test]
     fn three_orientations_per_point_facing_the_surface() {
         let sq = Superquadric::new([0.05, 0.04, 0.06], [1.0, 1.0], Isometry3::identity()).unwrap();
-        let poses =
-            superquadric_candidates(&sq, 0.03, 0.08, &Vector3::z(), &Vector3::y(), None).unwrap();
+        let poses = superquadric_candidates(&sq, 0.03, 0.08, &Vector3::z(), &Vector3::y(), None, 3)
+            .unwrap();
         assert!(poses.len() > 10);
         for pose in &poses {
             // 8 cm out, looking at the centre-ish: the approach axis points inwards.
@@ -263,11 +282,18 @@ mod tests {
             axis: Vector3::y(),
             opening: 0.08,
         };
-        let all =
-            superquadric_candidates(&sq, 0.0254, 0.08, &Vector3::z(), &Vector3::y(), None).unwrap();
-        let gripper =
-            superquadric_candidates(&sq, 0.0254, 0.08, &Vector3::z(), &Vector3::y(), Some(&jaw))
-                .unwrap();
+        let all = superquadric_candidates(&sq, 0.0254, 0.08, &Vector3::z(), &Vector3::y(), None, 3)
+            .unwrap();
+        let gripper = superquadric_candidates(
+            &sq,
+            0.0254,
+            0.08,
+            &Vector3::z(),
+            &Vector3::y(),
+            Some(&jaw),
+            3,
+        )
+        .unwrap();
         let hull = sq.tessellate(WIDTH_SEGMENTS).unwrap().vertices;
         // The normal candidates that fit come first, in order, then the antipodal ones.
         let fitting: Vec<_> = all
@@ -300,6 +326,7 @@ mod tests {
             &Vector3::z(),
             &Vector3::y(),
             Some(&too_narrow),
+            3,
         )
         .unwrap();
         assert!(none.is_empty());

@@ -3,16 +3,25 @@
 //! superquadrics and an optional shake test — [`plan`] runs it all in one call.
 
 mod candidates;
+mod distinct;
 mod options;
 mod pipeline;
+mod refine;
 mod stats;
 
 use nalgebra::Isometry3;
 use rayon::prelude::*;
 
 pub use candidates::{superquadric_candidates, surface_candidates, JawStroke};
-pub use options::{PlanOptions, Strategy, DEFAULT_SPACING, DEFAULT_STANDOFF};
+pub use distinct::{distinct, DISTINCT_ANGLE, DISTINCT_POSITION};
+pub use options::{
+    PlanOptions, Strategy, DEFAULT_SPACING, DEFAULT_STANDOFF, PAPER_THUMBS, THUMB_CHOICES,
+};
 pub use pipeline::{plan, Plan, PlanSource, PlannedGrasp, Progress, Stage, VALIDATE_CHUNK};
+pub use refine::{
+    refine, RefineContext, RefineOptions, RefineSeed, DEFAULT_REFINE_ROTATION,
+    DEFAULT_REFINE_ROUNDS, DEFAULT_REFINE_SEEDS, DEFAULT_REFINE_TRANSLATION,
+};
 pub use stats::PlanStats;
 
 use crate::error::{input_err, Result};

@@ -6,10 +6,16 @@ use crate::grasp::SimulateOptions;
 use crate::quality::STABLE_EPSILON;
 use crate::validate::ShakeOptions;
 
+use super::refine::RefineOptions;
+
 /// GraspIt!'s primitive planner starts candidates 80 mm off the primitive surface.
 pub const DEFAULT_STANDOFF: f64 = 0.08;
 /// The paper's approach-point spacing: about one inch.
 pub const DEFAULT_SPACING: f64 = 0.0254;
+/// The paper's thumb orientations per approach point: along approach × each principal axis.
+pub const PAPER_THUMBS: usize = 3;
+/// The thumb orientations a plan may use: the paper's three, or each of them and its opposite.
+pub const THUMB_CHOICES: [usize; 2] = [3, 6];
 
 /// Where the candidates come from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -74,8 +80,16 @@ pub struct PlanOptions {
     pub standoff: f64,
     /// ε at or above which a grasp counts as stable (the paper's 0.1).
     pub threshold: f64,
-    /// Preshape of the hand's DOF named "spread" (rad); `None`: the hand's default preshape.
+    /// Preshape of the hand's DOF named "spread" (rad); `None`: the hand's default preshape
+    /// (or its preshape list, with `preshapes`).
     pub spread: Option<f64>,
+    /// Try every preshape of the hand's spec (its non-closing DOFs' preshape lists) on every
+    /// candidate, not only the default; off when `spread` is given.
+    pub preshapes: bool,
+    /// Thumb orientations per approach point: 3 (the paper's) or 6 (each and its opposite).
+    pub thumbs: usize,
+    /// The local search around the best distinct grasps after the candidates' pass.
+    pub refine: RefineOptions,
     /// Simulate each tree node's candidates on its own superquadric first and only those
     /// stable there on the mesh (not with [`Strategy::Uniform`]).
     pub screen: bool,
@@ -98,6 +112,9 @@ impl Default for PlanOptions {
             standoff: DEFAULT_STANDOFF,
             threshold: STABLE_EPSILON,
             spread: None,
+            preshapes: false,
+            thumbs: PAPER_THUMBS,
+            refine: RefineOptions::default(),
             screen: false,
             validate: false,
             seed: 0,
@@ -108,6 +125,18 @@ impl Default for PlanOptions {
 }
 
 impl PlanOptions {
+    /// The paper's planner exactly: the hand's default preshape, three thumb orientations per
+    /// approach point, no refinement, no screening (for the paper's experiments).
+    pub fn paper() -> Self {
+        PlanOptions {
+            preshapes: false,
+            thumbs: PAPER_THUMBS,
+            refine: RefineOptions::off(),
+            screen: false,
+            ..PlanOptions::default()
+        }
+    }
+
     /// Checks every option (the one place they are checked).
     pub fn check(&self) -> Result<()> {
         if self.leaves < 1 {
@@ -149,6 +178,13 @@ impl PlanOptions {
                 "screen=True screens on the tree's superquadrics: \"uniform\" has none"
             ));
         }
+        if !THUMB_CHOICES.contains(&self.thumbs) {
+            return Err(input_err!(
+                "thumbs must be one of {THUMB_CHOICES:?} orientations per approach point, got {}",
+                self.thumbs
+            ));
+        }
+        self.refine.check()?;
         self.simulate.check()?;
         // Checked even when validate is off, so a bad mass fails where it is given.
         self.shake.check()

@@ -4,8 +4,10 @@ use std::time::Instant;
 
 use nalgebra::{Isometry3, Matrix4, Point3, Vector3};
 
-use super::candidates::{superquadric_candidates, surface_candidates, JawStroke};
+use super::candidates::{superquadric_candidates, surface_candidates, thumb_axes, JawStroke};
+use super::distinct::{distinct, DISTINCT_ANGLE, DISTINCT_POSITION};
 use super::options::{PlanOptions, Strategy};
+use super::refine::{refine, RefineContext, RefineSeed};
 use super::stats::PlanStats;
 use crate::decompose::DecompositionTree;
 use crate::error::{Error, Result};
@@ -36,6 +38,8 @@ pub enum PlanSource<'a> {
 pub enum Stage {
     /// Candidates simulated on the mesh (counted in tree nodes, or levels for greedy).
     Simulate,
+    /// Best grasps refined (counted in rounds).
+    Refine,
     /// Grasps shake-tested (counted in grasps).
     Validate,
 }
@@ -45,6 +49,7 @@ impl Stage {
     pub fn as_str(&self) -> &'static str {
         match self {
             Stage::Simulate => "simulate",
+            Stage::Refine => "refine",
             Stage::Validate => "validate",
         }
     }
@@ -66,6 +71,10 @@ pub struct PlannedGrasp {
     pub node: Option<usize>,
     /// That node's level (the smallest cut it belongs to).
     pub level: Option<usize>,
+    /// The preshape the hand closed from (DOF values).
+    pub preshape: Vec<f64>,
+    /// Whether refinement found it (from the candidate of `node`).
+    pub refined: bool,
     /// The shake test, when the plan validates.
     pub validation: Option<ShakeResult>,
 }
@@ -80,11 +89,13 @@ pub struct Plan {
     pub stats: PlanStats,
 }
 
-/// One batch of candidates: start matrices and the node they came from.
+/// One batch of candidates: start matrices, the node they came from, the preshape they close
+/// from (an index into the plan's preshapes).
 struct Batch {
     starts: Vec<Matrix4<f64>>,
     node: Option<usize>,
     level: Option<usize>,
+    preshape: usize,
 }
 
 /// The planner's working state.
@@ -93,7 +104,8 @@ struct Planner<'a, 'p> {
     geometry: &'a HandGeometry,
     scene: &'a Scene,
     opts: &'a PlanOptions,
-    preshape: Vec<f64>,
+    /// The preshapes every candidate closes from (the default first).
+    preshapes: Vec<Vec<f64>>,
     /// The parallel jaw's stroke, for a gripper.
     jaw: Option<JawStroke>,
     progress: &'a mut Progress<'p>,
@@ -115,14 +127,14 @@ pub fn plan(
 ) -> Result<Plan> {
     opts.check()?;
     check_extent(scene)?;
-    let preshape = preshape(hand, opts.spread)?;
-    let jaw = JawStroke::of(hand, geometry, &preshape)?;
+    let preshapes = preshapes(hand, opts)?;
+    let jaw = JawStroke::of(hand, geometry, &preshapes[0])?;
     let mut planner = Planner {
         hand,
         geometry,
         scene,
         opts,
-        preshape,
+        preshapes,
         jaw,
         progress,
         stats: PlanStats::new(opts.strategy.name(), opts.threshold, opts.screen),
@@ -153,6 +165,9 @@ pub fn plan(
             planner.plan_nodes(tree, &nodes)?
         }
     }
+    if opts.refine.enabled() {
+        planner.refine()?;
+    }
     if opts.validate {
         planner.validate()?;
     }
@@ -180,10 +195,15 @@ fn check_extent(scene: &Scene) -> Result<()> {
     Ok(())
 }
 
-/// The hand's default preshape with the DOF named "spread" set to `spread`.
-fn preshape(hand: &HandModel, spread: Option<f64>) -> Result<Vec<f64>> {
+/// The preshapes of a plan: the hand's default with the DOF named "spread" set to
+/// `opts.spread` when given, else the hand's preshape list with `opts.preshapes`, else its
+/// default.
+fn preshapes(hand: &HandModel, opts: &PlanOptions) -> Result<Vec<Vec<f64>>> {
+    if opts.spread.is_none() && opts.preshapes {
+        return Ok(hand.preshapes());
+    }
     let mut dofs = hand.default_dofs();
-    if let Some(s) = spread {
+    if let Some(s) = opts.spread {
         let d = hand
             .dofs()
             .iter()
@@ -192,7 +212,7 @@ fn preshape(hand: &HandModel, spread: Option<f64>) -> Result<Vec<f64>> {
         dofs[d] = s;
     }
     hand.check_dof_values(&dofs)?;
-    Ok(dofs)
+    Ok(vec![dofs])
 }
 
 impl Planner<'_, '_> {
@@ -219,46 +239,55 @@ impl Planner<'_, '_> {
         let poses = surface_candidates(
             points,
             normals,
-            &axes,
+            &thumb_axes(&axes, self.opts.thumbs),
             self.opts.standoff,
             &frame.approach,
             &frame.thumb,
         );
         self.stats.add_time("candidates", t);
-        let batch = Batch {
-            starts: poses.iter().map(|p| p.to_homogeneous()).collect(),
-            node: None,
-            level: None,
-        };
-        self.simulate(batch, None)?;
-        (self.progress)(Stage::Simulate, 1, 1)
+        let starts: Vec<Matrix4<f64>> = poses.iter().map(|p| p.to_homogeneous()).collect();
+        let total = self.preshapes.len();
+        for preshape in 0..total {
+            let batch = Batch {
+                starts: starts.clone(),
+                node: None,
+                level: None,
+                preshape,
+            };
+            self.simulate(batch, None)?;
+            (self.progress)(Stage::Simulate, preshape + 1, total)?;
+        }
+        Ok(())
     }
 
-    /// The candidates of tree nodes, one batch per node.
+    /// The candidates of tree nodes, one batch per node and preshape.
     fn batches(&mut self, tree: &DecompositionTree, nodes: &[usize]) -> Result<Vec<Batch>> {
         let t = Instant::now();
         let frame = self.hand.grasp_frame();
-        let out = nodes
-            .iter()
-            .map(|&id| {
-                let node = &tree.nodes()[id];
-                let poses = superquadric_candidates(
-                    &node.superquadric,
-                    self.opts.spacing,
-                    self.opts.standoff,
-                    &frame.approach,
-                    &frame.thumb,
-                    self.jaw.as_ref(),
-                )?;
-                Ok(Batch {
-                    starts: poses.iter().map(|p| p.to_homogeneous()).collect(),
+        let mut out = Vec::new();
+        for &id in nodes {
+            let node = &tree.nodes()[id];
+            let poses = superquadric_candidates(
+                &node.superquadric,
+                self.opts.spacing,
+                self.opts.standoff,
+                &frame.approach,
+                &frame.thumb,
+                self.jaw.as_ref(),
+                self.opts.thumbs,
+            )?;
+            let starts: Vec<Matrix4<f64>> = poses.iter().map(|p| p.to_homogeneous()).collect();
+            for preshape in 0..self.preshapes.len() {
+                out.push(Batch {
+                    starts: starts.clone(),
                     node: Some(id),
                     level: Some(node.level),
-                })
-            })
-            .collect::<Result<Vec<_>>>();
+                    preshape,
+                });
+            }
+        }
         self.stats.add_time("candidates", t);
-        out
+        Ok(out)
     }
 
     /// Strategies tree and level: every node in `nodes`.
@@ -317,7 +346,7 @@ impl Planner<'_, '_> {
                     &tree.nodes()[node].superquadric,
                     self.scene,
                     &starts,
-                    &self.preshape,
+                    &self.preshapes[batch.preshape],
                     &self.opts.simulate,
                     self.opts.threshold,
                 )?;
@@ -339,7 +368,7 @@ impl Planner<'_, '_> {
             self.geometry,
             self.scene,
             &starts,
-            &self.preshape,
+            &self.preshapes[batch.preshape],
             &self.opts.simulate,
         )
         .into_iter()
@@ -354,10 +383,71 @@ impl Planner<'_, '_> {
                     start,
                     node: batch.node,
                     level: batch.level,
+                    preshape: self.preshapes[batch.preshape].clone(),
+                    refined: false,
                     validation: None,
                 });
             }
         }
+        Ok(())
+    }
+
+    /// Refines the best distinct force-closed grasps (see [`super::refine`]) and adds each
+    /// improved one as a new grasp from its seed's node.
+    fn refine(&mut self) -> Result<()> {
+        let t = Instant::now();
+        let mut order: Vec<usize> = (0..self.grasps.len())
+            .filter(|&i| epsilon(&self.grasps[i].outcome) > 0.0)
+            .collect();
+        // Best first; ties in candidate order (a stable sort), so the seeds are deterministic.
+        order.sort_by(|&a, &b| {
+            epsilon(&self.grasps[b].outcome).total_cmp(&epsilon(&self.grasps[a].outcome))
+        });
+        let poses: Vec<Isometry3<f64>> =
+            order.iter().map(|&i| self.grasps[i].outcome.pose).collect();
+        let approach = self.hand.grasp_frame().approach;
+        let picked = distinct(
+            &poses,
+            &approach,
+            self.opts.refine.seeds,
+            DISTINCT_POSITION,
+            DISTINCT_ANGLE,
+        )?;
+        let sources: Vec<usize> = picked.iter().map(|&k| order[k]).collect();
+        let mut seeds: Vec<RefineSeed> = sources
+            .iter()
+            .map(|&i| {
+                let g = &self.grasps[i];
+                RefineSeed::new(g.outcome.start_pose, g.preshape.clone(), g.outcome.clone())
+            })
+            .collect();
+        let ctx = RefineContext {
+            hand: self.hand,
+            geometry: self.geometry,
+            scene: self.scene,
+            simulate: &self.opts.simulate,
+        };
+        let simulated = refine(&ctx, &mut seeds, &self.opts.refine, self.progress)?;
+        let mut improved = 0;
+        for (seed, &i) in seeds.into_iter().zip(&sources) {
+            if !seed.improved {
+                continue;
+            }
+            improved += 1;
+            let (node, level) = (self.grasps[i].node, self.grasps[i].level);
+            self.grasps.push(PlannedGrasp {
+                start: seed.start.to_homogeneous(),
+                outcome: seed.outcome,
+                node,
+                level,
+                preshape: seed.preshape,
+                refined: true,
+                validation: None,
+            });
+        }
+        self.stats.refine_simulated = Some(simulated);
+        self.stats.refined = Some(improved);
+        self.stats.add_time("refine", t);
         Ok(())
     }
 

@@ -33,6 +33,10 @@ pub struct PlanStats {
     pub stable: usize,
     /// Candidates dropped by screening (when the plan screens).
     pub screened_out: Option<usize>,
+    /// Simulations run by refinement (when the plan refines; not in `simulated`).
+    pub refine_simulated: Option<usize>,
+    /// Seeds refinement improved (each adds one grasp to the plan).
+    pub refined: Option<usize>,
     /// Levels the greedy strategy planned.
     pub levels_planned: Option<usize>,
     /// Grasps shake-tested (when the plan validates).

@@ -155,6 +155,7 @@ pub fn superquadric_candidates<'py>(
                         &frame.approach,
                         &frame.thumb,
                         jaw.as_ref(),
+                        plan::PAPER_THUMBS,
                     )
                 })
                 .collect::<crate::Result<Vec<_>>>()

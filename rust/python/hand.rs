@@ -39,7 +39,7 @@ impl PyHandModel {
                         joint_origins, joint_axes, joint_limits, dof_names, dof_joints,
                         dof_closes, dof_breakaway, dof_defaults, dof_forces, pieces,
                         approach=None, thumb=None, friction=None, dof_offsets=None,
-                        torsion=None))]
+                        torsion=None, dof_preshapes=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         name: String,
@@ -63,6 +63,7 @@ impl PyHandModel {
         #[pyo3(from_py_with = optional_real)] friction: Option<f64>,
         dof_offsets: Option<Vec<Vec<f64>>>,
         #[pyo3(from_py_with = optional_real)] torsion: Option<f64>,
+        dof_preshapes: Option<Vec<Vec<f64>>>,
     ) -> PyResult<Self> {
         guarded(|| {
             let nj = joint_names.len();
@@ -116,6 +117,7 @@ impl PyHandModel {
                 || dof_defaults.len() != nd
                 || dof_forces.len() != nd
                 || dof_offsets.as_ref().is_some_and(|o| o.len() != nd)
+                || dof_preshapes.as_ref().is_some_and(|o| o.len() != nd)
             {
                 return Err(Error::Hand("dof arrays disagree in length".into()));
             }
@@ -130,6 +132,9 @@ impl PyHandModel {
                         offsets: dof_offsets
                             .as_ref()
                             .map_or(plain.offsets.clone(), |o| o[d].clone()),
+                        preshapes: dof_preshapes
+                            .as_ref()
+                            .map_or_else(Vec::new, |p| p[d].clone()),
                         ..plain
                     }
                 })

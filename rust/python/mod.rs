@@ -27,7 +27,7 @@ mod _core {
     #[pymodule_export]
     use super::options::{check_seed, PyPlanOptions, PySimulateOptions};
     #[pymodule_export]
-    use super::plan::{plan, PyPlanStats};
+    use super::plan::{distinct, plan, PyPlanStats};
     #[pymodule_export]
     use super::quality::{epsilon_at_least, grasp_quality, grasp_wrenches, wrench_space_quality};
     #[pymodule_export]
@@ -48,6 +48,8 @@ mod _core {
         m.add("PRISMATIC_LEVER", crate::validate::PRISMATIC_LEVER)?;
         m.add("DEFAULT_FRICTION", crate::quality::DEFAULT_FRICTION)?;
         m.add("GRASPABLE_EXTENT", crate::grasp::GRASPABLE_EXTENT)?;
+        m.add("DISTINCT_POSITION", crate::plan::DISTINCT_POSITION)?;
+        m.add("DISTINCT_ANGLE", crate::plan::DISTINCT_ANGLE)?;
         m.add("MAX_SURFACE_SAMPLES", crate::geometry::MAX_SURFACE_SAMPLES)?;
         m.add(
             "STRATEGIES",

@@ -235,7 +235,8 @@ impl PyPlanOptions {
             )*};
         }
         set!(spacing => o.spacing, standoff => o.standoff, threshold => o.threshold,
-             screen => o.screen, validate => o.validate,
+             screen => o.screen, validate => o.validate, preshapes => o.preshapes,
+             refine_translation => o.refine.translation, refine_rotation => o.refine.rotation,
              self_collision => o.simulate.self_collision, mass => o.shake.mass);
         if a.spread.is_some() {
             o.spread = a.spread;
@@ -245,6 +246,15 @@ impl PyPlanOptions {
         }
         if let Some(s) = &a.seed {
             o.seed = seed_from(s)?;
+        }
+        if let Some(t) = &a.thumbs {
+            o.thumbs = count_from(t, "thumbs")?;
+        }
+        if let Some(k) = &a.refine {
+            o.refine.seeds = count_from(k, "refine")?;
+        }
+        if let Some(r) = &a.refine_rounds {
+            o.refine.rounds = count_from(r, "refine_rounds")?;
         }
         o.check()?;
         Ok(PyPlanOptions { inner: o })
@@ -262,12 +272,56 @@ plan_options_methods!(
     screen: Option<bool>,
     validate: Option<bool>,
     seed: Option<Bound<'py, PyAny>>,
+    preshapes: Option<bool>,
+    thumbs: Option<Bound<'py, PyAny>>,
+    refine: Option<Bound<'py, PyAny>>,
+    refine_rounds: Option<Bound<'py, PyAny>>,
+    #[pyo3(from_py_with = optional_real)] refine_translation: Option<f64>,
+    #[pyo3(from_py_with = optional_real)] refine_rotation: Option<f64>,
     #[pyo3(from_py_with = optional_real)] friction: Option<f64>,
     self_collision: Option<bool>,
     #[pyo3(from_py_with = optional_real)] mass: Option<f64>,
     simulate: Option<PySimulateOptions>,
     shake: Option<PyShakeOptions>;
 
+    /// The paper's planner exactly (the hand's default preshape, three thumb orientations, no
+    /// refinement, no screening).
+    #[staticmethod]
+    fn paper() -> Self {
+        PyPlanOptions {
+            inner: PlanOptions::paper(),
+        }
+    }
+    /// Whether every preshape of the hand's spec is tried on every candidate.
+    #[getter]
+    fn preshapes(&self) -> bool {
+        self.inner.preshapes
+    }
+    /// Thumb orientations per approach point (3: the paper's; 6: each and its opposite).
+    #[getter]
+    fn thumbs(&self) -> usize {
+        self.inner.thumbs
+    }
+    /// Distinct best grasps refined by the local search (0: none).
+    #[getter]
+    fn refine(&self) -> usize {
+        self.inner.refine.seeds
+    }
+    /// Rounds of the local search.
+    #[getter]
+    fn refine_rounds(&self) -> usize {
+        self.inner.refine.rounds
+    }
+    /// First palm step of the local search, across the approach (m).
+    #[getter]
+    fn refine_translation(&self) -> f64 {
+        self.inner.refine.translation
+    }
+    /// First roll, tilt and spread step of the local search (rad).
+    #[getter]
+    fn refine_rotation(&self) -> f64 {
+        self.inner.refine.rotation
+    }
     /// n: leaves of the decomposition tree.
     #[getter]
     fn n(&self) -> usize {
@@ -347,8 +401,9 @@ plan_options_methods!(
         let o = &self.inner;
         format!(
             "PlanOptions(n={}, strategy={:?}, level={}, spacing={}, standoff={}, threshold={}, \
-             spread={}, screen={}, validate={}, seed={}, friction={}, self_collision={}, \
-             mass={})",
+             spread={}, preshapes={}, thumbs={}, refine={}, refine_rounds={}, \
+             refine_translation={}, refine_rotation={}, screen={}, validate={}, seed={}, \
+             friction={}, self_collision={}, mass={})",
             o.leaves,
             o.strategy.name(),
             py_option(self.level()),
@@ -356,6 +411,12 @@ plan_options_methods!(
             o.standoff,
             o.threshold,
             py_option(o.spread),
+            py_bool(o.preshapes),
+            o.thumbs,
+            o.refine.seeds,
+            o.refine.rounds,
+            o.refine.translation,
+            o.refine.rotation,
             py_bool(o.screen),
             py_bool(o.validate),
             o.seed,

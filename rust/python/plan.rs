@@ -3,19 +3,20 @@
 use std::sync::Mutex;
 
 use nalgebra::Vector3;
-use numpy::PyReadonlyArray2;
+use numpy::{PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::convert::points_from;
+use super::convert::{optional_real, points_from, poses_from};
 use super::decompose::PyDecompositionTree;
 use super::errors::{guarded, interruptible, to_py_err};
 use super::grasp::PyScene;
 use super::hand::PyHandModel;
+use super::options::count_from;
 use super::options::PyPlanOptions;
 use super::results::PyGrasp;
 use crate::error::{input_err, Error};
-use crate::plan::{PlanSource, PlanStats, Stage};
+use crate::plan::{PlanSource, PlanStats, Stage, DISTINCT_ANGLE, DISTINCT_POSITION};
 
 /// What a plan did: counts of candidates and outcomes, seconds per stage of the core, and why
 /// the plan holds no stable grasp when it holds none.
@@ -87,6 +88,8 @@ impl PyPlanStats {
             ("held", s.held),
             ("stable_held", s.stable_held),
             ("levels_planned", s.levels_planned),
+            ("refine_simulated", s.refine_simulated),
+            ("refined", s.refined),
         ];
         for (name, v) in optional {
             if let Some(v) = v {
@@ -191,4 +194,29 @@ pub fn plan(
             inner: planned.stats,
         },
     ))
+}
+
+/// Indices of the first `k` of `poses` ((N, 4, 4), best first) that are distinct: a pose is
+/// skipped when an earlier chosen one has its palm within `position` (m) and its posed
+/// `approach` axis (palm frame) within `angle` (rad).
+#[pyfunction]
+#[pyo3(signature = (poses, approach, k, position=None, angle=None))]
+pub fn distinct(
+    poses: PyReadonlyArray3<'_, f64>,
+    approach: [f64; 3],
+    k: Bound<'_, PyAny>,
+    #[pyo3(from_py_with = optional_real)] position: Option<f64>,
+    #[pyo3(from_py_with = optional_real)] angle: Option<f64>,
+) -> PyResult<Vec<usize>> {
+    guarded(|| {
+        let k = count_from(&k, "k")?;
+        let poses = poses_from(&poses)?;
+        crate::plan::distinct(
+            &poses,
+            &Vector3::from(approach),
+            k,
+            position.unwrap_or(DISTINCT_POSITION),
+            angle.unwrap_or(DISTINCT_ANGLE),
+        )
+    })
 }

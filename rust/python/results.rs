@@ -351,6 +351,7 @@ impl PyGrasp {
             node,
             level,
             validation,
+            ..
         } = g;
         PyGrasp {
             node,
