@@ -14,7 +14,10 @@ held = how many of those 10 hold in the shake test (default protocol, 0.2 kg). P
   time (what the tree itself adds beyond those).
 Spacing for equal time: time grows as 1 / spacing^2; two corrections from the default spacing.
 
-Run:  python benches/bench_compare.py [--meshes DIR] [--only NAME,...]
+With --variants: the tree plan's options instead (screening, every preshape, six thumbs),
+mean ε10 and time per variant.
+
+Run:  python benches/bench_compare.py [--meshes DIR] [--only NAME,...] [--variants]
 """
 
 from __future__ import annotations
@@ -73,8 +76,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--meshes", type=Path, default=DEFAULT_MESHES)
     parser.add_argument("--only", default="", help="comma-separated parts of object names")
+    parser.add_argument("--variants", action="store_true", help="compare the tree's options")
     args = parser.parse_args()
     only = [s for s in args.only.split(",") if s]
+    if args.variants:
+        variants(args.meshes, only)
+        return
     hand = sg.Hand.barrett()
     paper = sg.PlanOptions.paper()
     uniform = paper.replace(strategy="uniform")
@@ -134,6 +141,36 @@ def main() -> None:
         "held of the 10 best: "
         + ", ".join(f"{c} {100 * sum(h) / (TOP * len(h)):.0f} %" for c, h in held_counts.items())
     )
+
+
+def variants(meshes: Path, only: list[str]) -> None:
+    """Mean ε10 and time of the tree plan's options over the objects."""
+    hand = sg.Hand.barrett()
+    default = sg.PlanOptions()
+    options = {
+        "tree (default)": default,
+        "screened": default.replace(screen=True),
+        "screened, every preshape": default.replace(screen=True, preshapes=True),
+        "screened, every preshape, 6 thumbs": default.replace(
+            screen=True, preshapes=True, thumbs=6
+        ),
+        "paper, screened": sg.PlanOptions.paper().replace(screen=True),
+    }
+    found: dict[str, list[tuple[float, float]]] = {k: [] for k in options}
+    warnings.simplefilter("ignore", sg.DecompositionWarning)
+    for name, mesh in objects(meshes):
+        if only and not any(o in name for o in only):
+            continue
+        cells = []
+        for label, opts in options.items():
+            plan = sg.plan_grasps(mesh, hand, options=opts)
+            found[label].append((eps10(plan), plan.stats["seconds"]))
+            cells.append(f"{eps10(plan):.3f} / {plan.stats['seconds']:.1f} s")
+        print(f"| {name} | " + " | ".join(cells) + " |", flush=True)
+    print("\n| variant | mean ε10 | mean time |\n|---|---|---|")
+    for label, rows in found.items():
+        e, t = np.array(rows).mean(axis=0)
+        print(f"| {label} | {e:.3f} | {t:.1f} s |")
 
 
 if __name__ == "__main__":

@@ -5,6 +5,7 @@ tree plan with screen=True (only candidates stable on their own superquadric rea
 "outside" is the tree plan's time outside its timed stages (decompose, candidates, screen,
 simulate, validate): the scene, the crossings of the Python/Rust boundary, building the
 results, ranking.
+The tree-versus-baseline comparison at equal count and equal time is benches/bench_compare.py.
 Run:  python benches/bench_plan.py [--meshes DIR]
 """
 

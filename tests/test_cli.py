@@ -78,3 +78,16 @@ def test_hand_option_takes_shipped_grippers():
     args = _parser().parse_args(["view", "m.obj"])
     assert _load_hand(args, "Robotiq 2F-85").name == "Robotiq 2F-85"
     assert _load_hand(args, "").name == "Barrett BH8-280"
+
+
+def test_plan_command_refines_unless_paper(tmp_path, capsys):
+    mesh_path = tmp_path / "bottle.obj"
+    sg.sample_object("bottle").export(mesh_path)
+    out = tmp_path / "plan.json"
+    assert main(["plan", str(mesh_path), "--n", "2", "--refine", "3", "--out", str(out)]) == 0
+    assert "refined" in capsys.readouterr().out
+    refined = sg.load_plan(out).stats["refined"]
+    assert 1 <= refined <= 3
+    assert main(["plan", str(mesh_path), "--n", "2", "--paper", "--out", str(out)]) == 0
+    assert "refined" not in capsys.readouterr().out
+    assert "refined" not in sg.load_plan(out).stats

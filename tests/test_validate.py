@@ -101,7 +101,10 @@ PER_OBJECT = 8
 
 @pytest.fixture(scope="module")
 def planned_set(barrett):
-    """[(name, mesh, object body, grasps)]: tree plans (n = 6, seed 0) of the set's objects."""
+    """[(name, mesh, object body, grasps)]: tree plans (n = 6, seed 0) of the set's objects,
+    with the paper's planner (no refinement), so that the set stays fixed as the planner's
+    options beyond the paper change (with the default refinement the verdict held at half
+    the step for 96.9 % of that set's grasps)."""
     from conftest import SHARED_MESHES
 
     meshes = [(f"sample:{n}", sg.sample_object(n)) for n in SET_SAMPLES]
@@ -112,7 +115,7 @@ def planned_set(barrett):
     rng = np.random.default_rng(0)
     out = []
     for name, mesh in meshes:
-        plan = sg.plan_grasps(mesh, barrett, n=6, seed=0)
+        plan = sg.plan_grasps(mesh, barrett, n=6, seed=0, paper=True)
         stable = [g for g in plan.grasps if g.epsilon >= 0.1]
         if len(stable) > PER_OBJECT:
             stable = [stable[i] for i in sorted(rng.choice(len(stable), PER_OBJECT, False))]

@@ -114,12 +114,17 @@ def _plan(args: argparse.Namespace) -> int:
         mass=args.mass,
         progress=bar,
         screen=args.screen,
+        paper=getattr(args, "paper", False),
+        refine=getattr(args, "refine", None),
+        preshapes=getattr(args, "preshapes", None) or None,
     )
     bar.close()
     st = plan.stats
-    screened = f" ({st['screened_out']} screened out)" if "screened_out" in st else ""
+    extra = f" ({st['screened_out']} screened out)" if "screened_out" in st else ""
+    if st.get("refined"):
+        extra += f", {st['refined']} refined"
     print(
-        f"plan     {st['candidates']} candidates{screened}, {st['touched']} touched, "
+        f"plan     {st['candidates']} candidates{extra}, {st['touched']} touched, "
         f"{st['force_closed']} force-closed, {st['stable']} with eps >= {st['threshold']}, "
         f"{st['seconds']:.2f} s"
     )
@@ -335,6 +340,15 @@ def _parser() -> argparse.ArgumentParser:
         "--screen",
         action="store_true",
         help="simulate on the mesh only candidates stable on their superquadric",
+    )
+    plan.add_argument(
+        "--paper", action="store_true", help="the paper's heuristic exactly (no refinement)"
+    )
+    plan.add_argument(
+        "--refine", type=_count, default=None, help="distinct best grasps refined (0: none)"
+    )
+    plan.add_argument(
+        "--preshapes", action="store_true", help="close every candidate from each preshape"
     )
     plan.set_defaults(run=_plan, object=None)
 

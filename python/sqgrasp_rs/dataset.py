@@ -378,10 +378,15 @@ def _canonical_options(plan_options: dict[str, Any], units: str) -> tuple[dict, 
         raise InputError(f"plan_dataset: {exc}") from None
     bound.apply_defaults()
     options = {k: v for k, v in bound.arguments.items() if k not in UNSUPPORTED_OPTIONS}
-    # Fields left at None take the core's defaults (PlanOptions), so that giving a default
-    # explicitly names the same entry; the core also checks them here, before any work.
+    # Fields left at None take the core's defaults (PlanOptions, or PlanOptions.paper() with
+    # paper=True), so that giving a default explicitly names the same entry; the core also
+    # checks them here, before any work.
+    paper = options.pop("paper", False)
+    if not isinstance(paper, bool):
+        raise InputError(f"paper must be True or False, got {paper!r}")
     given = {k: v for k, v in options.items() if k != "obstacles" and v is not None}
-    resolved = PlanOptions(**given)
+    base = PlanOptions.paper() if paper else PlanOptions()
+    resolved = base.replace(**given)
     for k in options:
         if k != "obstacles":
             options[k] = getattr(resolved, k)

@@ -11,7 +11,7 @@ use super::{CONTACT_THRESHOLD, MAX_APPROACH};
 use crate::error::{input_err, Result};
 use crate::geometry::glam::to_pose;
 use crate::hand::{Dof, HandModel};
-use crate::quality::{grasp_quality, GraspQuality, QualityOptions};
+use crate::quality::{epsilon_at_least, grasp_quality, GraspQuality, QualityOptions};
 
 /// What happened to a candidate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -224,6 +224,24 @@ pub fn simulate_grasp(
     })
 }
 
+/// How the contacts of `hand` are scored under `opts`.
+fn quality_options(hand: &HandModel, opts: &SimulateOptions) -> QualityOptions {
+    QualityOptions {
+        friction: opts.friction_for(hand),
+        torsion: hand.grasp_frame().torsion,
+        volume: opts.volume,
+        ..QualityOptions::default()
+    }
+}
+
+/// The contacts' points and normals.
+fn contact_arrays(contacts: &[Contact]) -> (Vec<Point3<f64>>, Vec<Vector3<f64>>) {
+    (
+        contacts.iter().map(|c| c.point).collect(),
+        contacts.iter().map(|c| c.normal).collect(),
+    )
+}
+
 /// ε (and the volume when asked) of contacts on the scene's object.
 fn score_contacts(
     hand: &HandModel,
@@ -231,20 +249,42 @@ fn score_contacts(
     contacts: &[Contact],
     opts: &SimulateOptions,
 ) -> Result<GraspQuality> {
-    let pts: Vec<Point3<f64>> = contacts.iter().map(|c| c.point).collect();
-    let nrm: Vec<Vector3<f64>> = contacts.iter().map(|c| c.normal).collect();
-    let qopts = QualityOptions {
-        friction: opts.friction_for(hand),
-        torsion: hand.grasp_frame().torsion,
-        volume: opts.volume,
-        ..QualityOptions::default()
-    };
+    let (pts, nrm) = contact_arrays(contacts);
     grasp_quality(
         &pts,
         &nrm,
         &scene.frame.centre,
         scene.frame.max_radius,
+        &quality_options(hand, opts),
+    )
+}
+
+/// Whether a simulated grasp (simulated without scoring, or with) has ε ≥ `threshold` as
+/// [`simulate_grasp`] would score it: the exact threshold form of ε, much faster when the
+/// answer is clear (see [`crate::quality::epsilon_at_least`]). A grasp that did not touch
+/// has not.
+pub fn epsilon_reaches(
+    hand: &HandModel,
+    scene: &Scene,
+    outcome: &GraspOutcome,
+    opts: &SimulateOptions,
+    threshold: f64,
+) -> Result<bool> {
+    if outcome.status != GraspStatus::Ok || outcome.contacts.is_empty() {
+        return Ok(false);
+    }
+    let (pts, nrm) = contact_arrays(&outcome.contacts);
+    let qopts = QualityOptions {
+        volume: false,
+        ..quality_options(hand, opts)
+    };
+    epsilon_at_least(
+        &pts,
+        &nrm,
+        &scene.frame.centre,
+        scene.frame.max_radius,
         &qopts,
+        threshold,
     )
 }
 

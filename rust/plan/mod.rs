@@ -26,7 +26,7 @@ pub use stats::PlanStats;
 
 use crate::error::{input_err, Result};
 use crate::grasp::{
-    simulate_grasp, trimesh, GraspOutcome, GraspStatus, HandGeometry, Scene, SimulateOptions,
+    epsilon_reaches, simulate_grasp, trimesh, GraspOutcome, HandGeometry, Scene, SimulateOptions,
 };
 use crate::hand::HandModel;
 use crate::superquadric::Superquadric;
@@ -86,16 +86,14 @@ pub fn screen_candidates(
         true,
     )
     .with_frame(scene.frame);
-    let opts = SimulateOptions {
-        score: true,
+    // Contacts only; the threshold form of ε then decides, exactly and much faster than ε.
+    let contacts_only = SimulateOptions {
+        score: false,
         volume: false,
         ..opts.clone()
     };
-    evaluate_candidates(hand, geometry, &scene, poses, preshape, &opts)
-        .into_iter()
-        .map(|out| {
-            let out = out?;
-            Ok(out.status == GraspStatus::Ok && out.quality.is_some_and(|q| q.epsilon >= stable))
-        })
+    evaluate_candidates(hand, geometry, &scene, poses, preshape, &contacts_only)
+        .into_par_iter()
+        .map(|out| epsilon_reaches(hand, &scene, &out?, opts, stable))
         .collect()
 }
