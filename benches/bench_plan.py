@@ -1,5 +1,6 @@
 """Planner benchmark: time and yield of the "tree", "greedy" and "uniform" strategies (n = 6,
-Barrett) over the shipped sample objects and the shared meshes.
+Barrett, the paper's heuristic: paper=True) over the shipped sample objects and the shared
+meshes.
 Yield = stable grasps (ε ≥ 0.1) per 100 candidates simulated on the mesh; "screened" is the
 tree plan with screen=True (only candidates stable on their own superquadric reach the mesh).
 "outside" is the tree plan's time outside its timed stages (decompose, candidates, screen,
@@ -36,10 +37,10 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     shared: list[tuple[float, float, float]] = []  # (tree, screened, uniform) yields
     for name, mesh in objects(args.meshes):
-        tree = sg.plan_grasps(mesh, hand, strategy="tree")
-        screened = sg.plan_grasps(mesh, hand, strategy="tree", screen=True)
-        greedy = sg.plan_grasps(mesh, hand, strategy="greedy")
-        uniform = sg.plan_grasps(mesh, hand, strategy="uniform")
+        tree = sg.plan_grasps(mesh, hand, strategy="tree", paper=True)
+        screened = sg.plan_grasps(mesh, hand, strategy="tree", screen=True, paper=True)
+        greedy = sg.plan_grasps(mesh, hand, strategy="greedy", paper=True)
+        uniform = sg.plan_grasps(mesh, hand, strategy="uniform", paper=True)
         if not name.startswith("sample:"):
             shared.append((yld(tree), yld(screened), yld(uniform)))
         print(

@@ -1,4 +1,5 @@
-"""The paper's experiments (Goldfeder et al. 2007, §IV), reproducible in one command:
+"""The paper's experiments (Goldfeder et al. 2007, §IV), reproducible in one command, with the
+paper's planner exactly (paper=True: no refinement):
 
 (a) Fig. 3: per object the 3 best distinct grasps of the tree planner (n = 6), their level and ε:
     a table and one PNG;
@@ -53,7 +54,7 @@ def main() -> None:
         if keep and not any(s in name for s in keep):
             continue
         t0 = time.perf_counter()
-        tree = sg.plan_grasps(mesh, hand, n=args.n, strategy="tree")
+        tree = sg.plan_grasps(mesh, hand, n=args.n, strategy="tree", paper=True)
         t_tree = time.perf_counter() - t0
         best = tree.distinct(3)
         fig3_rows.append(
@@ -69,7 +70,7 @@ def main() -> None:
         levels = []
         for m in range(1, args.n + 1):
             t0 = time.perf_counter()
-            plan = sg.plan_grasps(mesh, hand, n=args.n, strategy="level", level=m)
+            plan = sg.plan_grasps(mesh, hand, n=args.n, strategy="level", level=m, paper=True)
             levels.append((kth_best(plan), time.perf_counter() - t0, m))
         single, t_single, m_best = max(levels, key=lambda x: (x[0][0], -x[2]))
         multi = kth_best(tree)
@@ -79,8 +80,8 @@ def main() -> None:
             + " | ".join(f"{a:.3f} / {b:.3f}" for a, b in zip(multi, single, strict=True))
             + f" | {t_tree:.1f} s / {t_single:.1f} s |"
         )
-        uniform = sg.plan_grasps(mesh, hand, strategy="uniform")
-        screened = sg.plan_grasps(mesh, hand, n=args.n, strategy="tree", screen=True)
+        uniform = sg.plan_grasps(mesh, hand, strategy="uniform", paper=True)
+        screened = sg.plan_grasps(mesh, hand, n=args.n, strategy="tree", screen=True, paper=True)
 
         def yld(p: sg.GraspPlan) -> float:
             return 100.0 * p.stats["stable"] / max(1, p.stats["simulated"])

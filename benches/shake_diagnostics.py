@@ -71,7 +71,7 @@ def grasp_set(mesh_dir: Path, per_object: int, only: str, cache: Path | None):
     for name, mesh in objects(mesh_dir):
         if only and not any(s in name for s in only.split(",")):
             continue
-        plan = sg.plan_grasps(mesh, hand, n=6, seed=0)
+        plan = sg.plan_grasps(mesh, hand, n=6, seed=0, paper=True)
         stable = [g for g in plan.grasps if g.epsilon >= 0.1]
         if len(stable) > per_object:
             stable = [stable[i] for i in sorted(rng.choice(len(stable), per_object, False))]

@@ -54,7 +54,7 @@ def main() -> None:
     for name, mesh in objects(args.meshes):
         if args.only and not any(s in name for s in args.only.split(",")):
             continue
-        plan = sg.plan_grasps(mesh, hand, n=6, seed=0)
+        plan = sg.plan_grasps(mesh, hand, n=6, seed=0, paper=True)
         stable = [g for g in plan.grasps if g.epsilon >= 0.1]
         weak = [g for g in plan.grasps if g.epsilon < 0.1]
         chosen = pick(stable, args.cap, rng) + pick(weak, args.cap, rng)
