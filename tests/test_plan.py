@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import json
 from pathlib import Path
 
 import numpy as np
@@ -42,11 +43,12 @@ def test_returned_grasps_resimulate_to_the_same_epsilon(barrett, bottle_plan):
     mesh = sg.sample_object("bottle")
     assert len(bottle_plan.grasps) > 100
     closes = np.array([d.closes for d in barrett.dofs])
-    default = np.array([d.default for d in barrett.dofs])
     for g in bottle_plan.grasps:
-        # A refined grasp may close from another spread: the preshape is in its DOFs.
-        preshape = np.where(closes, default, g.dofs)
-        again = sg.simulate_grasp(barrett, mesh, g.start_pose, dofs=preshape)
+        # A refined grasp may close from another spread: each carries its preshape, whose
+        # spread is the one it holds.
+        assert g.preshape is not None and len(g.preshape) == len(g.dofs)
+        np.testing.assert_array_equal(g.preshape[~closes], g.dofs[~closes])
+        again = sg.simulate_grasp(barrett, mesh, g.start_pose, dofs=g.preshape)
         assert again.epsilon == pytest.approx(g.epsilon, rel=1e-9, abs=1e-12)
         np.testing.assert_allclose(again.pose, g.pose)
 
@@ -88,6 +90,7 @@ def test_save_and_load(bottle_plan, tmp_path, suffix):
         np.testing.assert_array_equal(a.pose, b.pose)
         np.testing.assert_array_equal(a.start_pose, b.start_pose)
         np.testing.assert_array_equal(a.dofs, b.dofs)
+        np.testing.assert_array_equal(a.preshape, b.preshape)
         np.testing.assert_array_equal(a.contact_points, b.contact_points)
         np.testing.assert_array_equal(a.contact_normals, b.contact_normals)
         assert a.joints == b.joints
@@ -99,6 +102,17 @@ def test_save_and_load(bottle_plan, tmp_path, suffix):
             b.contact_links,
             b.status,
         )
+    # A plan written before grasps carried their preshape still loads, without it.
+    if suffix == ".json":
+        doc = json.loads(path.read_text())
+        for g in doc["grasps"]:
+            del g["preshape"]
+        path.write_text(json.dumps(doc))
+    else:
+        with np.load(path) as z:
+            members = {k: z[k] for k in z.files if k != "preshapes"}
+        np.savez(path, **members)
+    assert all(g.preshape is None for g in sg.load_plan(path).grasps)
     (tmp_path / "bad.json").write_text("{}")
     (tmp_path / "bad.npz").write_bytes(b"not a zip")
     for bad in ("bad.json", "bad.npz", "missing.json"):

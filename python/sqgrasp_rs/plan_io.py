@@ -1,8 +1,10 @@
 """Grasp plans on disk: JSON and NumPy NPZ, written atomically, read back with checks.
 
 JSON holds ``{"format", "version", "hand", "stats", "grasps": [...]}`` with one object per
-grasp. NPZ holds stacked arrays over the N grasps: ``start_poses``/``poses`` (N, 4, 4),
-``dofs`` (N, D), ``joints`` (N, J) with ``joint_names``, ``epsilon``, ``volume``,
+grasp (its ``preshape`` optional: null or absent where unknown). NPZ holds stacked arrays over the N grasps: ``start_poses``/``poses`` (N, 4, 4),
+``dofs`` (N, D), ``preshapes`` (N, D: the DOF values each grasp closed from; NaN where
+unknown, and optional: plans written before it have none), ``joints`` (N, J) with
+``joint_names``, ``epsilon``, ``volume``,
 ``force_closure``, ``status``, ``node`` and ``level`` (−1 for none), contacts concatenated in
 ``contact_points``/``contact_normals`` (M, 3) and ``contact_links`` (M,) with grasp g's rows in
 ``contact_offsets[g]:contact_offsets[g+1]``, ``validated``, ``held``, ``slip``, ``rotation``,
@@ -56,6 +58,7 @@ def _grasp_to_dict(g: _core.Grasp) -> dict[str, Any]:
         "start_pose": g.start_pose.tolist(),
         "pose": g.pose.tolist(),
         "dofs": g.dofs.tolist(),
+        "preshape": None if g.preshape is None else g.preshape.tolist(),
         "joints": g.joints,
         "contact_points": g.contact_points.tolist(),
         "contact_normals": g.contact_normals.tolist(),
@@ -126,7 +129,16 @@ def _grasp_from_dict(d: dict[str, Any]) -> _core.Grasp:
         _index(d["node"], "node"),
         _index(d["level"], "level"),
         None if v is None else _core.Validation(**v),
+        _preshape(d),
     )
+
+
+def _preshape(d: dict[str, Any]) -> np.ndarray | None:
+    """A grasp's preshape: None when absent, null or (from an NPZ) all NaN."""
+    if d.get("preshape") is None:
+        return None
+    p = _rows(d, "preshape", None)
+    return None if p.size and np.isnan(p).all() else p
 
 
 def _meta(hand: str, stats: dict[str, Any]) -> dict[str, Any]:
@@ -151,6 +163,10 @@ def plan_arrays(grasps: list[_core.Grasp], hand: str, stats: dict[str, Any]) -> 
         "start_poses": np.array([g.start_pose for g in gs], float).reshape(-1, 4, 4),
         "poses": np.array([g.pose for g in gs], float).reshape(-1, 4, 4),
         "dofs": np.array([g.dofs for g in gs], float).reshape(len(gs), -1),
+        _OPTIONAL_PRESHAPES: np.array(
+            [np.full(len(g.dofs), np.nan) if g.preshape is None else g.preshape for g in gs],
+            float,
+        ).reshape(len(gs), -1),
         "joint_names": np.array(names, dtype=str),
         "joints": np.array([[g.joints[n] for n in names] for g in gs], float).reshape(
             len(gs), len(names)
@@ -226,6 +242,8 @@ _MEMBERS = {
     "lost_in": (1, "U"),
     "duration": (1, "f"),
 }
+#: The NPZ member of the preshapes, optional (plans written before it lack it).
+_OPTIONAL_PRESHAPES = "preshapes"
 #: Members with one row per grasp (the first dimension is the grasp count).
 _PER_GRASP = [k for k in _MEMBERS if k not in ("meta", "joint_names") and "contact" not in k]
 
@@ -290,6 +308,14 @@ def _dicts_from_npz(z: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
         raise PlanError(f"missing members {missing}")
     a = {k: z[k] for k in _MEMBERS}
     n = _check_members(a)
+    preshapes = z["preshapes"] if _OPTIONAL_PRESHAPES in z.files else None
+    if preshapes is not None and (
+        preshapes.shape != a["dofs"].shape or (preshapes.size and preshapes.dtype.kind != "f")
+    ):
+        raise PlanError(
+            f"member 'preshapes' has shape {preshapes.shape} and dtype {preshapes.dtype}; "
+            f"expected floats shaped like 'dofs' {a['dofs'].shape}"
+        )
     meta = json.loads(str(a["meta"]))
     names = [str(x) for x in a["joint_names"]]
     off = a["contact_offsets"].astype(int)
@@ -313,6 +339,7 @@ def _dicts_from_npz(z: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
                 "start_pose": a["start_poses"][g],
                 "pose": a["poses"][g],
                 "dofs": a["dofs"][g],
+                "preshape": None if preshapes is None else preshapes[g],
                 "joints": dict(zip(names, lists["joints"][g], strict=True)),
                 "contact_points": a["contact_points"][lo:hi],
                 "contact_normals": a["contact_normals"][lo:hi],

@@ -197,7 +197,7 @@ pub fn simulate_grasps(
         .map(|(i, o)| {
             let m = given.index_axis(Axis(0), i);
             let start = Matrix4::from_fn(|r, c| m[[r, c]]);
-            PyGrasp::from_outcome(o, start, &hand.inner, &hand.joint_names)
+            PyGrasp::from_outcome(o, start, preshape.clone(), &hand.inner, &hand.joint_names)
         })
         .collect())
 }

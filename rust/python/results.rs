@@ -295,6 +295,8 @@ impl PyValidation {
 pub struct PyGrasp {
     start: Matrix4<f64>,
     pose: Matrix4<f64>,
+    /// The DOF values the hand closed from (`None` when unknown: a plan file that predates it).
+    preshape: Option<Vec<f64>>,
     dofs: Vec<f64>,
     joints: Vec<f64>,
     joint_names: Arc<Vec<String>>,
@@ -314,12 +316,14 @@ impl PyGrasp {
     pub(crate) fn from_outcome(
         out: GraspOutcome,
         start: Matrix4<f64>,
+        preshape: Vec<f64>,
         hand: &HandModel,
         joint_names: &Arc<Vec<String>>,
     ) -> Self {
         let links = hand.links();
         PyGrasp {
             start,
+            preshape: Some(preshape),
             pose: out.pose.to_homogeneous(),
             dofs: out.dofs,
             joints: out.joints,
@@ -350,6 +354,7 @@ impl PyGrasp {
             start,
             node,
             level,
+            preshape,
             validation,
             ..
         } = g;
@@ -357,7 +362,7 @@ impl PyGrasp {
             node,
             level,
             validation: validation.map(Into::into),
-            ..PyGrasp::from_outcome(outcome, start, hand, joint_names)
+            ..PyGrasp::from_outcome(outcome, start, preshape, hand, joint_names)
         }
     }
 }
@@ -376,7 +381,7 @@ impl PyGrasp {
     #[new]
     #[pyo3(signature = (start_pose, pose, dofs, joints, contact_points, contact_normals,
                         contact_links, status, quality=None, node=None, level=None,
-                        validation=None))]
+                        validation=None, preshape=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         start_pose: PyReadonlyArray2<'_, f64>,
@@ -391,6 +396,7 @@ impl PyGrasp {
         node: Option<usize>,
         level: Option<usize>,
         validation: Option<PyRef<'_, PyValidation>>,
+        preshape: Option<PyReadonlyArray1<'_, f64>>,
     ) -> PyResult<Self> {
         // Joint name -> value, as a dict or as (name, value) pairs.
         let joints: Vec<(String, f64)> = match joints.cast::<PyDict>() {
@@ -412,10 +418,22 @@ impl PyGrasp {
                 return Err(input_err!("unknown grasp status {status:?}"));
             }
             let (names, values): (Vec<String>, Vec<f64>) = joints.into_iter().unzip();
+            let dofs = dofs.as_array().to_vec();
+            let preshape = preshape.map(|p| p.as_array().to_vec());
+            if let Some(p) = &preshape {
+                if p.len() != dofs.len() || p.iter().any(|v| !v.is_finite()) {
+                    return Err(input_err!(
+                        "preshape needs {} finite DOF values (one per DOF), got {:?}",
+                        dofs.len(),
+                        p
+                    ));
+                }
+            }
             Ok(PyGrasp {
                 start: matrix_from(&start_pose, "start_pose")?,
+                preshape,
                 pose: matrix_from(&pose, "pose")?,
-                dofs: dofs.as_array().to_vec(),
+                dofs,
                 joints: values,
                 joint_names: Arc::new(names),
                 contact_points: points,
@@ -439,6 +457,13 @@ impl PyGrasp {
     #[getter]
     fn pose<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         matrix4_to_py(py, &self.pose)
+    }
+    /// The DOF values the hand closed from (its preshape; `None` for a grasp read from a plan
+    /// file that predates the field): `simulate_grasp(hand, mesh, g.start_pose,
+    /// dofs=g.preshape)` repeats the grasp.
+    #[getter]
+    fn preshape<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.preshape.clone().map(|p| p.into_pyarray(py))
     }
     /// DOF values after closing, in the hand's DOF order.
     #[getter]
