@@ -186,8 +186,8 @@ def plan_grasps(
     The knobs are :class:`PlanOptions` fields: pass ``options=sg.PlanOptions(...)`` and/or
     any field as a keyword (it overrides ``options``); a keyword left at ``None`` keeps the
     core's default, shown by ``sg.PlanOptions()``: n = 6 leaves, strategy "tree", spacing
-    0.0254 m, standoff 0.08 m, threshold ε 0.1, friction the hand's, seed 0, every preshape
-    of the hand's spec, 3 thumb orientations, the 10 best distinct grasps refined.
+    0.0254 m, standoff 0.08 m, threshold ε 0.1, friction the hand's, seed 0, the hand's
+    default preshape, 3 thumb orientations, the 10 best distinct grasps refined.
     ``paper=True`` starts from ``sg.PlanOptions.paper()`` instead, the paper's heuristic
     exactly (one preshape, three thumbs, no refinement), for the paper's experiments.
 

@@ -73,8 +73,6 @@ pub struct PlannedGrasp {
     pub level: Option<usize>,
     /// The preshape the hand closed from (DOF values).
     pub preshape: Vec<f64>,
-    /// Whether refinement found it (from the candidate of `node`).
-    pub refined: bool,
     /// The shake test, when the plan validates.
     pub validation: Option<ShakeResult>,
 }
@@ -384,7 +382,6 @@ impl Planner<'_, '_> {
                     node: batch.node,
                     level: batch.level,
                     preshape: self.preshapes[batch.preshape].clone(),
-                    refined: false,
                     validation: None,
                 });
             }
@@ -441,7 +438,6 @@ impl Planner<'_, '_> {
                 node,
                 level,
                 preshape: seed.preshape,
-                refined: true,
                 validation: None,
             });
         }
