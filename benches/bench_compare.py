@@ -14,10 +14,10 @@ held = how many of those 10 hold in the shake test (default protocol, 0.2 kg). P
   time (what the tree itself adds beyond those).
 Spacing for equal time: time grows as 1 / spacing^2; two corrections from the default spacing.
 
-With --variants: the tree plan's options instead (screening, every preshape, six thumbs),
-mean ε10 and time per variant.
+With --variants: the tree plan's options instead (screening, every preshape, six thumbs);
+with --budgets: refinement budgets (seeds × rounds); mean ε10 and time of each.
 
-Run:  python benches/bench_compare.py [--meshes DIR] [--only NAME,...] [--variants]
+Run:  python benches/bench_compare.py [--meshes DIR] [--only NAME,...] [--variants | --budgets]
 """
 
 from __future__ import annotations
@@ -77,10 +77,11 @@ def main() -> None:
     parser.add_argument("--meshes", type=Path, default=DEFAULT_MESHES)
     parser.add_argument("--only", default="", help="comma-separated parts of object names")
     parser.add_argument("--variants", action="store_true", help="compare the tree's options")
+    parser.add_argument("--budgets", action="store_true", help="compare refinement budgets")
     args = parser.parse_args()
     only = [s for s in args.only.split(",") if s]
-    if args.variants:
-        variants(args.meshes, only)
+    if args.variants or args.budgets:
+        sweep(args.meshes, only, variants() if args.variants else budgets())
         return
     hand = sg.Hand.barrett()
     paper = sg.PlanOptions.paper()
@@ -143,11 +144,10 @@ def main() -> None:
     )
 
 
-def variants(meshes: Path, only: list[str]) -> None:
-    """Mean ε10 and time of the tree plan's options over the objects."""
-    hand = sg.Hand.barrett()
+def variants() -> dict[str, sg.PlanOptions]:
+    """The tree plan's options beyond the paper, and the paper's screened."""
     default = sg.PlanOptions()
-    options = {
+    return {
         "tree (default)": default,
         "screened": default.replace(screen=True),
         "screened, every preshape": default.replace(screen=True, preshapes=True),
@@ -156,6 +156,20 @@ def variants(meshes: Path, only: list[str]) -> None:
         ),
         "paper, screened": sg.PlanOptions.paper().replace(screen=True),
     }
+
+
+def budgets() -> dict[str, sg.PlanOptions]:
+    """Refinement budgets: seeds × rounds."""
+    default = sg.PlanOptions()
+    return {
+        f"{k} × {r}": default.replace(refine=k, refine_rounds=r)
+        for k, r in ((5, 3), (10, 3), (10, 5), (20, 3), (20, 5))
+    }
+
+
+def sweep(meshes: Path, only: list[str], options: dict[str, sg.PlanOptions]) -> None:
+    """Mean ε10 and time of each of ``options`` over the objects."""
+    hand = sg.Hand.barrett()
     found: dict[str, list[tuple[float, float]]] = {k: [] for k in options}
     warnings.simplefilter("ignore", sg.DecompositionWarning)
     for name, mesh in objects(meshes):
