@@ -366,7 +366,7 @@ def _canonical_options(plan_options: dict[str, Any], units: str) -> tuple[dict, 
     """The plan options completed with plan_grasps' defaults, as JSON, and their hash."""
     from . import __version__
     from .grasp import Plane
-    from .plan import PlanOptions, plan_grasps
+    from .plan import base_options, plan_grasps
 
     for name in UNSUPPORTED_OPTIONS:
         if name in plan_options:
@@ -381,11 +381,8 @@ def _canonical_options(plan_options: dict[str, Any], units: str) -> tuple[dict, 
     # Fields left at None take the core's defaults (PlanOptions, or PlanOptions.paper() with
     # paper=True), so that giving a default explicitly names the same entry; the core also
     # checks them here, before any work.
-    paper = options.pop("paper", False)
-    if not isinstance(paper, bool):
-        raise InputError(f"paper must be True or False, got {paper!r}")
+    base = base_options(options.pop("paper", False))
     given = {k: v for k, v in options.items() if k != "obstacles" and v is not None}
-    base = PlanOptions.paper() if paper else PlanOptions()
     resolved = base.replace(**given)
     for k in options:
         if k != "obstacles":

@@ -118,6 +118,14 @@ def load_plan(path: str | Path, max_bytes: int = MAX_PLAN_BYTES) -> GraspPlan:
     return GraspPlan(grasps, stats, hand)
 
 
+def base_options(paper: bool) -> PlanOptions:
+    """The options a plan starts from: the paper's heuristic exactly for ``paper=True``
+    (``PlanOptions.paper()``), else the core's defaults."""
+    if not isinstance(paper, bool):
+        raise InputError(f"paper must be True or False, got {paper!r}")
+    return PlanOptions.paper() if paper else PlanOptions()
+
+
 def _options(options: PlanOptions | None, given: dict[str, Any]) -> PlanOptions:
     fields = {k: v for k, v in given.items() if v is not None}
     if options is None:
@@ -225,15 +233,14 @@ def plan_grasps(
     Bad arguments raise :class:`InputError`; an empty or mis-scaled mesh :class:`MeshError`.
     """
     t_start = time.perf_counter()
-    if not isinstance(paper, bool):
-        raise InputError(f"paper must be True or False, got {paper!r}")
+    base = base_options(paper)
     if paper:
         if options is not None:
             raise InputError(
                 "give paper=True or options=, not both (options.replace(...) "
                 "on sg.PlanOptions.paper() combines them)"
             )
-        options = PlanOptions.paper()
+        options = base
     opts = _options(
         options,
         dict(

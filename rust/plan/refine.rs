@@ -13,11 +13,9 @@
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion};
 use rayon::prelude::*;
 
-use super::pipeline::{Progress, Stage};
+use super::pipeline::{epsilon, Progress, Stage};
 use crate::error::{input_err, Result};
-use crate::grasp::{
-    simulate_grasp, GraspOutcome, GraspStatus, HandGeometry, Scene, SimulateOptions,
-};
+use crate::grasp::{simulate_grasp, GraspOutcome, HandGeometry, Scene, SimulateOptions};
 use crate::hand::{HandModel, JointKind};
 
 /// Distinct best grasps refined by default.
@@ -122,14 +120,6 @@ pub struct RefineContext<'a> {
     pub simulate: &'a SimulateOptions,
 }
 
-/// ε of an outcome that touched and is force-closed (else `None`).
-fn score(outcome: &GraspOutcome) -> Option<f64> {
-    (outcome.status == GraspStatus::Ok)
-        .then(|| outcome.quality.as_ref().map(|q| q.epsilon))
-        .flatten()
-        .filter(|e| *e > 0.0)
-}
-
 /// Refines every seed for `opts.rounds` rounds, reporting (refine, round, rounds) to
 /// `progress`; returns the simulations run. A seed is only ever replaced by a grasp with a
 /// strictly higher ε.
@@ -171,7 +161,8 @@ pub fn refine(
         simulated += outs.len();
         let mut best: Vec<Option<usize>> = vec![None; seeds.len()];
         for (m, ((i, _, _), out)) in moves.iter().zip(&outs).enumerate() {
-            let Some(e) = score(out) else { continue };
+            // ε is 0 for a grasp that did not touch or is not force-closed, and never beats.
+            let e = epsilon(out);
             let to_beat = best[*i].map_or(epsilon(&seeds[*i].outcome), |b| epsilon(&outs[b]));
             if e > to_beat {
                 best[*i] = Some(m);
@@ -191,10 +182,6 @@ pub fn refine(
         progress(Stage::Refine, round + 1, opts.rounds)?;
     }
     Ok(simulated)
-}
-
-fn epsilon(outcome: &GraspOutcome) -> f64 {
-    score(outcome).unwrap_or(0.0)
 }
 
 /// The moves of one round from `seed`: start poses and preshapes.
