@@ -35,6 +35,15 @@ def test_farthest_point_sample_matches_the_textbook_algorithm(first: int) -> Non
     assert got.tolist() == brute_force_farthest_points(pts, 400, first)
 
 
+def test_farthest_point_sample_breaks_ties_like_the_textbook_algorithm() -> None:
+    # A lattice has many exactly equal distances; both paths must take the lower index.
+    g = np.arange(20, dtype=np.float64)
+    lattice = np.stack(np.meshgrid(g, g, g[:8], indexing="ij"), axis=-1).reshape(-1, 3)
+    for first, count in [(0, 500), (1733, 400)]:
+        got = _core.farthest_point_sample(lattice, count, first)
+        assert got.tolist() == brute_force_farthest_points(lattice, count, first)
+
+
 def test_farthest_point_sample_is_rigid_motion_invariant() -> None:
     pts, _ = trimesh.sample.sample_surface(sg.sample_object("flask"), 20000, seed=1)
     rot = trimesh.transformations.random_rotation_matrix(np.random.default_rng(2).random(3))

@@ -157,6 +157,49 @@ def test_sample_surface_even_on_the_mesh_and_outward():
     assert nn_even.min() > 3 * nn_plain.min()
 
 
+def test_sample_surface_is_the_barycentric_draws_thinned_farthest_first():
+    # The core's even_surface_samples against the same draws written out in numpy: the
+    # area-uniform point (Osada et al. 2002) on each drawn face, then farthest-point sampling.
+    from sqgrasp_rs import _core
+
+    mesh = sg.sample_object("mug")
+    count, seed = 3000, 4
+    rng = np.random.default_rng(seed)
+    faces = rng.choice(len(mesh.faces), size=4 * count, p=mesh.area_faces / mesh.area)
+    r1, r2 = np.sqrt(rng.random(4 * count)), rng.random(4 * count)
+    tri = mesh.triangles[faces]
+    draws = (
+        (1.0 - r1)[:, None] * tri[:, 0]
+        + (r1 * (1.0 - r2))[:, None] * tri[:, 1]
+        + (r1 * r2)[:, None] * tri[:, 2]
+    )
+    keep = _core.farthest_point_sample(np.ascontiguousarray(draws), count, 0)
+    points, normals = sg.sample_surface(mesh, count=count, seed=seed)
+    assert np.array_equal(points, draws[keep])
+    assert np.array_equal(normals, mesh.face_normals[faces[keep]])
+
+
+def test_even_surface_samples_rejects_draws_that_do_not_fit_the_mesh():
+    from sqgrasp_rs import _core
+
+    box = trimesh.creation.box()
+    v, f = np.asarray(box.vertices), np.asarray(box.faces, dtype=np.int64)
+    ok = np.array([0, 5, 11]), np.full(3, 0.5), np.full(3, 0.25)
+    _core.even_surface_samples(v, f, *ok, 2)
+    cases = [
+        ((np.array([0, 5, 12]), ok[1], ok[2]), "face 12 of a mesh with 12 faces"),
+        ((np.array([0, -1, 3]), ok[1], ok[2]), "draw 1 names face"),
+        ((ok[0], np.full(2, 0.5), ok[2]), "one entry per draw"),
+        ((ok[0], np.array([0.5, 1.5, 0.0]), ok[2]), r"\[0, 1\]"),
+        ((ok[0], ok[1], np.array([0.5, np.nan, 0.0])), r"\[0, 1\]"),
+    ]
+    for (faces, u, v_draw), message in cases:
+        with pytest.raises(sg.InputError, match=message):
+            _core.even_surface_samples(v, f, faces, u, v_draw, 2)
+    with pytest.raises(sg.MeshError, match="missing vertex"):
+        _core.even_surface_samples(v, f + 100, *ok, 2)
+
+
 def test_sample_surface_bad_arguments():
     box = trimesh.creation.box()
     with pytest.raises(sg.InputError):

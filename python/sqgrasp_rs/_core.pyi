@@ -45,6 +45,7 @@ __all__ = [
     "decompose",
     "distinct",
     "epsilon_at_least",
+    "even_surface_samples",
     "farthest_point_sample",
     "fit_superquadric",
     "grasp_quality",
@@ -227,6 +228,14 @@ def check_seed(seed: int) -> int: ...
 def farthest_point_sample(
     points: npt.NDArray[np.float64], count: int, first: int = 0
 ) -> npt.NDArray[np.int64]: ...
+def even_surface_samples(
+    vertices: npt.NDArray[np.float64],
+    triangles: npt.NDArray[np.int64],
+    draw_faces: npt.NDArray[np.int64],
+    u: npt.NDArray[np.float64],
+    v: npt.NDArray[np.float64],
+    count: int,
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]: ...
 
 @final
 class DecomposeOptions:

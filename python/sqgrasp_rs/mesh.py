@@ -234,14 +234,15 @@ def sample_surface(
     rng = np.random.default_rng(seed)
     draws = int(count) * int(oversample)
     faces = rng.choice(len(areas), size=draws, p=areas / total)
-    r1 = np.sqrt(rng.random(draws))
-    r2 = rng.random(draws)
-    tri = np.asarray(mesh.triangles)[faces]
-    points = (
-        (1.0 - r1)[:, None] * tri[:, 0]
-        + (r1 * (1.0 - r2))[:, None] * tri[:, 1]
-        + (r1 * r2)[:, None] * tri[:, 2]
+    u = rng.random(draws)
+    v = rng.random(draws)
+    keep, points = _core.even_surface_samples(
+        np.ascontiguousarray(mesh.vertices, dtype=np.float64),
+        np.ascontiguousarray(mesh.faces, dtype=np.int64),
+        faces.astype(np.int64, copy=False),
+        u,
+        v,
+        int(count),
     )
-    keep = _core.farthest_point_sample(np.ascontiguousarray(points), int(count), 0)
     normals = np.asarray(mesh.face_normals)[faces[keep]]
-    return points[keep], np.ascontiguousarray(normals)
+    return points, np.ascontiguousarray(normals)

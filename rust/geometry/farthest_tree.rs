@@ -21,39 +21,33 @@ const INTERRUPT_POLL_POINTS: usize = 1 << 16;
 /// point whose own (rounded) distance is inside the ball.
 const PRUNE_SLACK: f64 = 1e-9;
 
-/// A node: its points are `start..end` in tree order, `lo..hi` their bounding box, and
-/// `best` the farthest untaken point below it.
-#[derive(Clone, Copy)]
-struct Node {
-    lo: [f64; 3],
-    hi: [f64; 3],
-    start: u32,
-    end: u32,
-    /// Right child (the left one is the next node); `u32::MAX` for a leaf.
-    right: u32,
-    best: Best,
-}
-
-/// A candidate pick: its distance to the nearest pick, its input index (for tie-breaks) and its
-/// position in tree order.
+/// A candidate pick: its squared distance to the nearest pick, its input index (for
+/// tie-breaks) and its position in tree order.
 #[derive(Clone, Copy)]
 struct Best {
-    dist: f64,
+    dist2: f64,
     index: u32,
     pos: u32,
 }
 
 impl Best {
     const NONE: Best = Best {
-        dist: f64::NEG_INFINITY,
+        dist2: f64::NEG_INFINITY,
         index: u32::MAX,
         pos: u32::MAX,
     };
 
+    /// Before any pick every distance is infinite, so the first pick visits every node.
+    const UNVISITED: Best = Best {
+        dist2: f64::INFINITY,
+        ..Best::NONE
+    };
+
     /// Farthest first; equal distances resolve to the lower input index (the order of the
-    /// heap-free scan in `sampling.rs`), so the picks are a function of the input alone.
+    /// plain scan in `sampling.rs`, which compares the same squared distances), so the picks are
+    /// a function of the input alone.
     fn better(self, other: Best) -> Best {
-        match self.dist.total_cmp(&other.dist) {
+        match self.dist2.total_cmp(&other.dist2) {
             std::cmp::Ordering::Greater => self,
             std::cmp::Ordering::Less => other,
             std::cmp::Ordering::Equal if self.index <= other.index => self,
@@ -66,15 +60,37 @@ impl Best {
 #[derive(Clone, Copy)]
 struct Item {
     point: [f64; 3],
-    /// Distance to the nearest pick; `-inf` once taken.
-    dist: f64,
+    /// Squared distance to the nearest pick; `-inf` once taken.
+    dist2: f64,
     index: u32,
+}
+
+/// A subtree as its parent sees it: its bounding box (rounded outwards to `f32`, so that a box
+/// test never prunes a point it holds), its farthest untaken point, and where it lies. Keeping
+/// the children's boxes in the parent means a pruned child is never read.
+#[derive(Clone, Copy)]
+struct Side {
+    lo: [f32; 3],
+    hi: [f32; 3],
+    best: Best,
+    /// The inner node's index, or for a leaf the tree position of its first point.
+    child: u32,
+    /// One past a leaf's last tree position; `u32::MAX` for an inner node.
+    end: u32,
+}
+
+impl Side {
+    fn is_leaf(&self) -> bool {
+        self.end != u32::MAX
+    }
 }
 
 /// The tree and the running distances, all in tree order for locality.
 pub(super) struct FarthestTree {
     items: Vec<Item>,
-    nodes: Vec<Node>,
+    /// The inner nodes, each as its two children, in pre-order (the left child's subtree next).
+    nodes: Vec<[Side; 2]>,
+    root: Side,
 }
 
 fn reserve<T>(v: &mut Vec<T>, n: usize, what: &str) -> Result<()> {
@@ -97,15 +113,15 @@ impl FarthestTree {
         reserve(&mut items, n, "points")?;
         items.extend(points.iter().enumerate().map(|(i, p)| Item {
             point: [p.x, p.y, p.z],
-            dist: f64::INFINITY,
+            dist2: f64::INFINITY,
             index: i as u32,
         }));
         let mut nodes = Vec::new();
-        let count = node_count(n);
+        let count = inner_count(n);
         reserve(&mut nodes, count, "tree")?;
-        nodes.resize(count, UNBUILT);
-        build(&mut items, 0, &mut nodes, 0)?;
-        Ok(FarthestTree { items, nodes })
+        nodes.resize(count, [UNBUILT; 2]);
+        let root = build(&mut items, 0, &mut nodes, 0)?;
+        Ok(FarthestTree { items, nodes, root })
     }
 
     /// Tree position of input index `i` (a linear search: called once, for the first pick).
@@ -119,16 +135,19 @@ impl FarthestTree {
     /// Takes the point at tree position `pos`, updates every distance within `reach` of it and
     /// returns the next candidate `(distance, tree position)`, if any point is left.
     pub(super) fn take(&mut self, pos: usize, reach: f64) -> Option<(f64, usize)> {
-        self.items[pos].dist = f64::NEG_INFINITY;
+        self.items[pos].dist2 = f64::NEG_INFINITY;
         let centre = self.items[pos].point;
         let reach2 = if reach.is_finite() {
             reach * reach * (1.0 + PRUNE_SLACK)
         } else {
             f64::INFINITY
         };
-        self.update(0, &centre, reach2);
-        let best = self.nodes[0].best;
-        (best.dist > f64::NEG_INFINITY).then_some((best.dist, best.pos as usize))
+        let root = self.root;
+        if let Some(best) = self.visit(&root, &centre, reach2) {
+            self.root.best = best;
+        }
+        let best = self.root.best;
+        (best.dist2 > f64::NEG_INFINITY).then_some((best.dist2.sqrt(), best.pos as usize))
     }
 
     /// The input index of the point at tree position `pos`.
@@ -136,97 +155,140 @@ impl FarthestTree {
         self.items[pos].index as usize
     }
 
-    fn update(&mut self, node: usize, centre: &[f64; 3], reach2: f64) {
-        let n = self.nodes[node];
-        // A distance only drops where the new pick is nearer than it: nowhere in a node whose
-        // box is farther from the pick than its own farthest point is from its picks.
-        let own = n.best.dist;
+    /// Updates the subtree `side` for a pick at `centre` and returns its new farthest point, or
+    /// `None` where no distance in it can drop: a distance only drops where the new pick is
+    /// nearer than it, so nowhere in a subtree whose box is farther from the pick than its own
+    /// farthest point is from its picks (nor than `reach`, the farthest of all).
+    fn visit(&mut self, side: &Side, centre: &[f64; 3], reach2: f64) -> Option<Best> {
+        let own = side.best.dist2;
         if own == f64::NEG_INFINITY {
-            return;
+            return None;
         }
-        let limit2 = if own.is_finite() {
-            (own * own * (1.0 + PRUNE_SLACK)).min(reach2)
-        } else {
-            reach2
-        };
-        if box_distance2(&n.lo, &n.hi, centre) > limit2 {
-            return;
+        let limit2 = (own * (1.0 + PRUNE_SLACK)).min(reach2);
+        if box_distance2(&side.lo, &side.hi, centre) > limit2 {
+            return None;
         }
-        let best = if n.right == u32::MAX {
-            self.update_leaf(n.start as usize, n.end as usize, centre)
+        Some(if side.is_leaf() {
+            self.update_leaf(side.child as usize, side.end as usize, centre)
         } else {
-            self.update(node + 1, centre, reach2);
-            self.update(n.right as usize, centre, reach2);
-            self.nodes[node + 1]
-                .best
-                .better(self.nodes[n.right as usize].best)
-        };
-        self.nodes[node].best = best;
+            self.update_inner(side.child as usize, centre, reach2)
+        })
     }
 
-    /// Lowers the leaf's distances and returns its farthest untaken point.
-    fn update_leaf(&mut self, start: usize, end: usize, c: &[f64; 3]) -> Best {
-        let mut best = Best::NONE;
-        for (k, item) in self.items[start..end].iter_mut().enumerate() {
-            let p = item.point;
-            let d = ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt();
-            if d < item.dist {
-                item.dist = d;
+    fn update_inner(&mut self, node: usize, centre: &[f64; 3], reach2: f64) -> Best {
+        let sides = self.nodes[node];
+        for (k, side) in sides.iter().enumerate() {
+            if let Some(best) = self.visit(side, centre, reach2) {
+                self.nodes[node][k].best = best;
             }
-            if item.dist > f64::NEG_INFINITY {
-                best = best.better(Best {
-                    dist: item.dist,
+        }
+        let [left, right] = &self.nodes[node];
+        left.best.better(right.best)
+    }
+
+    /// Lowers the leaf's distances and returns its farthest untaken point. The first pass is
+    /// branch-free (it vectorises); the second finds the lowest input index at the farthest
+    /// distance.
+    fn update_leaf(&mut self, start: usize, end: usize, c: &[f64; 3]) -> Best {
+        let leaf = &mut self.items[start..end];
+        let mut most = f64::NEG_INFINITY;
+        for item in leaf.iter_mut() {
+            let p = item.point;
+            let d = (p[0] - c[0]) * (p[0] - c[0])
+                + (p[1] - c[1]) * (p[1] - c[1])
+                + (p[2] - c[2]) * (p[2] - c[2]);
+            let lowered = if d < item.dist2 { d } else { item.dist2 };
+            item.dist2 = lowered;
+            most = if lowered > most { lowered } else { most };
+        }
+        if most == f64::NEG_INFINITY {
+            return Best::NONE;
+        }
+        let mut best = Best::NONE;
+        for (k, item) in leaf.iter().enumerate() {
+            if item.dist2 == most && item.index < best.index {
+                best = Best {
+                    dist2: most,
                     index: item.index,
                     pos: (start + k) as u32,
-                });
+                };
             }
         }
         best
     }
 }
 
-fn box_distance2(lo: &[f64; 3], hi: &[f64; 3], c: &[f64; 3]) -> f64 {
+/// Squared distance from `c` to the box `lo..hi` (zero inside).
+fn box_distance2(lo: &[f32; 3], hi: &[f32; 3], c: &[f64; 3]) -> f64 {
     let mut s = 0.0;
     for k in 0..3 {
-        let g = if c[k] < lo[k] {
-            lo[k] - c[k]
-        } else if c[k] > hi[k] {
-            c[k] - hi[k]
-        } else {
-            0.0
-        };
-        s += g * g;
+        let gap = (f64::from(lo[k]) - c[k]).max(0.0) + (c[k] - f64::from(hi[k])).max(0.0);
+        s += gap * gap;
     }
     s
 }
 
-/// Nodes of the tree over `n` points: one, or one plus both halves' (a deterministic shape, so
-/// the halves can be built in parallel into their own ranges).
-fn node_count(n: usize) -> usize {
-    if n <= LEAF_SIZE {
-        1
+/// The largest `f32` at most `v` (finite `v`).
+fn f32_down(v: f64) -> f32 {
+    let x = v as f32;
+    if f64::from(x) > v {
+        f32_step(x, -1)
     } else {
-        1 + node_count(n / 2) + node_count(n - n / 2)
+        x
+    }
+}
+
+/// The smallest `f32` at least `v` (finite `v`).
+fn f32_up(v: f64) -> f32 {
+    let x = v as f32;
+    if f64::from(x) < v {
+        f32_step(x, 1)
+    } else {
+        x
+    }
+}
+
+/// The neighbouring `f32` of a finite `x` towards `+inf` (`dir` = 1) or `-inf` (`dir` = -1)
+/// (`f32::next_up` and `next_down`, which need Rust 1.86).
+fn f32_step(x: f32, dir: i32) -> f32 {
+    if x == 0.0 {
+        return f32::from_bits(1) * dir as f32;
+    }
+    let bits = x.to_bits();
+    // Away from zero is one more in the magnitude bits, towards zero one less.
+    if (x > 0.0) == (dir > 0) {
+        f32::from_bits(bits + 1)
+    } else {
+        f32::from_bits(bits - 1)
+    }
+}
+
+/// Inner nodes of the tree over `n` points: none for a leaf, else one plus both halves' (a
+/// deterministic shape, so the halves can be built in parallel into their own ranges).
+fn inner_count(n: usize) -> usize {
+    if n <= LEAF_SIZE {
+        0
+    } else {
+        1 + inner_count(n / 2) + inner_count(n - n / 2)
     }
 }
 
 /// A node slot before the build writes it.
-const UNBUILT: Node = Node {
+const UNBUILT: Side = Side {
     lo: [0.0; 3],
     hi: [0.0; 3],
-    start: 0,
-    end: 0,
-    right: u32::MAX,
     best: Best::NONE,
+    child: 0,
+    end: 0,
 };
 
 /// Subtrees at least this large build their halves in parallel.
 const PARALLEL_BUILD_POINTS: usize = 1 << 16;
 
 /// Builds the subtree over `items` (whose first element is at tree position `start`) into
-/// `nodes`, its own pre-order range whose first slot is node `id`: the left child next to its
-/// parent, the right child's index in `right`.
-fn build(items: &mut [Item], start: usize, nodes: &mut [Node], id: usize) -> Result<()> {
+/// `nodes`, its own pre-order range whose first slot is inner node `id`, and returns the
+/// subtree as its parent sees it. Halves split at the median of the box's longest axis.
+fn build(items: &mut [Item], start: usize, nodes: &mut [[Side; 2]], id: usize) -> Result<Side> {
     if items.len() >= INTERRUPT_POLL_POINTS {
         crate::interrupt::check()?;
     }
@@ -238,20 +300,15 @@ fn build(items: &mut [Item], start: usize, nodes: &mut [Node], id: usize) -> Res
             hi[k] = hi[k].max(it.point[k]);
         }
     }
-    nodes[0] = Node {
-        lo,
-        hi,
-        start: start as u32,
+    let mut side = Side {
+        lo: lo.map(f32_down),
+        hi: hi.map(f32_up),
+        best: Best::UNVISITED,
+        child: start as u32,
         end: (start + items.len()) as u32,
-        right: u32::MAX,
-        // Every distance starts infinite, so the first pick visits every node.
-        best: Best {
-            dist: f64::INFINITY,
-            ..Best::NONE
-        },
     };
     if items.len() <= LEAF_SIZE {
-        return Ok(());
+        return Ok(side);
     }
     let axis = (0..3)
         .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
@@ -262,19 +319,40 @@ fn build(items: &mut [Item], start: usize, nodes: &mut [Node], id: usize) -> Res
             .total_cmp(&b.point[axis])
             .then(a.index.cmp(&b.index))
     });
-    let left_nodes = node_count(mid);
-    nodes[0].right = (id + 1 + left_nodes) as u32;
+    let left_inner = inner_count(mid);
+    let (this, rest) = nodes.split_at_mut(1);
+    let (left_slots, right_slots) = rest.split_at_mut(left_inner);
     let (left, right) = items.split_at_mut(mid);
-    let (left_slots, right_slots) = nodes[1..].split_at_mut(left_nodes);
-    let (right_start, right_id) = (start + mid, id + 1 + left_nodes);
-    if mid >= PARALLEL_BUILD_POINTS / 2 {
-        let (a, b) = rayon::join(
+    let (right_start, right_id) = (start + mid, id + 1 + left_inner);
+    let (a, b) = if mid >= PARALLEL_BUILD_POINTS / 2 {
+        rayon::join(
             || build(left, start, left_slots, id + 1),
             || build(right, right_start, right_slots, right_id),
-        );
-        a.and(b)
+        )
     } else {
-        build(left, start, left_slots, id + 1)?;
-        build(right, right_start, right_slots, right_id)
+        (
+            build(left, start, left_slots, id + 1),
+            build(right, right_start, right_slots, right_id),
+        )
+    };
+    this[0] = [a?, b?];
+    side.child = id as u32;
+    side.end = u32::MAX;
+    Ok(side)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn f32_bounds_enclose_their_f64_tightly() {
+        for v in [0.1, -0.1, 1e-40, -1e-40, 0.0, 3.0, -7.25, 1.0e30, -1.0e30] {
+            let (lo, hi) = (f32_down(v), f32_up(v));
+            assert!(f64::from(lo) <= v && v <= f64::from(hi), "{v}");
+            // At most one f32 step apart.
+            let step = (v.abs() * 1.2e-7).max(1.5e-45);
+            assert!(f64::from(hi) - f64::from(lo) <= step, "{v}");
+        }
     }
 }

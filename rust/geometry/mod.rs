@@ -13,7 +13,8 @@ pub use cloud::{principal_axes, validate_cloud, CloudStats, PrincipalAxes, Sprea
 pub use free_space::FreeSpace;
 pub use kdtree::KdTree;
 pub use sampling::{
-    check_sample_budget, farthest_point_sampling, StopRule, DRAWS_PER_SAMPLE, MAX_SURFACE_SAMPLES,
+    check_sample_budget, even_surface_samples, farthest_point_sampling, StopRule, SurfaceDraws,
+    DRAWS_PER_SAMPLE, MAX_SURFACE_SAMPLES,
 };
 
 use nalgebra::{Isometry3, Matrix3, Matrix4, Rotation3, Translation3, UnitQuaternion};

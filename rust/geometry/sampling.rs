@@ -1,4 +1,5 @@
 use nalgebra::Point3;
+use rayon::prelude::*;
 
 use super::farthest_tree::FarthestTree;
 use crate::error::{input_err, Result};
@@ -161,6 +162,78 @@ fn tree_farthest_points(
         }
     }
     Ok(order)
+}
+
+/// Random surface draws on a triangle mesh, before thinning: draw `i` lies on face `faces[i]`
+/// at the uniform pair (`u[i]`, `v[i]`).
+pub struct SurfaceDraws<'a> {
+    /// Mesh vertices.
+    pub vertices: &'a [Point3<f64>],
+    /// Mesh triangles as vertex indices.
+    pub triangles: &'a [[u32; 3]],
+    /// The triangle of each draw.
+    pub faces: &'a [usize],
+    /// First uniform number of each draw, in `[0, 1]`.
+    pub u: &'a [f64],
+    /// Second uniform number of each draw, in `[0, 1]`.
+    pub v: &'a [f64],
+}
+
+impl SurfaceDraws<'_> {
+    fn check(&self) -> Result<()> {
+        let n = self.faces.len();
+        if self.u.len() != n || self.v.len() != n {
+            return Err(input_err!(
+                "faces, u and v must have one entry per draw, got {}, {} and {}",
+                n,
+                self.u.len(),
+                self.v.len()
+            ));
+        }
+        if let Some(i) = self.faces.iter().position(|&f| f >= self.triangles.len()) {
+            return Err(input_err!(
+                "draw {i} names face {} of a mesh with {} faces",
+                self.faces[i],
+                self.triangles.len()
+            ));
+        }
+        let out_of_unit = |x: &f64| !(0.0..=1.0).contains(x);
+        if self.u.iter().chain(self.v).any(out_of_unit) {
+            return Err(input_err!("u and v must lie in [0, 1]"));
+        }
+        Ok(())
+    }
+
+    /// The draws' points: with `r = √u`, `(1 − r)·a + r(1 − v)·b + r·v·c` on the triangle
+    /// `a, b, c`, uniform over its area for uniform `u` and `v` (Osada et al., "Shape
+    /// distributions", ACM TOG 2002, eq. 1). The terms are summed in this order, as numpy's
+    /// elementwise form of the same expression does.
+    fn points(&self) -> Vec<Point3<f64>> {
+        (0..self.faces.len())
+            .into_par_iter()
+            .map(|i| {
+                let [a, b, c] = self.triangles[self.faces[i]].map(|k| self.vertices[k as usize]);
+                let r = self.u[i].sqrt();
+                let (wa, wb, wc) = (1.0 - r, r * (1.0 - self.v[i]), r * self.v[i]);
+                Point3::from(a.coords * wa + b.coords * wb + c.coords * wc)
+            })
+            .collect()
+    }
+}
+
+/// An even sampling of a mesh surface: the draws' points thinned by farthest-point sampling to
+/// `count`, starting from the first draw. Returns the kept draws (in the order taken) and their
+/// points. Fails on draws that do not fit the mesh (lengths, face indices, numbers outside
+/// `[0, 1]`) or on a cancellation.
+pub fn even_surface_samples(
+    draws: &SurfaceDraws<'_>,
+    count: usize,
+) -> Result<(Vec<usize>, Vec<Point3<f64>>)> {
+    draws.check()?;
+    let points = draws.points();
+    let keep = farthest_point_sampling(&points, StopRule::Count(count), 0)?;
+    let kept = keep.iter().map(|&i| points[i]).collect();
+    Ok((keep, kept))
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2, PyReado
 use pyo3::prelude::*;
 
 use super::errors::to_py_err;
-use crate::error::{input_err, Result};
+use crate::error::{input_err, Error, Result};
 
 pub(crate) use crate::geometry::isometry_from_matrix;
 
@@ -194,4 +194,29 @@ pub(crate) fn optional_dict<'py>(
 /// literal default visible in the signature, unlike a [`Count`] parameter).
 pub(crate) fn count_arg(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
     obj.extract::<Count>().map(|c| c.0)
+}
+
+/// Triangles `(F, 3)` as vertex indices, each naming one of `vertices` vertices.
+pub(crate) fn faces_from(
+    arr: &PyReadonlyArray2<'_, i64>,
+    vertices: usize,
+) -> Result<Vec<[u32; 3]>> {
+    let a = arr.as_array();
+    if a.ncols() != 3 {
+        return Err(input_err!(
+            "faces must have shape (F, 3), got {:?}",
+            a.shape()
+        ));
+    }
+    a.rows()
+        .into_iter()
+        .map(|r| {
+            let f = [r[0], r[1], r[2]];
+            if f.iter().any(|&i| i < 0 || i as usize >= vertices) {
+                Err(Error::Mesh(format!("face {f:?} indexes a missing vertex")))
+            } else {
+                Ok(f.map(|i| i as u32))
+            }
+        })
+        .collect()
 }

@@ -9,13 +9,13 @@ use pyo3::prelude::*;
 
 use super::convert::optional_real;
 
-use super::convert::{points_from, poses_from, poses_to_py};
+use super::convert::{faces_from, points_from, poses_from, poses_to_py};
 use super::errors::{guarded, interruptible, interruptible_owned};
 use super::hand::PyHandModel;
 use super::options::PySimulateOptions;
 use super::results::PyGrasp;
 use super::superquadric::PySuperquadric;
-use crate::error::{input_err, Error};
+use crate::error::input_err;
 use crate::grasp::{self, ObjectFrame, Obstacle, Scene};
 use crate::plan;
 
@@ -28,27 +28,6 @@ use crate::plan;
 )]
 pub struct PyScene {
     pub(crate) inner: Scene,
-}
-
-fn faces_from(arr: &PyReadonlyArray2<'_, i64>, vertices: usize) -> crate::Result<Vec<[u32; 3]>> {
-    let a = arr.as_array();
-    if a.ncols() != 3 {
-        return Err(input_err!(
-            "faces must have shape (F, 3), got {:?}",
-            a.shape()
-        ));
-    }
-    a.rows()
-        .into_iter()
-        .map(|r| {
-            let f = [r[0], r[1], r[2]];
-            if f.iter().any(|&i| i < 0 || i as usize >= vertices) {
-                Err(Error::Mesh(format!("face {f:?} indexes a missing vertex")))
-            } else {
-                Ok(f.map(|i| i as u32))
-            }
-        })
-        .collect()
 }
 
 #[pymethods]

@@ -6,12 +6,12 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2}
 use pyo3::prelude::*;
 
 use super::convert::{
-    count_arg, finite_points_from, matrix4_to_py, points_from, points_to_py, pose_from,
+    count_arg, faces_from, finite_points_from, matrix4_to_py, points_from, points_to_py, pose_from,
     saturating_int, values_to_py, vectors_to_py, Count,
 };
 use super::errors::{guarded, interruptible, to_py_err};
 use crate::error::input_err;
-use crate::geometry::{farthest_point_sampling, StopRule};
+use crate::geometry::{farthest_point_sampling, StopRule, SurfaceDraws};
 use crate::superquadric::{self as sq, CutPlane, FitOptions, FitReport, Superquadric};
 
 /// A superquadric: sizes (a1, a2, a3) in metres, shape exponents (ε1, ε2), and a 4x4 pose
@@ -416,6 +416,48 @@ pub fn check_sample_budget(
         .map(|m| saturating_int(m, "max_samples"))
         .transpose()?;
     guarded(|| crate::geometry::check_sample_budget(count, oversample, max))
+}
+
+/// An even sampling of a mesh surface from random draws: draw `i` on face `draw_faces[i]` at
+/// the uniform pair (`u[i]`, `v[i]`), thinned by farthest-point sampling to `count`. Returns the
+/// kept draws' indices (in the order taken) and their points.
+#[pyfunction]
+#[pyo3(signature = (vertices, triangles, draw_faces, u, v, count))]
+pub fn even_surface_samples<'py>(
+    py: Python<'py>,
+    vertices: PyReadonlyArray2<'py, f64>,
+    triangles: PyReadonlyArray2<'py, i64>,
+    draw_faces: PyReadonlyArray1<'py, i64>,
+    u: PyReadonlyArray1<'py, f64>,
+    v: PyReadonlyArray1<'py, f64>,
+    #[pyo3(from_py_with = count_arg)] count: usize,
+) -> PyResult<(Bound<'py, PyArray1<i64>>, Bound<'py, PyArray2<f64>>)> {
+    let vertices = guarded(|| finite_points_from(&vertices, "vertices"))?;
+    let triangles = guarded(|| faces_from(&triangles, vertices.len()))?;
+    let faces = guarded(|| {
+        draw_faces
+            .as_array()
+            .iter()
+            .enumerate()
+            .map(|(i, &f)| {
+                usize::try_from(f)
+                    .map_err(|_| input_err!("draw {i} names face {f}, a negative index"))
+            })
+            .collect::<crate::Result<Vec<usize>>>()
+    })?;
+    let (u, v) = (u.as_array().to_vec(), v.as_array().to_vec());
+    let (keep, points) = interruptible(py, || {
+        let draws = SurfaceDraws {
+            vertices: &vertices,
+            triangles: &triangles,
+            faces: &faces,
+            u: &u,
+            v: &v,
+        };
+        crate::geometry::even_surface_samples(&draws, count)
+    })?;
+    let keep: Vec<i64> = keep.into_iter().map(|i| i as i64).collect();
+    Ok((keep.into_pyarray(py), points_to_py(py, &points)))
 }
 
 /// Indices of an even farthest-point subsample of `count` points, starting at index `first`.
