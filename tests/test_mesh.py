@@ -184,20 +184,24 @@ def test_even_surface_samples_rejects_draws_that_do_not_fit_the_mesh():
 
     box = trimesh.creation.box()
     v, f = np.asarray(box.vertices), np.asarray(box.faces, dtype=np.int64)
-    ok = np.array([0, 5, 11]), np.full(3, 0.5), np.full(3, 0.25)
-    _core.even_surface_samples(v, f, *ok, 2)
+    cdf = np.arange(1, 13) / 12.0
+    w, half = np.array([0.0, 0.5, 0.99]), np.full(3, 0.5)
+    faces, points = _core.even_surface_samples(v, f, cdf, w, half, half, 2)
+    assert set(faces.tolist()) <= {0, 6, 11} and points.shape == (2, 3)
     cases = [
-        ((np.array([0, 5, 12]), ok[1], ok[2]), "face 12 of a mesh with 12 faces"),
-        ((np.array([0, -1, 3]), ok[1], ok[2]), "draw 1 names face"),
-        ((ok[0], np.full(2, 0.5), ok[2]), "one entry per draw"),
-        ((ok[0], np.array([0.5, 1.5, 0.0]), ok[2]), r"\[0, 1\]"),
-        ((ok[0], ok[1], np.array([0.5, np.nan, 0.0])), r"\[0, 1\]"),
+        ((cdf[:-1], w, half, half), "one entry per face"),
+        ((cdf[::-1].copy(), w, half, half), "non-decreasing"),
+        ((cdf * 0.5, w, half, half), "exactly 1"),
+        ((cdf, np.array([0.0, 1.0, 0.5]), half, half), r"w must lie in \[0, 1\)"),
+        ((cdf, w, np.full(2, 0.5), half), "one entry per draw"),
+        ((cdf, w, np.array([0.5, 1.5, 0.0]), half), r"\[0, 1\]"),
+        ((cdf, w, half, np.array([0.5, np.nan, 0.0])), r"\[0, 1\]"),
     ]
-    for (faces, u, v_draw), message in cases:
+    for args, message in cases:
         with pytest.raises(sg.InputError, match=message):
-            _core.even_surface_samples(v, f, faces, u, v_draw, 2)
+            _core.even_surface_samples(v, f, *args, 2)
     with pytest.raises(sg.MeshError, match="missing vertex"):
-        _core.even_surface_samples(v, f + 100, *ok, 2)
+        _core.even_surface_samples(v, f + 100, cdf, w, half, half, 2)
 
 
 def test_sample_surface_bad_arguments():

@@ -231,7 +231,8 @@ def farthest_point_sample(
 def even_surface_samples(
     vertices: npt.NDArray[np.float64],
     triangles: npt.NDArray[np.int64],
-    draw_faces: npt.NDArray[np.int64],
+    face_cdf: npt.NDArray[np.float64],
+    w: npt.NDArray[np.float64],
     u: npt.NDArray[np.float64],
     v: npt.NDArray[np.float64],
     count: int,

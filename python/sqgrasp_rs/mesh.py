@@ -233,16 +233,21 @@ def sample_surface(
         raise MeshError("the mesh has no surface area to sample")
     rng = np.random.default_rng(seed)
     draws = int(count) * int(oversample)
-    faces = rng.choice(len(areas), size=draws, p=areas / total)
+    # The weighted face choice of numpy's Generator.choice (cumulative shares, one uniform per
+    # draw, searchsorted right), done in the core with the points.
+    face_cdf = np.cumsum(areas / total)
+    face_cdf /= face_cdf[-1]
+    w = rng.random(draws)
     u = rng.random(draws)
     v = rng.random(draws)
-    keep, points = _core.even_surface_samples(
+    faces, points = _core.even_surface_samples(
         np.ascontiguousarray(mesh.vertices, dtype=np.float64),
         np.ascontiguousarray(mesh.faces, dtype=np.int64),
-        faces.astype(np.int64, copy=False),
+        face_cdf,
+        w,
         u,
         v,
         int(count),
     )
-    normals = np.asarray(mesh.face_normals)[faces[keep]]
+    normals = np.asarray(mesh.face_normals)[faces]
     return points, np.ascontiguousarray(normals)

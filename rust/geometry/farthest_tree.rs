@@ -5,6 +5,9 @@
 //! node's farthest untaken point. The next pick is then the root's. Work per step is the
 //! tree walk over that ball, so a whole run is near-linear in the points (the covering radius
 //! shrinks as picks accumulate) and memory is linear: no heap of stale entries.
+//!
+//! Updates work on a [`View`] of a subtree, so that the two halves below the root can be
+//! sampled on two threads (`farthest_split.rs`).
 
 use nalgebra::Point3;
 
@@ -24,14 +27,14 @@ const PRUNE_SLACK: f64 = 1e-9;
 /// A candidate pick: its squared distance to the nearest pick, its input index (for
 /// tie-breaks) and its position in tree order.
 #[derive(Clone, Copy)]
-struct Best {
-    dist2: f64,
-    index: u32,
-    pos: u32,
+pub(super) struct Best {
+    pub(super) dist2: f64,
+    pub(super) index: u32,
+    pub(super) pos: u32,
 }
 
 impl Best {
-    const NONE: Best = Best {
+    pub(super) const NONE: Best = Best {
         dist2: f64::NEG_INFINITY,
         index: u32::MAX,
         pos: u32::MAX,
@@ -43,10 +46,20 @@ impl Best {
         ..Best::NONE
     };
 
+    /// Whether `self` comes strictly before `other`: farther, or as far with a lower index.
+    pub(super) fn outranks(self, other: Best) -> bool {
+        self.dist2 > other.dist2 || (self.dist2 == other.dist2 && self.index < other.index)
+    }
+
+    /// Whether a point is left (not every point below is taken).
+    pub(super) fn is_some(self) -> bool {
+        self.dist2 > f64::NEG_INFINITY
+    }
+
     /// Farthest first; equal distances resolve to the lower input index (the order of the
     /// plain scan in `sampling.rs`, which compares the same squared distances), so the picks are
     /// a function of the input alone.
-    fn better(self, other: Best) -> Best {
+    pub(super) fn better(self, other: Best) -> Best {
         match self.dist2.total_cmp(&other.dist2) {
             std::cmp::Ordering::Greater => self,
             std::cmp::Ordering::Less => other,
@@ -58,29 +71,29 @@ impl Best {
 
 /// A point and its input index, stored in tree order.
 #[derive(Clone, Copy)]
-struct Item {
-    point: [f64; 3],
+pub(super) struct Item {
+    pub(super) point: [f64; 3],
     /// Squared distance to the nearest pick; `-inf` once taken.
-    dist2: f64,
-    index: u32,
+    pub(super) dist2: f64,
+    pub(super) index: u32,
 }
 
 /// A subtree as its parent sees it: its bounding box (rounded outwards to `f32`, so that a box
 /// test never prunes a point it holds), its farthest untaken point, and where it lies. Keeping
 /// the children's boxes in the parent means a pruned child is never read.
 #[derive(Clone, Copy)]
-struct Side {
-    lo: [f32; 3],
-    hi: [f32; 3],
-    best: Best,
+pub(super) struct Side {
+    pub(super) lo: [f32; 3],
+    pub(super) hi: [f32; 3],
+    pub(super) best: Best,
     /// The inner node's index, or for a leaf the tree position of its first point.
-    child: u32,
+    pub(super) child: u32,
     /// One past a leaf's last tree position; `u32::MAX` for an inner node.
-    end: u32,
+    pub(super) end: u32,
 }
 
 impl Side {
-    fn is_leaf(&self) -> bool {
+    pub(super) fn is_leaf(&self) -> bool {
         self.end != u32::MAX
     }
 }
@@ -91,6 +104,17 @@ pub(super) struct FarthestTree {
     /// The inner nodes, each as its two children, in pre-order (the left child's subtree next).
     nodes: Vec<[Side; 2]>,
     root: Side,
+    /// Inner nodes below the root's left child (its subtree's slots follow the root's).
+    left_inner: usize,
+}
+
+/// One subtree's points and inner nodes, with the whole tree's positions of the first of each:
+/// updates through a view touch nothing outside its subtree.
+pub(super) struct View<'a> {
+    pub(super) items: &'a mut [Item],
+    pub(super) item_base: usize,
+    pub(super) nodes: &'a mut [[Side; 2]],
+    pub(super) node_base: usize,
 }
 
 fn reserve<T>(v: &mut Vec<T>, n: usize, what: &str) -> Result<()> {
@@ -121,7 +145,12 @@ impl FarthestTree {
         reserve(&mut nodes, count, "tree")?;
         nodes.resize(count, [UNBUILT; 2]);
         let root = build(&mut items, 0, &mut nodes, 0)?;
-        Ok(FarthestTree { items, nodes, root })
+        Ok(FarthestTree {
+            items,
+            nodes,
+            root,
+            left_inner: inner_count(n / 2),
+        })
     }
 
     /// Tree position of input index `i` (a linear search: called once, for the first pick).
@@ -132,27 +161,88 @@ impl FarthestTree {
             .unwrap_or(0)
     }
 
-    /// Takes the point at tree position `pos`, updates every distance within `reach` of it and
-    /// returns the next candidate `(distance, tree position)`, if any point is left.
-    pub(super) fn take(&mut self, pos: usize, reach: f64) -> Option<(f64, usize)> {
-        self.items[pos].dist2 = f64::NEG_INFINITY;
-        let centre = self.items[pos].point;
-        let reach2 = if reach.is_finite() {
-            reach * reach * (1.0 + PRUNE_SLACK)
-        } else {
-            f64::INFINITY
-        };
-        let root = self.root;
-        if let Some(best) = self.visit(&root, &centre, reach2) {
-            self.root.best = best;
-        }
-        let best = self.root.best;
-        (best.dist2 > f64::NEG_INFINITY).then_some((best.dist2.sqrt(), best.pos as usize))
+    /// Takes the point at tree position `pos` and updates every distance within `reach` of it
+    /// (`reach` at least the farthest distance left; infinite for the first pick).
+    pub(super) fn take(&mut self, pos: usize, reach: f64) {
+        let mut root = self.root;
+        self.whole().take(&mut root, pos, reach);
+        self.root = root;
     }
 
     /// The input index of the point at tree position `pos`.
     pub(super) fn input_index(&self, pos: usize) -> usize {
         self.items[pos].index as usize
+    }
+
+    /// The farthest untaken point.
+    pub(super) fn best(&self) -> Best {
+        self.root.best
+    }
+
+    fn whole(&mut self) -> View<'_> {
+        View {
+            items: &mut self.items,
+            item_base: 0,
+            nodes: &mut self.nodes,
+            node_base: 0,
+        }
+    }
+
+    /// The two subtrees below the root as disjoint views with their sides, or `None` when the
+    /// root is a leaf.
+    pub(super) fn halves(&mut self) -> Option<([Side; 2], View<'_>, View<'_>)> {
+        if self.root.is_leaf() {
+            return None;
+        }
+        let pair = self.nodes[0];
+        // The build splits at half the points, and the left subtree's nodes follow the root.
+        let mid = self.items.len() / 2;
+        let left_inner = self.left_inner;
+        let (_, rest) = self.nodes.split_at_mut(1);
+        let (left_nodes, right_nodes) = rest.split_at_mut(left_inner);
+        let (left_items, right_items) = self.items.split_at_mut(mid);
+        let left = View {
+            items: left_items,
+            item_base: 0,
+            nodes: left_nodes,
+            node_base: 1,
+        };
+        let right = View {
+            items: right_items,
+            item_base: mid,
+            nodes: right_nodes,
+            node_base: 1 + left_inner,
+        };
+        Some((pair, left, right))
+    }
+
+    /// Stores the halves' sides after a parallel phase, and the root's farthest point.
+    pub(super) fn set_halves(&mut self, sides: [Side; 2]) {
+        self.root.best = sides[0].best.better(sides[1].best);
+        self.nodes[0] = sides;
+    }
+}
+
+impl View<'_> {
+    /// The point at tree position `pos` (in this view).
+    pub(super) fn item(&self, pos: usize) -> &Item {
+        &self.items[pos - self.item_base]
+    }
+
+    /// Takes the point at tree position `pos` (in this view) and updates the subtree `side` for
+    /// it: every distance within `reach` of it.
+    pub(super) fn take(&mut self, side: &mut Side, pos: usize, reach: f64) {
+        let reach2 = if reach.is_finite() {
+            reach * reach * (1.0 + PRUNE_SLACK)
+        } else {
+            f64::INFINITY
+        };
+        let item = &mut self.items[pos - self.item_base];
+        item.dist2 = f64::NEG_INFINITY;
+        let centre = item.point;
+        if let Some(best) = self.visit(side, &centre, reach2) {
+            side.best = best;
+        }
     }
 
     /// Updates the subtree `side` for a pick at `centre` and returns its new farthest point, or
@@ -176,13 +266,14 @@ impl FarthestTree {
     }
 
     fn update_inner(&mut self, node: usize, centre: &[f64; 3], reach2: f64) -> Best {
-        let sides = self.nodes[node];
+        let local = node - self.node_base;
+        let sides = self.nodes[local];
         for (k, side) in sides.iter().enumerate() {
             if let Some(best) = self.visit(side, centre, reach2) {
-                self.nodes[node][k].best = best;
+                self.nodes[local][k].best = best;
             }
         }
-        let [left, right] = &self.nodes[node];
+        let [left, right] = &self.nodes[local];
         left.best.better(right.best)
     }
 
@@ -190,7 +281,7 @@ impl FarthestTree {
     /// branch-free (it vectorises); the second finds the lowest input index at the farthest
     /// distance.
     fn update_leaf(&mut self, start: usize, end: usize, c: &[f64; 3]) -> Best {
-        let leaf = &mut self.items[start..end];
+        let leaf = &mut self.items[start - self.item_base..end - self.item_base];
         let mut most = f64::NEG_INFINITY;
         for item in leaf.iter_mut() {
             let p = item.point;
@@ -216,6 +307,51 @@ impl FarthestTree {
         }
         best
     }
+
+    /// The farthest untaken point below `side` that outranks `found` and whose pick could
+    /// change a distance inside the box `lo..hi` (its box distance within its own distance),
+    /// into `found`. Prunes subtrees by rank and by box-to-box distance.
+    pub(super) fn reaching_best(
+        &self,
+        side: &Side,
+        lo: &[f32; 3],
+        hi: &[f32; 3],
+        found: &mut Best,
+    ) {
+        if !side.best.is_some() || !side.best.outranks(*found) {
+            return;
+        }
+        let slack = 1.0 + PRUNE_SLACK;
+        if box_box_distance2(&side.lo, &side.hi, lo, hi) > side.best.dist2 * slack {
+            return;
+        }
+        if side.is_leaf() {
+            let (start, end) = (side.child as usize, side.end as usize);
+            let leaf = &self.items[start - self.item_base..end - self.item_base];
+            for (k, item) in leaf.iter().enumerate() {
+                let b = Best {
+                    dist2: item.dist2,
+                    index: item.index,
+                    pos: (start + k) as u32,
+                };
+                if b.is_some()
+                    && b.outranks(*found)
+                    && box_distance2(lo, hi, &item.point) <= item.dist2 * slack
+                {
+                    *found = b;
+                }
+            }
+        } else {
+            let [a, b] = self.nodes[side.child as usize - self.node_base];
+            let (first, second) = if a.best.outranks(b.best) {
+                (a, b)
+            } else {
+                (b, a)
+            };
+            self.reaching_best(&first, lo, hi, found);
+            self.reaching_best(&second, lo, hi, found);
+        }
+    }
 }
 
 /// Squared distance from `c` to the box `lo..hi` (zero inside).
@@ -223,6 +359,17 @@ fn box_distance2(lo: &[f32; 3], hi: &[f32; 3], c: &[f64; 3]) -> f64 {
     let mut s = 0.0;
     for k in 0..3 {
         let gap = (f64::from(lo[k]) - c[k]).max(0.0) + (c[k] - f64::from(hi[k])).max(0.0);
+        s += gap * gap;
+    }
+    s
+}
+
+/// Squared distance between the boxes `alo..ahi` and `blo..bhi` (zero where they meet).
+fn box_box_distance2(alo: &[f32; 3], ahi: &[f32; 3], blo: &[f32; 3], bhi: &[f32; 3]) -> f64 {
+    let mut s = 0.0;
+    for k in 0..3 {
+        let gap = (f64::from(blo[k]) - f64::from(ahi[k])).max(0.0)
+            + (f64::from(alo[k]) - f64::from(bhi[k])).max(0.0);
         s += gap * gap;
     }
     s
@@ -285,24 +432,34 @@ const UNBUILT: Side = Side {
 /// Subtrees at least this large build their halves in parallel.
 const PARALLEL_BUILD_POINTS: usize = 1 << 16;
 
-/// Builds the subtree over `items` (whose first element is at tree position `start`) into
-/// `nodes`, its own pre-order range whose first slot is inner node `id`, and returns the
-/// subtree as its parent sees it. Halves split at the median of the box's longest axis.
-fn build(items: &mut [Item], start: usize, nodes: &mut [[Side; 2]], id: usize) -> Result<Side> {
-    if items.len() >= INTERRUPT_POLL_POINTS {
-        crate::interrupt::check()?;
-    }
+/// The bounding box of `items`, rounded outwards to `f32`, and the axis it is longest along.
+fn bounds(items: &[Item]) -> ([f32; 3], [f32; 3], usize) {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
-    for it in items.iter() {
+    for it in items {
         for k in 0..3 {
             lo[k] = lo[k].min(it.point[k]);
             hi[k] = hi[k].max(it.point[k]);
         }
     }
+    let axis = (0..3)
+        .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
+        .unwrap_or(0);
+    (lo.map(f32_down), hi.map(f32_up), axis)
+}
+
+/// Builds the subtree over `items` (whose first element is at tree position `start`) into
+/// `nodes`, its own pre-order range whose first slot is inner node `id`, and returns the
+/// subtree as its parent sees it. Halves split at the median of the box's longest axis (a
+/// cheaper choice of axis, from the ancestors' split planes, measured 10 % slower to sample).
+fn build(items: &mut [Item], start: usize, nodes: &mut [[Side; 2]], id: usize) -> Result<Side> {
+    if items.len() >= INTERRUPT_POLL_POINTS {
+        crate::interrupt::check()?;
+    }
+    let (lo, hi, axis) = bounds(items);
     let mut side = Side {
-        lo: lo.map(f32_down),
-        hi: hi.map(f32_up),
+        lo,
+        hi,
         best: Best::UNVISITED,
         child: start as u32,
         end: (start + items.len()) as u32,
@@ -310,15 +467,9 @@ fn build(items: &mut [Item], start: usize, nodes: &mut [[Side; 2]], id: usize) -
     if items.len() <= LEAF_SIZE {
         return Ok(side);
     }
-    let axis = (0..3)
-        .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
-        .unwrap_or(0);
     let mid = items.len() / 2;
-    items.select_nth_unstable_by(mid, |a, b| {
-        a.point[axis]
-            .total_cmp(&b.point[axis])
-            .then(a.index.cmp(&b.index))
-    });
+    // Any deterministic arrangement will do: the picks do not depend on the tree's shape.
+    items.select_nth_unstable_by(mid, |a, b| a.point[axis].total_cmp(&b.point[axis]));
     let left_inner = inner_count(mid);
     let (this, rest) = nodes.split_at_mut(1);
     let (left_slots, right_slots) = rest.split_at_mut(left_inner);

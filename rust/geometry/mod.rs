@@ -3,19 +3,21 @@
 //! nalgebra/glam conversions at the parry and rapier boundary.
 
 mod cloud;
+mod farthest_split;
 mod farthest_tree;
 mod free_space;
 pub mod glam;
 mod kdtree;
 mod sampling;
+mod surface_draws;
 
 pub use cloud::{principal_axes, validate_cloud, CloudStats, PrincipalAxes, Spread};
 pub use free_space::FreeSpace;
 pub use kdtree::KdTree;
 pub use sampling::{
-    check_sample_budget, even_surface_samples, farthest_point_sampling, StopRule, SurfaceDraws,
-    DRAWS_PER_SAMPLE, MAX_SURFACE_SAMPLES,
+    check_sample_budget, farthest_point_sampling, StopRule, DRAWS_PER_SAMPLE, MAX_SURFACE_SAMPLES,
 };
+pub use surface_draws::{even_surface_samples, SurfaceDraws};
 
 use nalgebra::{Isometry3, Matrix3, Matrix4, Rotation3, Translation3, UnitQuaternion};
 

@@ -1,6 +1,6 @@
 use nalgebra::Point3;
-use rayon::prelude::*;
 
+use super::farthest_split::{finish_run, next_distance};
 use super::farthest_tree::FarthestTree;
 use crate::error::{input_err, Result};
 
@@ -123,16 +123,23 @@ pub fn farthest_point_sampling(
             return Ok(dense_farthest_points(points, target, first));
         }
     }
-    tree_farthest_points(points, stop, target, first)
+    tree_farthest_points(points, stop, target, first, SEQUENTIAL_PICKS)
 }
 
+/// Picks taken one by one before the halves below the root sample in parallel: early picks
+/// reach far, so nearly every one would cross between the halves and end a parallel phase.
+const SEQUENTIAL_PICKS: usize = 1024;
+
 /// Farthest-point sampling on a [`FarthestTree`]: each step updates the points within the
-/// current covering radius of the new pick and reads the next pick off the root.
+/// current covering radius of the new pick and reads the next pick off the root. After
+/// `sequential` picks the two halves below the root continue in parallel
+/// (`farthest_split.rs`), with the same picks.
 fn tree_farthest_points(
     points: &[Point3<f64>],
     stop: StopRule,
     target: usize,
     first: usize,
+    sequential: usize,
 ) -> Result<Vec<usize>> {
     let min_gap = match stop {
         StopRule::Radius(r) => r,
@@ -143,8 +150,7 @@ fn tree_farthest_points(
     order
         .try_reserve_exact(target)
         .map_err(|_| input_err!("not enough memory for {target} farthest-point samples"))?;
-    let mut pos = tree.position(first);
-    let mut reach = f64::INFINITY;
+    let (mut pos, mut reach) = (tree.position(first), f64::INFINITY);
     loop {
         order.push(tree.input_index(pos));
         if order.len() >= target {
@@ -153,87 +159,18 @@ fn tree_farthest_points(
         if order.len() % INTERRUPT_POLL == 0 {
             crate::interrupt::check()?;
         }
-        match tree.take(pos, reach) {
-            Some((dist, next)) if dist >= min_gap && dist > 0.0 => {
-                reach = dist;
-                pos = next;
-            }
-            _ => break,
+        tree.take(pos, reach);
+        if order.len() >= sequential {
+            finish_run(&mut tree, &mut order, target, min_gap)?;
+            break;
+        }
+        let best = tree.best();
+        match next_distance(best, min_gap) {
+            Some(dist) => (pos, reach) = (best.pos as usize, dist),
+            None => break,
         }
     }
     Ok(order)
-}
-
-/// Random surface draws on a triangle mesh, before thinning: draw `i` lies on face `faces[i]`
-/// at the uniform pair (`u[i]`, `v[i]`).
-pub struct SurfaceDraws<'a> {
-    /// Mesh vertices.
-    pub vertices: &'a [Point3<f64>],
-    /// Mesh triangles as vertex indices.
-    pub triangles: &'a [[u32; 3]],
-    /// The triangle of each draw.
-    pub faces: &'a [usize],
-    /// First uniform number of each draw, in `[0, 1]`.
-    pub u: &'a [f64],
-    /// Second uniform number of each draw, in `[0, 1]`.
-    pub v: &'a [f64],
-}
-
-impl SurfaceDraws<'_> {
-    fn check(&self) -> Result<()> {
-        let n = self.faces.len();
-        if self.u.len() != n || self.v.len() != n {
-            return Err(input_err!(
-                "faces, u and v must have one entry per draw, got {}, {} and {}",
-                n,
-                self.u.len(),
-                self.v.len()
-            ));
-        }
-        if let Some(i) = self.faces.iter().position(|&f| f >= self.triangles.len()) {
-            return Err(input_err!(
-                "draw {i} names face {} of a mesh with {} faces",
-                self.faces[i],
-                self.triangles.len()
-            ));
-        }
-        let out_of_unit = |x: &f64| !(0.0..=1.0).contains(x);
-        if self.u.iter().chain(self.v).any(out_of_unit) {
-            return Err(input_err!("u and v must lie in [0, 1]"));
-        }
-        Ok(())
-    }
-
-    /// The draws' points: with `r = √u`, `(1 − r)·a + r(1 − v)·b + r·v·c` on the triangle
-    /// `a, b, c`, uniform over its area for uniform `u` and `v` (Osada et al., "Shape
-    /// distributions", ACM TOG 2002, eq. 1). The terms are summed in this order, as numpy's
-    /// elementwise form of the same expression does.
-    fn points(&self) -> Vec<Point3<f64>> {
-        (0..self.faces.len())
-            .into_par_iter()
-            .map(|i| {
-                let [a, b, c] = self.triangles[self.faces[i]].map(|k| self.vertices[k as usize]);
-                let r = self.u[i].sqrt();
-                let (wa, wb, wc) = (1.0 - r, r * (1.0 - self.v[i]), r * self.v[i]);
-                Point3::from(a.coords * wa + b.coords * wb + c.coords * wc)
-            })
-            .collect()
-    }
-}
-
-/// An even sampling of a mesh surface: the draws' points thinned by farthest-point sampling to
-/// `count`, starting from the first draw. Returns the kept draws (in the order taken) and their
-/// points. Fails on draws that do not fit the mesh (lengths, face indices, numbers outside
-/// `[0, 1]`) or on a cancellation.
-pub fn even_surface_samples(
-    draws: &SurfaceDraws<'_>,
-    count: usize,
-) -> Result<(Vec<usize>, Vec<Point3<f64>>)> {
-    draws.check()?;
-    let points = draws.points();
-    let keep = farthest_point_sampling(&points, StopRule::Count(count), 0)?;
-    let kept = keep.iter().map(|&i| points[i]).collect();
-    Ok((keep, kept))
 }
 
 #[cfg(test)]
@@ -252,12 +189,89 @@ mod tests {
             .collect()
     }
 
+    /// The tree's picks one by one and with the halves in parallel from the second pick on, or
+    /// from the 40th.
+    fn tree_runs(
+        pts: &[Point3<f64>],
+        stop: StopRule,
+        target: usize,
+        first: usize,
+    ) -> Vec<Vec<usize>> {
+        [usize::MAX, 1, 40]
+            .iter()
+            .map(|&sequential| tree_farthest_points(pts, stop, target, first, sequential).unwrap())
+            .collect()
+    }
+
+    fn assert_all_equal_to(expected: &[usize], runs: &[Vec<usize>]) {
+        for (k, run) in runs.iter().enumerate() {
+            assert_eq!(expected, &run[..], "run {k}");
+        }
+    }
+
     #[test]
     fn dense_scan_and_tree_pick_the_same_points() {
         let pts = cloud(3000);
-        let dense = dense_farthest_points(&pts, 250, 17);
-        let tree = tree_farthest_points(&pts, StopRule::Count(250), 250, 17).unwrap();
-        assert_eq!(dense, tree);
+        let dense = dense_farthest_points(&pts, 1500, 17);
+        assert_all_equal_to(&dense, &tree_runs(&pts, StopRule::Count(1500), 1500, 17));
+    }
+
+    #[test]
+    fn a_large_cloud_picks_as_the_dense_scan() {
+        // The build's halves in parallel, and many phases.
+        let pts = cloud(150_000);
+        let dense = dense_farthest_points(&pts, 300, 99);
+        assert_all_equal_to(&dense, &tree_runs(&pts, StopRule::Count(300), 300, 99));
+    }
+
+    #[test]
+    fn ties_go_to_the_lower_index_on_every_path() {
+        // A lattice: many exactly equal distances.
+        let pts: Vec<Point3<f64>> = (0..3000)
+            .map(|i| Point3::new((i % 20) as f64, ((i / 20) % 15) as f64, (i / 300) as f64))
+            .collect();
+        let dense = dense_farthest_points(&pts, 900, 1234);
+        assert_all_equal_to(&dense, &tree_runs(&pts, StopRule::Count(900), 900, 1234));
+    }
+
+    #[test]
+    fn far_apart_halves_and_duplicates_run_to_the_end() {
+        // Two clusters far apart (no pick reaches across), every point twice: the run ends at
+        // the first zero distance, after each distinct point once.
+        let one = cloud(600);
+        let mut pts: Vec<Point3<f64>> = one.clone();
+        pts.extend(
+            one.iter()
+                .map(|p| p + nalgebra::Vector3::new(50.0, 0.0, 0.0)),
+        );
+        let doubled: Vec<Point3<f64>> = pts.iter().chain(pts.iter()).copied().collect();
+        let dense = dense_farthest_points(&doubled, doubled.len(), 5);
+        assert_eq!(dense.len(), pts.len());
+        assert_all_equal_to(
+            &dense,
+            &tree_runs(&doubled, StopRule::Count(doubled.len()), doubled.len(), 5),
+        );
+    }
+
+    #[test]
+    fn radius_rule_stops_at_the_same_pick_on_every_path() {
+        let pts = cloud(4000);
+        let runs = tree_runs(&pts, StopRule::Radius(0.05), pts.len(), 0);
+        assert!(runs[0].len() > 100 && runs[0].len() < pts.len());
+        assert_all_equal_to(&runs[0].clone(), &runs);
+    }
+
+    #[test]
+    fn picks_are_the_same_on_one_thread() {
+        let pts = cloud(20_000);
+        let many = tree_farthest_points(&pts, StopRule::Count(8000), 8000, 3, 1).unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let one =
+            pool.install(|| tree_farthest_points(&pts, StopRule::Count(8000), 8000, 3, 1).unwrap());
+        assert_eq!(many, one);
     }
 
     #[test]

@@ -418,46 +418,38 @@ pub fn check_sample_budget(
     guarded(|| crate::geometry::check_sample_budget(count, oversample, max))
 }
 
-/// An even sampling of a mesh surface from random draws: draw `i` on face `draw_faces[i]` at
-/// the uniform pair (`u[i]`, `v[i]`), thinned by farthest-point sampling to `count`. Returns the
-/// kept draws' indices (in the order taken) and their points.
+/// An even sampling of a mesh surface from random draws: draw `i` on the face where
+/// `face_cdf` first exceeds `w[i]`, at the uniform pair (`u[i]`, `v[i]`) on it, thinned by
+/// farthest-point sampling to `count`. Returns the kept samples' faces and points.
 #[pyfunction]
-#[pyo3(signature = (vertices, triangles, draw_faces, u, v, count))]
+#[pyo3(signature = (vertices, triangles, face_cdf, w, u, v, count))]
+#[allow(clippy::too_many_arguments)]
 pub fn even_surface_samples<'py>(
     py: Python<'py>,
     vertices: PyReadonlyArray2<'py, f64>,
     triangles: PyReadonlyArray2<'py, i64>,
-    draw_faces: PyReadonlyArray1<'py, i64>,
+    face_cdf: PyReadonlyArray1<'py, f64>,
+    w: PyReadonlyArray1<'py, f64>,
     u: PyReadonlyArray1<'py, f64>,
     v: PyReadonlyArray1<'py, f64>,
     #[pyo3(from_py_with = count_arg)] count: usize,
 ) -> PyResult<(Bound<'py, PyArray1<i64>>, Bound<'py, PyArray2<f64>>)> {
     let vertices = guarded(|| finite_points_from(&vertices, "vertices"))?;
     let triangles = guarded(|| faces_from(&triangles, vertices.len()))?;
-    let faces = guarded(|| {
-        draw_faces
-            .as_array()
-            .iter()
-            .enumerate()
-            .map(|(i, &f)| {
-                usize::try_from(f)
-                    .map_err(|_| input_err!("draw {i} names face {f}, a negative index"))
-            })
-            .collect::<crate::Result<Vec<usize>>>()
-    })?;
-    let (u, v) = (u.as_array().to_vec(), v.as_array().to_vec());
-    let (keep, points) = interruptible(py, || {
+    let [face_cdf, w, u, v] = [&face_cdf, &w, &u, &v].map(|a| a.as_array().to_vec());
+    let (faces, points) = interruptible(py, || {
         let draws = SurfaceDraws {
             vertices: &vertices,
             triangles: &triangles,
-            faces: &faces,
+            face_cdf: &face_cdf,
+            w: &w,
             u: &u,
             v: &v,
         };
         crate::geometry::even_surface_samples(&draws, count)
     })?;
-    let keep: Vec<i64> = keep.into_iter().map(|i| i as i64).collect();
-    Ok((keep.into_pyarray(py), points_to_py(py, &points)))
+    let faces: Vec<i64> = faces.into_iter().map(|f| f as i64).collect();
+    Ok((faces.into_pyarray(py), points_to_py(py, &points)))
 }
 
 /// Indices of an even farthest-point subsample of `count` points, starting at index `first`.
