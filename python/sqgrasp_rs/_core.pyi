@@ -10,6 +10,7 @@ from typing_extensions import disjoint_base
 __all__ = [
     "CONTACT_THRESHOLD",
     "DEFAULT_FRICTION",
+    "DEFAULT_SPACING",
     "DISTINCT_ANGLE",
     "DISTINCT_POSITION",
     "GRASPABLE_EXTENT",
@@ -66,6 +67,7 @@ DISTINCT_ANGLE: float
 DISTINCT_POSITION: float
 GRASPABLE_EXTENT: tuple[float, float]
 MAX_SURFACE_SAMPLES: int
+DEFAULT_SPACING: float
 PRISMATIC_LEVER: float
 STABLE_EPSILON: float
 STRATEGIES: tuple[str, ...]
@@ -99,7 +101,7 @@ class Superquadric:
     def project(self, points: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]: ...
     def volume(self) -> float: ...
     def sample_surface(
-        self, spacing: float = 0.0254
+        self, spacing: float = ...
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
     def tessellate(
         self, segments: int = 64

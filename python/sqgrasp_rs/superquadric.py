@@ -68,8 +68,11 @@ class Superquadric(_core.Superquadric):
         """Surface points on the rays from the centre through the points."""
         return super().project(as_points(points))
 
-    def sample_surface(self, spacing: float = 0.0254) -> tuple[np.ndarray, np.ndarray]:
-        """Surface points about ``spacing`` metres apart and their outward normals."""
+    def sample_surface(
+        self, spacing: float = _core.DEFAULT_SPACING
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Surface points about ``spacing`` metres apart (default: the planner's candidate
+        spacing, one inch) and their outward normals."""
         return super().sample_surface(as_real(spacing, "spacing"))
 
     def to_trimesh(self, segments: int = 64) -> Any:

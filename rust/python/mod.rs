@@ -51,6 +51,7 @@ mod _core {
         m.add("DISTINCT_POSITION", crate::plan::DISTINCT_POSITION)?;
         m.add("DISTINCT_ANGLE", crate::plan::DISTINCT_ANGLE)?;
         m.add("MAX_SURFACE_SAMPLES", crate::geometry::MAX_SURFACE_SAMPLES)?;
+        m.add("DEFAULT_SPACING", crate::plan::DEFAULT_SPACING)?;
         m.add(
             "STRATEGIES",
             pyo3::types::PyTuple::new(m.py(), crate::plan::Strategy::NAMES)?,

@@ -152,7 +152,7 @@ impl PySuperquadric {
     }
 
     /// Even surface samples about `spacing` apart and their outward normals.
-    #[pyo3(signature = (spacing=0.0254))]
+    #[pyo3(signature = (spacing=crate::plan::DEFAULT_SPACING))]
     fn sample_surface<'py>(
         &self,
         py: Python<'py>,
