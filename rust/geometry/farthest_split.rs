@@ -79,7 +79,7 @@ fn sample_above(
         let Some(dist) = next_distance(best, min_gap) else {
             break;
         };
-        picks.push((best, view.item(best.pos as usize).index as usize));
+        picks.push((best, best.index as usize));
         view.take(side, best.pos as usize, dist);
         if picks.len() % INTERRUPT_POLL == 0 {
             crate::interrupt::check()?;

@@ -224,11 +224,6 @@ impl FarthestTree {
 }
 
 impl View<'_> {
-    /// The point at tree position `pos` (in this view).
-    pub(super) fn item(&self, pos: usize) -> &Item {
-        &self.items[pos - self.item_base]
-    }
-
     /// Takes the point at tree position `pos` (in this view) and updates the subtree `side` for
     /// it: every distance within `reach` of it.
     pub(super) fn take(&mut self, side: &mut Side, pos: usize, reach: f64) {
