@@ -17,7 +17,7 @@ const INTERRUPT_POLL: usize = 1024;
 /// The distance of the run's next pick `best`, or `None` where the run ends there: no point
 /// left, a zero distance (only duplicates left) or one below `min_gap`.
 pub(super) fn next_distance(best: Best, min_gap: f64) -> Option<f64> {
-    let dist = best.dist2.sqrt();
+    let dist = best.dist;
     (best.is_some() && dist >= min_gap && dist > 0.0).then_some(dist)
 }
 

@@ -24,43 +24,42 @@ const INTERRUPT_POLL_POINTS: usize = 1 << 16;
 /// point whose own (rounded) distance is inside the ball.
 const PRUNE_SLACK: f64 = 1e-9;
 
-/// A candidate pick: its squared distance to the nearest pick, its input index (for
+/// A candidate pick: its distance to the nearest pick, its input index (for
 /// tie-breaks) and its position in tree order.
 #[derive(Clone, Copy)]
 pub(super) struct Best {
-    pub(super) dist2: f64,
+    pub(super) dist: f64,
     pub(super) index: u32,
     pub(super) pos: u32,
 }
 
 impl Best {
     pub(super) const NONE: Best = Best {
-        dist2: f64::NEG_INFINITY,
+        dist: f64::NEG_INFINITY,
         index: u32::MAX,
         pos: u32::MAX,
     };
 
     /// Before any pick every distance is infinite, so the first pick visits every node.
     const UNVISITED: Best = Best {
-        dist2: f64::INFINITY,
+        dist: f64::INFINITY,
         ..Best::NONE
     };
 
     /// Whether `self` comes strictly before `other`: farther, or as far with a lower index.
     pub(super) fn outranks(self, other: Best) -> bool {
-        self.dist2 > other.dist2 || (self.dist2 == other.dist2 && self.index < other.index)
+        self.dist > other.dist || (self.dist == other.dist && self.index < other.index)
     }
 
     /// Whether a point is left (not every point below is taken).
     pub(super) fn is_some(self) -> bool {
-        self.dist2 > f64::NEG_INFINITY
+        self.dist > f64::NEG_INFINITY
     }
 
     /// Farthest first; equal distances resolve to the lower input index (the order of the
-    /// plain scan in `sampling.rs`, which compares the same squared distances), so the picks are
-    /// a function of the input alone.
+    /// plain scan in `sampling.rs`), so the picks are a function of the input alone.
     pub(super) fn better(self, other: Best) -> Best {
-        match self.dist2.total_cmp(&other.dist2) {
+        match self.dist.total_cmp(&other.dist) {
             std::cmp::Ordering::Greater => self,
             std::cmp::Ordering::Less => other,
             std::cmp::Ordering::Equal if self.index <= other.index => self,
@@ -73,8 +72,10 @@ impl Best {
 #[derive(Clone, Copy)]
 pub(super) struct Item {
     pub(super) point: [f64; 3],
-    /// Squared distance to the nearest pick; `-inf` once taken.
-    pub(super) dist2: f64,
+    /// Distance to the nearest pick; `-inf` once taken. Ranks compare these rounded
+    /// distances, not their squares, as the sampler always has: a tie after the square root
+    /// goes to the lower index, so every earlier release's picks stay the same.
+    pub(super) dist: f64,
     pub(super) index: u32,
 }
 
@@ -137,7 +138,7 @@ impl FarthestTree {
         reserve(&mut items, n, "points")?;
         items.extend(points.iter().enumerate().map(|(i, p)| Item {
             point: [p.x, p.y, p.z],
-            dist2: f64::INFINITY,
+            dist: f64::INFINITY,
             index: i as u32,
         }));
         let mut nodes = Vec::new();
@@ -233,7 +234,7 @@ impl View<'_> {
             f64::INFINITY
         };
         let item = &mut self.items[pos - self.item_base];
-        item.dist2 = f64::NEG_INFINITY;
+        item.dist = f64::NEG_INFINITY;
         let centre = item.point;
         if let Some(best) = self.visit(side, &centre, reach2) {
             side.best = best;
@@ -245,11 +246,11 @@ impl View<'_> {
     /// nearer than it, so nowhere in a subtree whose box is farther from the pick than its own
     /// farthest point is from its picks (nor than `reach`, the farthest of all).
     fn visit(&mut self, side: &Side, centre: &[f64; 3], reach2: f64) -> Option<Best> {
-        let own = side.best.dist2;
+        let own = side.best.dist;
         if own == f64::NEG_INFINITY {
             return None;
         }
-        let limit2 = (own * (1.0 + PRUNE_SLACK)).min(reach2);
+        let limit2 = (own * own * (1.0 + PRUNE_SLACK)).min(reach2);
         if box_distance2(&side.lo, &side.hi, centre) > limit2 {
             return None;
         }
@@ -280,11 +281,12 @@ impl View<'_> {
         let mut most = f64::NEG_INFINITY;
         for item in leaf.iter_mut() {
             let p = item.point;
-            let d = (p[0] - c[0]) * (p[0] - c[0])
+            let d = ((p[0] - c[0]) * (p[0] - c[0])
                 + (p[1] - c[1]) * (p[1] - c[1])
-                + (p[2] - c[2]) * (p[2] - c[2]);
-            let lowered = if d < item.dist2 { d } else { item.dist2 };
-            item.dist2 = lowered;
+                + (p[2] - c[2]) * (p[2] - c[2]))
+                .sqrt();
+            let lowered = if d < item.dist { d } else { item.dist };
+            item.dist = lowered;
             most = if lowered > most { lowered } else { most };
         }
         if most == f64::NEG_INFINITY {
@@ -292,9 +294,9 @@ impl View<'_> {
         }
         let mut best = Best::NONE;
         for (k, item) in leaf.iter().enumerate() {
-            if item.dist2 == most && item.index < best.index {
+            if item.dist == most && item.index < best.index {
                 best = Best {
-                    dist2: most,
+                    dist: most,
                     index: item.index,
                     pos: (start + k) as u32,
                 };
@@ -317,7 +319,7 @@ impl View<'_> {
             return;
         }
         let slack = 1.0 + PRUNE_SLACK;
-        if box_box_distance2(&side.lo, &side.hi, lo, hi) > side.best.dist2 * slack {
+        if box_box_distance2(&side.lo, &side.hi, lo, hi) > side.best.dist * side.best.dist * slack {
             return;
         }
         if side.is_leaf() {
@@ -325,13 +327,13 @@ impl View<'_> {
             let leaf = &self.items[start - self.item_base..end - self.item_base];
             for (k, item) in leaf.iter().enumerate() {
                 let b = Best {
-                    dist2: item.dist2,
+                    dist: item.dist,
                     index: item.index,
                     pos: (start + k) as u32,
                 };
                 if b.is_some()
                     && b.outranks(*found)
-                    && box_distance2(lo, hi, &item.point) <= item.dist2 * slack
+                    && box_distance2(lo, hi, &item.point) <= item.dist * item.dist * slack
                 {
                     *found = b;
                 }

@@ -61,7 +61,9 @@ const INTERRUPT_POLL: usize = 1024;
 const DENSE_SCAN_WORK: usize = 1 << 20;
 
 /// Farthest-point sampling by a plain scan over squared distances: O(n·k), branch-light and
-/// vectorisable, the fastest way for small clouds. Same picks as the heap version.
+/// vectorisable, the fastest way for small clouds. The tree ranks the rounded distances (square
+/// roots) instead; the two differ only where two different squares round to the same root, and
+/// each keeps the picks of earlier releases.
 fn dense_farthest_points(points: &[Point3<f64>], count: usize, first: usize) -> Vec<usize> {
     let xs: Vec<f64> = points.iter().map(|p| p.x).collect();
     let ys: Vec<f64> = points.iter().map(|p| p.y).collect();
@@ -189,6 +191,33 @@ mod tests {
             .collect()
     }
 
+    /// The textbook O(n·k) run on rounded distances (the square root taken), ties to the lower
+    /// index: the rule the tree follows.
+    fn textbook(pts: &[Point3<f64>], count: usize, first: usize) -> Vec<usize> {
+        let mut dist = vec![f64::INFINITY; pts.len()];
+        let mut picks = vec![first];
+        while picks.len() < count {
+            let last = pts[*picks.last().unwrap()];
+            for (d, p) in dist.iter_mut().zip(pts) {
+                *d = d.min((p - last).norm());
+            }
+            for &i in &picks {
+                dist[i] = f64::NEG_INFINITY;
+            }
+            let (mut best, mut most) = (0, f64::NEG_INFINITY);
+            for (i, &d) in dist.iter().enumerate() {
+                if d > most {
+                    (best, most) = (i, d);
+                }
+            }
+            if most <= 0.0 {
+                break;
+            }
+            picks.push(best);
+        }
+        picks
+    }
+
     /// The tree's picks one by one and with the halves in parallel from the second pick on, or
     /// from the 40th.
     fn tree_runs(
@@ -211,17 +240,20 @@ mod tests {
 
     #[test]
     fn dense_scan_and_tree_pick_the_same_points() {
+        // No two distances here round to the same value, so the plain scan's squared distances
+        // and the tree's rounded ones agree.
         let pts = cloud(3000);
         let dense = dense_farthest_points(&pts, 1500, 17);
+        assert_eq!(dense, textbook(&pts, 1500, 17));
         assert_all_equal_to(&dense, &tree_runs(&pts, StopRule::Count(1500), 1500, 17));
     }
 
     #[test]
-    fn a_large_cloud_picks_as_the_dense_scan() {
+    fn a_large_cloud_picks_as_the_textbook_run() {
         // The build's halves in parallel, and many phases.
         let pts = cloud(150_000);
-        let dense = dense_farthest_points(&pts, 300, 99);
-        assert_all_equal_to(&dense, &tree_runs(&pts, StopRule::Count(300), 300, 99));
+        let expected = textbook(&pts, 300, 99);
+        assert_all_equal_to(&expected, &tree_runs(&pts, StopRule::Count(300), 300, 99));
     }
 
     #[test]
@@ -230,8 +262,9 @@ mod tests {
         let pts: Vec<Point3<f64>> = (0..3000)
             .map(|i| Point3::new((i % 20) as f64, ((i / 20) % 15) as f64, (i / 300) as f64))
             .collect();
-        let dense = dense_farthest_points(&pts, 900, 1234);
-        assert_all_equal_to(&dense, &tree_runs(&pts, StopRule::Count(900), 900, 1234));
+        let expected = textbook(&pts, 900, 1234);
+        assert_eq!(expected, dense_farthest_points(&pts, 900, 1234));
+        assert_all_equal_to(&expected, &tree_runs(&pts, StopRule::Count(900), 900, 1234));
     }
 
     #[test]
@@ -245,12 +278,10 @@ mod tests {
                 .map(|p| p + nalgebra::Vector3::new(50.0, 0.0, 0.0)),
         );
         let doubled: Vec<Point3<f64>> = pts.iter().chain(pts.iter()).copied().collect();
-        let dense = dense_farthest_points(&doubled, doubled.len(), 5);
-        assert_eq!(dense.len(), pts.len());
-        assert_all_equal_to(
-            &dense,
-            &tree_runs(&doubled, StopRule::Count(doubled.len()), doubled.len(), 5),
-        );
+        let n = doubled.len();
+        let expected = textbook(&doubled, n, 5);
+        assert_eq!(expected.len(), pts.len());
+        assert_all_equal_to(&expected, &tree_runs(&doubled, StopRule::Count(n), n, 5));
     }
 
     #[test]
