@@ -9,10 +9,8 @@
 //! phases run for hundreds of picks. The result is the same on any number of threads.
 
 use super::farthest_tree::{Best, FarthestTree, Side, View};
+use super::sampling::INTERRUPT_POLL;
 use crate::error::Result;
-
-/// Picks between two looks for a cancellation in a half's phase.
-const INTERRUPT_POLL: usize = 1024;
 
 /// The distance of the run's next pick `best`, or `None` where the run ends there: no point
 /// left, a zero distance (only duplicates left) or one below `min_gap`.

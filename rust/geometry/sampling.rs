@@ -55,7 +55,7 @@ pub enum StopRule {
 }
 
 /// Picks between two looks for a cancellation (a few milliseconds of work).
-const INTERRUPT_POLL: usize = 1024;
+pub(super) const INTERRUPT_POLL: usize = 1024;
 
 /// Below this many point-distance evaluations a plain scan beats the heap and grid.
 const DENSE_SCAN_WORK: usize = 1 << 20;
