@@ -10,6 +10,7 @@
 //! sampled on two threads (`farthest_split.rs`).
 
 use nalgebra::Point3;
+use rayon::prelude::*;
 
 use crate::error::{input_err, Result};
 
@@ -118,10 +119,39 @@ pub(super) struct View<'a> {
     pub(super) node_base: usize,
 }
 
+/// Reserves room for `n` more elements, backed by huge pages where the system offers them.
 fn reserve<T>(v: &mut Vec<T>, n: usize, what: &str) -> Result<()> {
     v.try_reserve_exact(n).map_err(|_| {
         input_err!("not enough memory for farthest-point sampling of {n} points ({what})")
-    })
+    })?;
+    advise_huge_pages(v);
+    Ok(())
+}
+
+/// Asks the kernel to back `v`'s buffer with 2 MiB pages (Linux's transparent huge pages, which
+/// many systems grant only on request). The walks touch a few cache lines at random across
+/// hundreds of megabytes, and with 4 KiB pages nearly every leaf costs a TLB miss as well. A
+/// hint: the kernel may ignore it, and nothing else changes.
+fn advise_huge_pages<T>(v: &Vec<T>) {
+    #[cfg(target_os = "linux")]
+    {
+        const HUGE_PAGE: usize = 2 << 20;
+        let start = v.as_ptr() as usize;
+        let end = start + v.capacity() * std::mem::size_of::<T>();
+        let (lo, hi) = (
+            start.next_multiple_of(HUGE_PAGE),
+            end / HUGE_PAGE * HUGE_PAGE,
+        );
+        if hi > lo {
+            // SAFETY: the range lies inside `v`'s own allocation, and MADV_HUGEPAGE only
+            // changes how its pages are backed, never their contents.
+            unsafe {
+                libc::madvise(lo as *mut libc::c_void, hi - lo, libc::MADV_HUGEPAGE);
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = v;
 }
 
 impl FarthestTree {
@@ -133,19 +163,30 @@ impl FarthestTree {
                 "farthest-point sampling takes fewer than 2^32 points"
             ));
         }
-        // Partitioning moves the points themselves, so the build reads memory in order.
-        let mut items: Vec<Item> = Vec::new();
-        reserve(&mut items, n, "points")?;
-        items.extend(points.iter().enumerate().map(|(i, p)| Item {
-            point: [p.x, p.y, p.z],
-            dist: f64::INFINITY,
+        // The shape is found on compact drafts; the points then move into tree order once.
+        let mut drafts: Vec<Draft> = Vec::new();
+        reserve(&mut drafts, n, "tree build")?;
+        drafts.par_extend(points.par_iter().enumerate().map(|(i, p)| Draft {
+            key: [p.x as f32, p.y as f32, p.z as f32],
             index: i as u32,
         }));
         let mut nodes = Vec::new();
         let count = inner_count(n);
         reserve(&mut nodes, count, "tree")?;
         nodes.resize(count, [UNBUILT; 2]);
-        let root = build(&mut items, 0, &mut nodes, 0)?;
+        let mut root = shape(&mut drafts, 0, &mut nodes, 0)?;
+        let mut items: Vec<Item> = Vec::new();
+        reserve(&mut items, n, "points")?;
+        items.par_extend(drafts.par_iter().map(|d| {
+            let p = points[d.index as usize];
+            Item {
+                point: [p.x, p.y, p.z],
+                dist: f64::INFINITY,
+                index: d.index,
+            }
+        }));
+        drop(drafts);
+        bound(&items, &mut nodes, &mut root);
         Ok(FarthestTree {
             items,
             nodes,
@@ -228,45 +269,63 @@ impl View<'_> {
     /// Takes the point at tree position `pos` (in this view) and updates the subtree `side` for
     /// it: every distance within `reach` of it.
     pub(super) fn take(&mut self, side: &mut Side, pos: usize, reach: f64) {
-        let reach2 = if reach.is_finite() {
-            reach * reach * (1.0 + PRUNE_SLACK)
-        } else {
-            f64::INFINITY
-        };
         let item = &mut self.items[pos - self.item_base];
         item.dist = f64::NEG_INFINITY;
         let centre = item.point;
-        if let Some(best) = self.visit(side, &centre, reach2) {
+        if let Some(best) = self.visit(side, &centre, squared_reach(reach)) {
             side.best = best;
         }
     }
 
     /// Updates the subtree `side` for a pick at `centre` and returns its new farthest point, or
-    /// `None` where no distance in it can drop: a distance only drops where the new pick is
-    /// nearer than it, so nowhere in a subtree whose box is farther from the pick than its own
-    /// farthest point is from its picks (nor than `reach`, the farthest of all).
+    /// `None` where no distance in it can drop.
     fn visit(&mut self, side: &Side, centre: &[f64; 3], reach2: f64) -> Option<Best> {
-        let own = side.best.dist;
-        if own == f64::NEG_INFINITY {
-            return None;
-        }
-        let limit2 = (own * own * (1.0 + PRUNE_SLACK)).min(reach2);
-        if box_distance2(&side.lo, &side.hi, centre) > limit2 {
-            return None;
-        }
-        Some(if side.is_leaf() {
+        reaches(side, centre, reach2).then(|| self.descend(side, centre, reach2))
+    }
+
+    fn descend(&mut self, side: &Side, centre: &[f64; 3], reach2: f64) -> Best {
+        if side.is_leaf() {
             self.update_leaf(side.child as usize, side.end as usize, centre)
         } else {
             self.update_inner(side.child as usize, centre, reach2)
-        })
+        }
+    }
+
+    /// Starts loading what descending into `side` reads first, so that the two children's
+    /// memory is fetched at once.
+    fn prefetch(&self, side: &Side) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+            let at: *const i8 = if side.is_leaf() {
+                self.items[side.child as usize - self.item_base..]
+                    .as_ptr()
+                    .cast()
+            } else {
+                self.nodes[side.child as usize - self.node_base..]
+                    .as_ptr()
+                    .cast()
+            };
+            // SAFETY: prefetching is a hint; it never faults, whatever the address.
+            unsafe {
+                _mm_prefetch(at, _MM_HINT_T0);
+                _mm_prefetch(at.wrapping_add(64), _MM_HINT_T0);
+            }
+        }
     }
 
     fn update_inner(&mut self, node: usize, centre: &[f64; 3], reach2: f64) -> Best {
         let local = node - self.node_base;
         let sides = self.nodes[local];
-        for (k, side) in sides.iter().enumerate() {
-            if let Some(best) = self.visit(side, centre, reach2) {
-                self.nodes[local][k].best = best;
+        let go = sides.map(|side| reaches(&side, centre, reach2));
+        for k in 0..2 {
+            if go[k] {
+                self.prefetch(&sides[k]);
+            }
+        }
+        for k in 0..2 {
+            if go[k] {
+                self.nodes[local][k].best = self.descend(&sides[k], centre, reach2);
             }
         }
         let [left, right] = &self.nodes[local];
@@ -351,6 +410,27 @@ impl View<'_> {
     }
 }
 
+/// The squared reach of a pick, widened so that rounding never prunes a point in reach.
+fn squared_reach(reach: f64) -> f64 {
+    if reach.is_finite() {
+        reach * reach * (1.0 + PRUNE_SLACK)
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Whether a pick at `centre` can lower a distance below `side`: a distance only drops where
+/// the new pick is nearer than it, so nowhere in a subtree whose box is farther from the pick
+/// than its own farthest point is from its picks (nor than `reach`, the farthest of all).
+fn reaches(side: &Side, centre: &[f64; 3], reach2: f64) -> bool {
+    let own = side.best.dist;
+    if own == f64::NEG_INFINITY {
+        return false;
+    }
+    let limit2 = (own * own * (1.0 + PRUNE_SLACK)).min(reach2);
+    box_distance2(&side.lo, &side.hi, centre) <= limit2
+}
+
 /// Squared distance from `c` to the box `lo..hi` (zero inside).
 fn box_distance2(lo: &[f32; 3], hi: &[f32; 3], c: &[f64; 3]) -> f64 {
     let mut s = 0.0;
@@ -429,58 +509,66 @@ const UNBUILT: Side = Side {
 /// Subtrees at least this large build their halves in parallel.
 const PARALLEL_BUILD_POINTS: usize = 1 << 16;
 
-/// The bounding box of `items`, rounded outwards to `f32`, and the axis it is longest along.
-fn bounds(items: &[Item]) -> ([f32; 3], [f32; 3], usize) {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for it in items {
-        for k in 0..3 {
-            lo[k] = lo[k].min(it.point[k]);
-            hi[k] = hi[k].max(it.point[k]);
-        }
-    }
-    let axis = (0..3)
-        .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
-        .unwrap_or(0);
-    (lo.map(f32_down), hi.map(f32_up), axis)
+/// A point while the tree takes shape: its coordinates rounded to `f32` and its input index,
+/// 16 bytes against an [`Item`]'s 40, so the partitions move less memory. The shape only
+/// steers the walks; each box is then bounded on the exact points ([`bound`]).
+#[derive(Clone, Copy)]
+struct Draft {
+    key: [f32; 3],
+    index: u32,
 }
 
-/// Builds the subtree over `items` (whose first element is at tree position `start`) into
+/// The axis along which the drafts spread the most.
+fn longest_axis(drafts: &[Draft]) -> usize {
+    let mut lo = [f32::INFINITY; 3];
+    let mut hi = [f32::NEG_INFINITY; 3];
+    for d in drafts {
+        for k in 0..3 {
+            lo[k] = if d.key[k] < lo[k] { d.key[k] } else { lo[k] };
+            hi[k] = if d.key[k] > hi[k] { d.key[k] } else { hi[k] };
+        }
+    }
+    (0..3)
+        .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
+        .unwrap_or(0)
+}
+
+/// Shapes the subtree over `drafts` (whose first element is at tree position `start`) into
 /// `nodes`, its own pre-order range whose first slot is inner node `id`, and returns the
-/// subtree as its parent sees it. Halves split at the median of the box's longest axis (a
-/// cheaper choice of axis, from the ancestors' split planes, measured 10 % slower to sample).
-fn build(items: &mut [Item], start: usize, nodes: &mut [[Side; 2]], id: usize) -> Result<Side> {
-    if items.len() >= INTERRUPT_POLL_POINTS {
+/// subtree as its parent sees it, boxes not yet bounded. Halves split at the median of the
+/// longest axis (a cheaper choice of axis, from the ancestors' split planes, measured 10 %
+/// slower to sample).
+fn shape(drafts: &mut [Draft], start: usize, nodes: &mut [[Side; 2]], id: usize) -> Result<Side> {
+    if drafts.len() >= INTERRUPT_POLL_POINTS {
         crate::interrupt::check()?;
     }
-    let (lo, hi, axis) = bounds(items);
     let mut side = Side {
-        lo,
-        hi,
         best: Best::UNVISITED,
         child: start as u32,
-        end: (start + items.len()) as u32,
+        end: (start + drafts.len()) as u32,
+        ..UNBUILT
     };
-    if items.len() <= LEAF_SIZE {
+    if drafts.len() <= LEAF_SIZE {
         return Ok(side);
     }
-    let mid = items.len() / 2;
+    let mid = drafts.len() / 2;
+    let axis = longest_axis(drafts);
     // Any deterministic arrangement will do: the picks do not depend on the tree's shape.
-    items.select_nth_unstable_by(mid, |a, b| a.point[axis].total_cmp(&b.point[axis]));
+    drafts.select_nth_unstable_by(mid, |a, b| a.key[axis].total_cmp(&b.key[axis]));
     let left_inner = inner_count(mid);
     let (this, rest) = nodes.split_at_mut(1);
     let (left_slots, right_slots) = rest.split_at_mut(left_inner);
-    let (left, right) = items.split_at_mut(mid);
+    let (left, right) = drafts.split_at_mut(mid);
     let (right_start, right_id) = (start + mid, id + 1 + left_inner);
     let (a, b) = if mid >= PARALLEL_BUILD_POINTS / 2 {
         rayon::join(
-            || build(left, start, left_slots, id + 1),
-            || build(right, right_start, right_slots, right_id),
+            || shape(left, start, left_slots, id + 1),
+            || shape(right, right_start, right_slots, right_id),
         )
     } else {
         (
-            build(left, start, left_slots, id + 1),
-            build(right, right_start, right_slots, right_id),
+            shape(left, start, left_slots, id + 1),
+            shape(right, right_start, right_slots, right_id),
         )
     };
     this[0] = [a?, b?];
@@ -489,9 +577,104 @@ fn build(items: &mut [Item], start: usize, nodes: &mut [[Side; 2]], id: usize) -
     Ok(side)
 }
 
+/// Sets the boxes of `side`, the subtree over `items` whose inner nodes are `nodes` (its own
+/// pre-order range), and of every subtree below it: a leaf's box is its points' exact box
+/// rounded outwards to `f32`, a parent's the union of its children's (the same box, since
+/// rounding outwards is monotone).
+fn bound(items: &[Item], nodes: &mut [[Side; 2]], side: &mut Side) {
+    if side.is_leaf() {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for it in items {
+            for k in 0..3 {
+                lo[k] = lo[k].min(it.point[k]);
+                hi[k] = hi[k].max(it.point[k]);
+            }
+        }
+        (side.lo, side.hi) = (lo.map(f32_down), hi.map(f32_up));
+        return;
+    }
+    let mid = items.len() / 2;
+    let (this, rest) = nodes.split_at_mut(1);
+    let (left_slots, right_slots) = rest.split_at_mut(inner_count(mid));
+    let (left, right) = items.split_at(mid);
+    let [mut a, mut b] = this[0];
+    if mid >= PARALLEL_BUILD_POINTS / 2 {
+        rayon::join(
+            || bound(left, left_slots, &mut a),
+            || bound(right, right_slots, &mut b),
+        );
+    } else {
+        bound(left, left_slots, &mut a);
+        bound(right, right_slots, &mut b);
+    }
+    this[0] = [a, b];
+    for k in 0..3 {
+        side.lo[k] = a.lo[k].min(b.lo[k]);
+        side.hi[k] = a.hi[k].max(b.hi[k]);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Checks that `side`'s box is its points' exact box rounded outwards (and its children's
+    /// too), and returns how many points lie below it.
+    fn check_boxes(tree: &FarthestTree, side: &Side, start: usize, len: usize) -> usize {
+        let items = &tree.items[start..start + len];
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for it in items {
+            for k in 0..3 {
+                lo[k] = lo[k].min(it.point[k]);
+                hi[k] = hi[k].max(it.point[k]);
+            }
+        }
+        assert_eq!((side.lo, side.hi), (lo.map(f32_down), hi.map(f32_up)));
+        if side.is_leaf() {
+            assert_eq!(
+                (side.child as usize, side.end as usize),
+                (start, start + len)
+            );
+            return len;
+        }
+        let [a, b] = tree.nodes[side.child as usize];
+        let mid = len / 2;
+        check_boxes(tree, &a, start, mid) + check_boxes(tree, &b, start + mid, len - mid)
+    }
+
+    #[test]
+    fn every_box_is_its_points_box_rounded_outwards() {
+        // Coordinates that f32 cannot hold exactly, some nearly equal, some repeated.
+        let points: Vec<Point3<f64>> = (0..70_000)
+            .map(|i| {
+                let t = i as f64 * 0.618_033_988_749_894_9;
+                let jitter = if i % 7 == 0 {
+                    0.0
+                } else {
+                    1e-12 * (i % 5) as f64
+                };
+                Point3::new(
+                    t.sin() + 0.1,
+                    (3.0 * t).cos() * 1e-3 + jitter,
+                    (i % 97) as f64 / 3.0,
+                )
+            })
+            .collect();
+        let tree = FarthestTree::new(&points).unwrap();
+        assert_eq!(
+            check_boxes(&tree, &tree.root, 0, points.len()),
+            points.len()
+        );
+        let mut seen: Vec<u32> = tree.items.iter().map(|it| it.index).collect();
+        seen.sort_unstable();
+        assert!(seen.iter().enumerate().all(|(i, &k)| k as usize == i));
+        for it in &tree.items {
+            let p = points[it.index as usize];
+            assert_eq!(it.point, [p.x, p.y, p.z]);
+        }
+    }
 
     #[test]
     fn f32_bounds_enclose_their_f64_tightly() {

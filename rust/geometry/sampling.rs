@@ -130,7 +130,7 @@ pub fn farthest_point_sampling(
 
 /// Picks taken one by one before the halves below the root sample in parallel: early picks
 /// reach far, so nearly every one would cross between the halves and end a parallel phase.
-const SEQUENTIAL_PICKS: usize = 1024;
+const SEQUENTIAL_PICKS: usize = 128;
 
 /// Farthest-point sampling on a [`FarthestTree`]: each step updates the points within the
 /// current covering radius of the new pick and reads the next pick off the root. After

@@ -103,5 +103,5 @@ pub fn even_surface_samples(
     let faces = draws.faces();
     let points = draws.points(&faces);
     let keep = farthest_point_sampling(&points, StopRule::Count(count), 0)?;
-    Ok(keep.iter().map(|&i| (faces[i], points[i])).unzip())
+    Ok(keep.par_iter().map(|&i| (faces[i], points[i])).unzip())
 }

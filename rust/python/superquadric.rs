@@ -420,7 +420,8 @@ pub fn check_sample_budget(
 
 /// An even sampling of a mesh surface from random draws: draw `i` on the face where
 /// `face_cdf` first exceeds `w[i]`, at the uniform pair (`u[i]`, `v[i]`) on it, thinned by
-/// farthest-point sampling to `count`. Returns the kept samples' faces and points.
+/// farthest-point sampling to `count`. Returns the kept samples' faces and points. The draws
+/// are read in place with the GIL released: no other thread may write to them meanwhile.
 #[pyfunction]
 #[pyo3(signature = (vertices, triangles, face_cdf, w, u, v, count))]
 #[allow(clippy::too_many_arguments)]
@@ -436,7 +437,8 @@ pub fn even_surface_samples<'py>(
 ) -> PyResult<(Bound<'py, PyArray1<i64>>, Bound<'py, PyArray2<f64>>)> {
     let vertices = guarded(|| finite_points_from(&vertices, "vertices"))?;
     let triangles = guarded(|| faces_from(&triangles, vertices.len()))?;
-    let [face_cdf, w, u, v] = [&face_cdf, &w, &u, &v].map(|a| a.as_array().to_vec());
+    // Read in place (a copy of four million draws costs more than making their points).
+    let [face_cdf, w, u, v] = [&face_cdf, &w, &u, &v].map(in_place);
     let (faces, points) = interruptible(py, || {
         let draws = SurfaceDraws {
             vertices: &vertices,
@@ -450,6 +452,14 @@ pub fn even_surface_samples<'py>(
     })?;
     let faces: Vec<i64> = faces.into_iter().map(|f| f as i64).collect();
     Ok((faces.into_pyarray(py), points_to_py(py, &points)))
+}
+
+/// The array's values, borrowed where they lie contiguously in memory, else copied.
+fn in_place<'a>(array: &'a PyReadonlyArray1<'_, f64>) -> std::borrow::Cow<'a, [f64]> {
+    match array.as_slice() {
+        Ok(values) => std::borrow::Cow::Borrowed(values),
+        Err(_) => std::borrow::Cow::Owned(array.as_array().to_vec()),
+    }
 }
 
 /// Indices of an even farthest-point subsample of `count` points, starting at index `first`.
