@@ -222,7 +222,7 @@ def sample_surface(
     ``seed``), then keeps an even farthest-point subset of ``count``; the core makes the points
     and the subset. Same seed, same points.
     ``count`` may not exceed ``max_samples`` (default ``sg.MAX_SURFACE_SAMPLES``, a million:
-    about 5–6 s), nor the draws 4 × ``max_samples``; raise it to ask for more knowingly.
+    about 4.5 s), nor the draws 4 × ``max_samples``; raise it to ask for more knowingly.
     """
     if not isinstance(mesh, trimesh.Trimesh):
         raise InputError(f"mesh must be a trimesh.Trimesh, got {type(mesh).__name__}")

@@ -6,7 +6,7 @@ use crate::error::{input_err, Result};
 
 /// Most surface samples one call returns unless told otherwise (`sample_surface`'s
 /// `max_samples`, and so the uniform baseline's candidates): a million samples take about
-/// 5–6 s and 0.5 GB on a 2-core machine. A limit against a typo (a spacing in millimetres, a
+/// 4.5 s and 0.5 GB on a 2-core machine. A limit against a typo (a spacing in millimetres, a
 /// count with three zeros too many), not against a user who asks knowingly.
 pub const MAX_SURFACE_SAMPLES: u64 = 1_000_000;
 
@@ -30,7 +30,7 @@ pub fn check_sample_budget(count: i128, oversample: i128, max_samples: Option<i1
     if count > max {
         return Err(input_err!(
             "{count} samples exceed max_samples = {max}; pass a larger max_samples to allow them \
-             (a million take about 5–6 s)"
+             (a million take about 4.5 s)"
         ));
     }
     let draws = count.saturating_mul(oversample);
