@@ -312,6 +312,8 @@ impl View<'_> {
                 _mm_prefetch(at.wrapping_add(64), _MM_HINT_T0);
             }
         }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = side;
     }
 
     fn update_inner(&mut self, node: usize, centre: &[f64; 3], reach2: f64) -> Best {
