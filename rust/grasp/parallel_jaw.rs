@@ -8,7 +8,7 @@
 //! compliant wrist) gives way. Where the slid palm would hit the object or an obstacle, the jaws
 //! close coupled instead and stop at the first contact.
 
-use nalgebra::{Isometry3, Translation3};
+use nalgebra::{Isometry3, Translation3, Vector3};
 
 use crate::hand::{HandModel, JointKind};
 
@@ -46,13 +46,28 @@ impl ParallelJaw {
         {
             return None;
         }
-        let poses = hand.link_poses_from_joints(&Isometry3::identity(), q);
-        let ua = poses[a.child].rotation * a.axis.into_inner();
-        let ub = poses[b.child].rotation * b.axis.into_inner();
-        (ua.dot(&ub) < -1.0 + JAW_TOLERANCE).then_some(ParallelJaw {
+        let jaw = ParallelJaw {
             dof: d,
             joints: [j1, j2],
-        })
+        };
+        let poses = hand.link_poses_from_joints(&Isometry3::identity(), q);
+        let (ua, ub) = (
+            jaw.sliding_axis(hand, &poses, 0),
+            jaw.sliding_axis(hand, &poses, 1),
+        );
+        (ua.dot(&ub) < -1.0 + JAW_TOLERANCE).then_some(jaw)
+    }
+
+    /// The direction finger `k` (0 or 1) slides in, in the frame of the link `poses`: the
+    /// first finger's is the jaw's closing axis.
+    pub fn sliding_axis(
+        &self,
+        hand: &HandModel,
+        poses: &[Isometry3<f64>],
+        k: usize,
+    ) -> Vector3<f64> {
+        let joint = &hand.joints()[self.joints[k]];
+        poses[joint.child].rotation * joint.axis.into_inner()
     }
 
     /// The links the two fingers carry.
@@ -78,9 +93,8 @@ impl ParallelJaw {
         for k in 0..2 {
             centred[dof.joints[k].0] = dof.joints[k].1 * mean + dof.offsets[k];
         }
-        let first = &hand.joints()[self.joints[0]];
         let poses = hand.link_poses_from_joints(palm, q);
-        let axis = poses[first.child].rotation * first.axis.into_inner();
+        let axis = self.sliding_axis(hand, &poses, 0);
         let slide = axis * (q[self.joints[0]] - centred[self.joints[0]]);
         (Translation3::from(slide) * palm, centred)
     }

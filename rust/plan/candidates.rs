@@ -45,8 +45,7 @@ impl JawStroke {
             return Ok(None);
         };
         let poses = hand.link_poses_from_joints(&Isometry3::identity(), &q);
-        let first = &hand.joints()[jaw.joints[0]];
-        let axis = poses[first.child].rotation * first.axis.into_inner();
+        let axis = jaw.sliding_axis(hand, &poses, 0);
         let span = |j: usize| {
             let mut range = (f64::INFINITY, f64::NEG_INFINITY);
             for l in hand.descendants(hand.joints()[j].child) {
