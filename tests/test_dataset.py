@@ -36,6 +36,8 @@ SAMPLE_FILES = {"flask": "flask.stl", "bottle": "bottle.obj", "hourglass": "hour
 SAMPLE_FILES["mug"] = "mug.stl"
 #: Columns of the grasps table that hold planning results (all of them: none is a timing).
 GRASP_KEYS = ["object_id", "hand", "rank"]
+#: Columns of the grasps table that hold arrays (compared apart, with numpy).
+LIST_COLUMNS = ["pose", "start_pose", "preshape", "dofs", "joints"]
 
 
 def write_samples(folder: Path) -> list[Path]:
@@ -113,6 +115,14 @@ def check_object_rows(out: Path, row, rows, path: Path) -> None:
     poses = np.stack(rows["pose"].to_numpy()).reshape(-1, 4, 4)
     np.testing.assert_array_equal(poses, [g.pose for g in plan.grasps])
     np.testing.assert_array_equal(np.stack(rows["dofs"].to_numpy()), [g.dofs for g in plan.grasps])
+    starts = np.stack(rows["start_pose"].to_numpy()).reshape(-1, 4, 4)
+    np.testing.assert_array_equal(starts, [g.start_pose for g in plan.grasps])
+    preshapes = np.stack(rows["preshape"].to_numpy())
+    np.testing.assert_array_equal(preshapes, [g.preshape for g in plan.grasps])
+    # The two columns are where a grasp starts: re-simulating from them gives the row again.
+    first = sg.simulate_grasp(sg.Hand.barrett(), sg.load_mesh(path), starts[0], dofs=preshapes[0])
+    np.testing.assert_allclose(first.pose, poses[0])
+    assert first.epsilon == pytest.approx(rows["epsilon"].iloc[0], rel=1e-6)
     joints = [[g.joints[k] for k in row["joint_names"]] for g in plan.grasps]
     np.testing.assert_array_equal(np.stack(rows["joints"].to_numpy()), joints)
     assert list(row["dof_names"]) == sg.Hand.barrett().dof_names
@@ -185,10 +195,8 @@ def test_killed_batch_resumes_to_the_rows_of_an_uninterrupted_one(tmp_path, samp
     sg.plan_dataset(mesh_list, out=reference, workers=2, **FAST)
     got, want = read(out, "grasps"), read(reference, "grasps")
     assert not got.duplicated(GRASP_KEYS).any() and len(got) == len(want)
-    assert got.drop(columns=["pose", "dofs", "joints"]).equals(
-        want.drop(columns=["pose", "dofs", "joints"])
-    )
-    for column in ("pose", "dofs", "joints"):
+    assert got.drop(columns=LIST_COLUMNS).equals(want.drop(columns=LIST_COLUMNS))
+    for column in LIST_COLUMNS:
         np.testing.assert_array_equal(np.stack(got[column]), np.stack(want[column]))
     objects = read(out, "objects")
     assert sorted(objects.object_id) == sorted(read(reference, "objects").object_id)
@@ -205,9 +213,7 @@ def test_every_hand_is_planned_and_options_are_part_of_an_entry(tmp_path, sample
     both = sg.plan_dataset(samples[1], hands=["barrett", str(spec)], out=tmp_path / "two", **FAST)
     assert (both.entries, both.ok) == (2, 2)
     grasps = read(tmp_path / "two", "grasps")
-    by_hand = [
-        g.drop(columns=["hand", "pose", "dofs", "joints"]) for _, g in grasps.groupby("hand")
-    ]
+    by_hand = [g.drop(columns=["hand", *LIST_COLUMNS]) for _, g in grasps.groupby("hand")]
     assert len(by_hand) == 2 and by_hand[0].reset_index(drop=True).equals(
         by_hand[1].reset_index(drop=True)
     )  # the shipped spec is the Barrett: the same grasps under both names
@@ -252,9 +258,7 @@ def test_ray_backend_gives_the_rows_of_the_local_backend(tmp_path, samples, monk
         ray.shutdown()
     assert (remote.ok, remote.grasps) == (3, local.grasps) and local.grasps > 0
     got, want = read(tmp_path / "ray", "grasps"), read(tmp_path / "local", "grasps")
-    assert got.drop(columns=["pose", "dofs", "joints"]).equals(
-        want.drop(columns=["pose", "dofs", "joints"])
-    )
-    for column in ("pose", "dofs", "joints"):
+    assert got.drop(columns=LIST_COLUMNS).equals(want.drop(columns=LIST_COLUMNS))
+    for column in LIST_COLUMNS:
         np.testing.assert_array_equal(np.stack(got[column]), np.stack(want[column]))
     assert got.level.notna().all()  # tree plans: every grasp knows its level and node

@@ -74,6 +74,8 @@ GRASP_COLUMNS = {
     "options": "hash of the planning options (objects.options_json has them)",
     "rank": "1 for the best ε of the object, 2 for the next, ...",
     "pose": "palm pose after the approach, 4x4 row-major (16 float64), object frame, metres",
+    "start_pose": "palm pose the approach started from, as pose (where a re-simulation starts)",
+    "preshape": "DOF values the hand closed from (objects.dof_names order)",
     "dofs": "DOF values after closing (objects.dof_names order)",
     "joints": "joint values after closing (objects.joint_names order)",
     "epsilon": "Ferrari-Canny ε (L1); > 0 means force closure",
@@ -477,6 +479,8 @@ def _plan_rows(task: dict[str, Any]) -> dict[str, Any]:
     vals = [g.validation for g in gs]
     columns = {
         "pose": np.array([g.pose.reshape(16) for g in gs], float).reshape(len(gs), 16),
+        "start_pose": np.array([g.start_pose.reshape(16) for g in gs], float).reshape(len(gs), 16),
+        "preshape": [None if g.preshape is None else np.asarray(g.preshape, float) for g in gs],
         "dofs": np.array([g.dofs for g in gs], float).reshape(len(gs), len(hand.dof_names)),
         "joints": np.array([[g.joints[k] for k in joint_names] for g in gs], float).reshape(
             len(gs), len(joint_names)
@@ -806,6 +810,8 @@ def _schemas() -> tuple[Any, Any]:
             ("options", text),
             ("rank", i32),
             ("pose", pa.list_(f64, 16)),
+            ("start_pose", pa.list_(f64, 16)),
+            ("preshape", pa.list_(f64)),
             ("dofs", pa.list_(f64)),
             ("joints", pa.list_(f64)),
             ("epsilon", f64),
@@ -926,6 +932,8 @@ class _Store:
             "options": [e.options] * n,
             "rank": np.arange(1, n + 1, dtype=np.int32),
             "pose": list(np.asarray(c["pose"], float).reshape(n, 16)),
+            "start_pose": list(np.asarray(c["start_pose"], float).reshape(n, 16)),
+            "preshape": list(c["preshape"]),
             "dofs": list(np.asarray(c["dofs"], float)),
             "joints": list(np.asarray(c["joints"], float)),
             **{k: c[k] for k in ("epsilon", "volume", "level", "node", "contacts")},
