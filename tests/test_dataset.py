@@ -117,6 +117,7 @@ def check_object_rows(out: Path, row, rows, path: Path) -> None:
     np.testing.assert_array_equal(np.stack(rows["dofs"].to_numpy()), [g.dofs for g in plan.grasps])
     starts = np.stack(rows["start_pose"].to_numpy()).reshape(-1, 4, 4)
     np.testing.assert_array_equal(starts, [g.start_pose for g in plan.grasps])
+    assert list(rows["refined"]) == [g.refined for g in plan.grasps]
     preshapes = np.stack(rows["preshape"].to_numpy())
     np.testing.assert_array_equal(preshapes, [g.preshape for g in plan.grasps])
     # The two columns are where a grasp starts: re-simulating from them gives the row again.

@@ -91,6 +91,7 @@ def test_save_and_load(bottle_plan, tmp_path, suffix):
         np.testing.assert_array_equal(a.start_pose, b.start_pose)
         np.testing.assert_array_equal(a.dofs, b.dofs)
         np.testing.assert_array_equal(a.preshape, b.preshape)
+        assert a.refined == b.refined
         np.testing.assert_array_equal(a.contact_points, b.contact_points)
         np.testing.assert_array_equal(a.contact_normals, b.contact_normals)
         assert a.joints == b.joints
@@ -102,17 +103,28 @@ def test_save_and_load(bottle_plan, tmp_path, suffix):
             b.contact_links,
             b.status,
         )
-    # A plan written before grasps carried their preshape still loads, without it.
+    assert sum(g.refined for g in back.grasps) == bottle_plan.stats["refined"] > 0
+    # A plan written before grasps carried their preshape and refined flag still loads,
+    # without the one and with every flag false.
     if suffix == ".json":
         doc = json.loads(path.read_text())
         for g in doc["grasps"]:
-            del g["preshape"]
+            del g["preshape"], g["refined"]
         path.write_text(json.dumps(doc))
     else:
         with np.load(path) as z:
-            members = {k: z[k] for k in z.files if k != "preshapes"}
+            members = {k: z[k] for k in z.files if k not in ("preshapes", "refined")}
         np.savez(path, **members)
-    assert all(g.preshape is None for g in sg.load_plan(path).grasps)
+    old = sg.load_plan(path).grasps
+    assert all(g.preshape is None and not g.refined for g in old)
+    # A flag that is not a boolean is a malformed plan.
+    if suffix == ".json":
+        doc["grasps"][0]["refined"] = "yes"
+        path.write_text(json.dumps(doc))
+    else:
+        np.savez(path, **members, refined=np.zeros(len(old) + 1, bool))
+    with pytest.raises(sg.PlanError, match="refined"):
+        sg.load_plan(path)
     (tmp_path / "bad.json").write_text("{}")
     (tmp_path / "bad.npz").write_bytes(b"not a zip")
     for bad in ("bad.json", "bad.npz", "missing.json"):

@@ -58,6 +58,11 @@ def test_refinement_adds_only_better_grasps_to_the_papers(plans):
     assert mine <= {key(g) for g in default.grasps}
     refined = [g for g in default.grasps if key(g) not in mine]
     assert len(refined) == len(default.grasps) - len(paper.grasps) == st["refined"] >= 1
+    # ... and exactly those carry the flag, with their seed's node and level.
+    assert [g for g in default.grasps if g.refined] == refined
+    assert not any(g.refined for g in paper.grasps)
+    seeds = {(g.node, g.level) for g in paper.grasps}
+    assert all((g.node, g.level) in seeds for g in refined)
     # Each beats its seed, so each beats the worst of the 10 seeds.
     assert min(g.epsilon for g in refined) > min(g.epsilon for g in paper.distinct(10))
     assert default.grasps[0].epsilon >= paper.grasps[0].epsilon

@@ -76,6 +76,7 @@ GRASP_COLUMNS = {
     "pose": "palm pose after the approach, 4x4 row-major (16 float64), object frame, metres",
     "start_pose": "palm pose the approach started from, as pose (where a re-simulation starts)",
     "preshape": "DOF values the hand closed from (objects.dof_names order)",
+    "refined": "whether the planner's refinement found the grasp (near a best grasp)",
     "dofs": "DOF values after closing (objects.dof_names order)",
     "joints": "joint values after closing (objects.joint_names order)",
     "epsilon": "Ferrari-Canny ε (L1); > 0 means force closure",
@@ -481,6 +482,7 @@ def _plan_rows(task: dict[str, Any]) -> dict[str, Any]:
         "pose": np.array([g.pose.reshape(16) for g in gs], float).reshape(len(gs), 16),
         "start_pose": np.array([g.start_pose.reshape(16) for g in gs], float).reshape(len(gs), 16),
         "preshape": [None if g.preshape is None else np.asarray(g.preshape, float) for g in gs],
+        "refined": [bool(g.refined) for g in gs],
         "dofs": np.array([g.dofs for g in gs], float).reshape(len(gs), len(hand.dof_names)),
         "joints": np.array([[g.joints[k] for k in joint_names] for g in gs], float).reshape(
             len(gs), len(joint_names)
@@ -812,6 +814,7 @@ def _schemas() -> tuple[Any, Any]:
             ("pose", pa.list_(f64, 16)),
             ("start_pose", pa.list_(f64, 16)),
             ("preshape", pa.list_(f64)),
+            ("refined", pa.bool_()),
             ("dofs", pa.list_(f64)),
             ("joints", pa.list_(f64)),
             ("epsilon", f64),
@@ -934,6 +937,7 @@ class _Store:
             "pose": list(np.asarray(c["pose"], float).reshape(n, 16)),
             "start_pose": list(np.asarray(c["start_pose"], float).reshape(n, 16)),
             "preshape": list(c["preshape"]),
+            "refined": list(c["refined"]),
             "dofs": list(np.asarray(c["dofs"], float)),
             "joints": list(np.asarray(c["joints"], float)),
             **{k: c[k] for k in ("epsilon", "volume", "level", "node", "contacts")},

@@ -1,9 +1,11 @@
 """Grasp plans on disk: JSON and NumPy NPZ, written atomically, read back with checks.
 
 JSON holds ``{"format", "version", "hand", "stats", "grasps": [...]}`` with one object per
-grasp (its ``preshape`` optional: null or absent where unknown). NPZ holds stacked arrays over the N grasps: ``start_poses``/``poses`` (N, 4, 4),
-``dofs`` (N, D), ``preshapes`` (N, D: the DOF values each grasp closed from; NaN where
-unknown, and optional: plans written before it have none), ``joints`` (N, J) with
+grasp (its ``preshape`` optional: null or absent where unknown; its ``refined`` optional:
+false where absent). NPZ holds stacked arrays over the N grasps: ``start_poses``/``poses``
+(N, 4, 4), ``dofs`` (N, D), ``preshapes`` (N, D: the DOF values each grasp closed from; NaN
+where unknown, and optional: plans written before it have none), ``refined`` (N,: whether
+refinement found the grasp; optional, all false where absent), ``joints`` (N, J) with
 ``joint_names``, ``epsilon``, ``volume``,
 ``force_closure``, ``status``, ``node`` and ``level`` (−1 for none), contacts concatenated in
 ``contact_points``/``contact_normals`` (M, 3) and ``contact_links`` (M,) with grasp g's rows in
@@ -59,6 +61,7 @@ def _grasp_to_dict(g: _core.Grasp) -> dict[str, Any]:
         "pose": g.pose.tolist(),
         "dofs": g.dofs.tolist(),
         "preshape": None if g.preshape is None else g.preshape.tolist(),
+        "refined": g.refined,
         "joints": g.joints,
         "contact_points": g.contact_points.tolist(),
         "contact_normals": g.contact_normals.tolist(),
@@ -130,7 +133,16 @@ def _grasp_from_dict(d: dict[str, Any]) -> _core.Grasp:
         _index(d["level"], "level"),
         None if v is None else _core.Validation(**v),
         _preshape(d),
+        _refined(d),
     )
+
+
+def _refined(d: dict[str, Any]) -> bool:
+    """Whether refinement found a grasp: false when absent (plans that predate the field)."""
+    refined = d.get("refined", False)
+    if not isinstance(refined, bool | np.bool_):
+        raise PlanError(f"refined must be true or false, got {refined!r}")
+    return bool(refined)
 
 
 def _preshape(d: dict[str, Any]) -> np.ndarray | None:
@@ -167,6 +179,7 @@ def plan_arrays(grasps: list[_core.Grasp], hand: str, stats: dict[str, Any]) -> 
             [np.full(len(g.dofs), np.nan) if g.preshape is None else g.preshape for g in gs],
             float,
         ).reshape(len(gs), -1),
+        _OPTIONAL_REFINED: np.array([g.refined for g in gs], bool),
         "joint_names": np.array(names, dtype=str),
         "joints": np.array([[g.joints[n] for n in names] for g in gs], float).reshape(
             len(gs), len(names)
@@ -244,6 +257,8 @@ _MEMBERS = {
 }
 #: The NPZ member of the preshapes, optional (plans written before it lack it).
 _OPTIONAL_PRESHAPES = "preshapes"
+#: The NPZ member of the refined flags, optional (plans written before it lack it).
+_OPTIONAL_REFINED = "refined"
 #: Members with one row per grasp (the first dimension is the grasp count).
 _PER_GRASP = [k for k in _MEMBERS if k not in ("meta", "joint_names") and "contact" not in k]
 
@@ -316,6 +331,12 @@ def _dicts_from_npz(z: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
             f"member 'preshapes' has shape {preshapes.shape} and dtype {preshapes.dtype}; "
             f"expected floats shaped like 'dofs' {a['dofs'].shape}"
         )
+    refined = z[_OPTIONAL_REFINED] if _OPTIONAL_REFINED in z.files else np.zeros(n, bool)
+    if refined.shape != (n,) or (refined.size and refined.dtype.kind != "b"):
+        raise PlanError(
+            f"member 'refined' has shape {refined.shape} and dtype {refined.dtype}; "
+            f"expected ({n},) booleans"
+        )
     meta = json.loads(str(a["meta"]))
     names = [str(x) for x in a["joint_names"]]
     off = a["contact_offsets"].astype(int)
@@ -340,6 +361,7 @@ def _dicts_from_npz(z: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
                 "pose": a["poses"][g],
                 "dofs": a["dofs"][g],
                 "preshape": None if preshapes is None else preshapes[g],
+                "refined": bool(refined[g]),
                 "joints": dict(zip(names, lists["joints"][g], strict=True)),
                 "contact_points": a["contact_points"][lo:hi],
                 "contact_normals": a["contact_normals"][lo:hi],

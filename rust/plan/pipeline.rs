@@ -73,6 +73,9 @@ pub struct PlannedGrasp {
     pub level: Option<usize>,
     /// The preshape the hand closed from (DOF values).
     pub preshape: Vec<f64>,
+    /// Whether refinement found it: a local search's improvement on one of the best grasps,
+    /// which keeps that grasp's node and level.
+    pub refined: bool,
     /// The shake test, when the plan validates.
     pub validation: Option<ShakeResult>,
 }
@@ -382,6 +385,7 @@ impl Planner<'_, '_> {
                     node: batch.node,
                     level: batch.level,
                     preshape: self.preshapes[batch.preshape].clone(),
+                    refined: false,
                     validation: None,
                 });
             }
@@ -438,6 +442,7 @@ impl Planner<'_, '_> {
                 node,
                 level,
                 preshape: seed.preshape,
+                refined: true,
                 validation: None,
             });
         }

@@ -297,6 +297,8 @@ pub struct PyGrasp {
     pose: Matrix4<f64>,
     /// The DOF values the hand closed from (`None` when unknown: a plan file that predates it).
     preshape: Option<Vec<f64>>,
+    /// Whether the planner's refinement found it.
+    refined: bool,
     dofs: Vec<f64>,
     joints: Vec<f64>,
     joint_names: Arc<Vec<String>>,
@@ -324,6 +326,7 @@ impl PyGrasp {
         PyGrasp {
             start,
             preshape: Some(preshape),
+            refined: false,
             pose: out.pose.to_homogeneous(),
             dofs: out.dofs,
             joints: out.joints,
@@ -355,12 +358,14 @@ impl PyGrasp {
             node,
             level,
             preshape,
+            refined,
             validation,
             ..
         } = g;
         PyGrasp {
             node,
             level,
+            refined,
             validation: validation.map(Into::into),
             ..PyGrasp::from_outcome(outcome, start, preshape, hand, joint_names)
         }
@@ -381,7 +386,7 @@ impl PyGrasp {
     #[new]
     #[pyo3(signature = (start_pose, pose, dofs, joints, contact_points, contact_normals,
                         contact_links, status, quality=None, node=None, level=None,
-                        validation=None, preshape=None))]
+                        validation=None, preshape=None, refined=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         start_pose: PyReadonlyArray2<'_, f64>,
@@ -397,6 +402,7 @@ impl PyGrasp {
         level: Option<usize>,
         validation: Option<PyRef<'_, PyValidation>>,
         preshape: Option<PyReadonlyArray1<'_, f64>>,
+        refined: bool,
     ) -> PyResult<Self> {
         // Joint name -> value, as a dict or as (name, value) pairs.
         let joints: Vec<(String, f64)> = match joints.cast::<PyDict>() {
@@ -432,6 +438,7 @@ impl PyGrasp {
             Ok(PyGrasp {
                 start: matrix_from(&start_pose, "start_pose")?,
                 preshape,
+                refined,
                 pose: matrix_from(&pose, "pose")?,
                 dofs,
                 joints: values,
@@ -464,6 +471,13 @@ impl PyGrasp {
     #[getter]
     fn preshape<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
         self.preshape.clone().map(|p| p.into_pyarray(py))
+    }
+    /// Whether the planner's refinement found this grasp (a local search around one of the
+    /// best grasps, whose node and level it keeps); `False` for a first-pass grasp, one built
+    /// by hand or read from a plan file that predates the field.
+    #[getter]
+    fn refined(&self) -> bool {
+        self.refined
     }
     /// DOF values after closing, in the hand's DOF order.
     #[getter]
