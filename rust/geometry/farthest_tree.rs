@@ -624,15 +624,13 @@ mod tests {
     /// Checks that `side`'s box is its points' exact box rounded outwards (and its children's
     /// too), and returns how many points lie below it.
     fn check_boxes(tree: &FarthestTree, side: &Side, start: usize, len: usize) -> usize {
-        let items = &tree.items[start..start + len];
-        let mut lo = [f64::INFINITY; 3];
-        let mut hi = [f64::NEG_INFINITY; 3];
-        for it in items {
-            for k in 0..3 {
-                lo[k] = lo[k].min(it.point[k]);
-                hi[k] = hi[k].max(it.point[k]);
-            }
-        }
+        let coords = |k: usize| {
+            tree.items[start..start + len]
+                .iter()
+                .map(move |it| it.point[k])
+        };
+        let lo = [0, 1, 2].map(|k| coords(k).fold(f64::INFINITY, f64::min));
+        let hi = [0, 1, 2].map(|k| coords(k).fold(f64::NEG_INFINITY, f64::max));
         assert_eq!((side.lo, side.hi), (lo.map(f32_down), hi.map(f32_up)));
         if side.is_leaf() {
             assert_eq!(
