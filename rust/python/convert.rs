@@ -3,7 +3,9 @@
 use nalgebra::{Isometry3, Matrix4, Point3, Vector3};
 use numpy::ndarray::Array2;
 use numpy::ndarray::Array3;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2, PyReadonlyArray3};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3,
+};
 use pyo3::prelude::*;
 
 use super::errors::to_py_err;
@@ -219,4 +221,12 @@ pub(crate) fn faces_from(
             }
         })
         .collect()
+}
+
+/// The array's values, borrowed where they lie contiguously in memory, else copied.
+pub(crate) fn in_place<'a>(array: &'a PyReadonlyArray1<'_, f64>) -> std::borrow::Cow<'a, [f64]> {
+    match array.as_slice() {
+        Ok(values) => std::borrow::Cow::Borrowed(values),
+        Err(_) => std::borrow::Cow::Owned(array.as_array().to_vec()),
+    }
 }

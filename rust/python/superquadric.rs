@@ -6,8 +6,8 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2}
 use pyo3::prelude::*;
 
 use super::convert::{
-    count_arg, faces_from, finite_points_from, matrix4_to_py, points_from, points_to_py, pose_from,
-    saturating_int, values_to_py, vectors_to_py, Count,
+    count_arg, faces_from, finite_points_from, in_place, matrix4_to_py, points_from, points_to_py,
+    pose_from, saturating_int, values_to_py, vectors_to_py, Count,
 };
 use super::errors::{guarded, interruptible, to_py_err};
 use crate::error::input_err;
@@ -452,14 +452,6 @@ pub fn even_surface_samples<'py>(
     })?;
     let faces: Vec<i64> = faces.into_iter().map(|f| f as i64).collect();
     Ok((faces.into_pyarray(py), points_to_py(py, &points)))
-}
-
-/// The array's values, borrowed where they lie contiguously in memory, else copied.
-fn in_place<'a>(array: &'a PyReadonlyArray1<'_, f64>) -> std::borrow::Cow<'a, [f64]> {
-    match array.as_slice() {
-        Ok(values) => std::borrow::Cow::Borrowed(values),
-        Err(_) => std::borrow::Cow::Owned(array.as_array().to_vec()),
-    }
 }
 
 /// Indices of an even farthest-point subsample of `count` points, starting at index `first`.
