@@ -2,10 +2,18 @@
 
 from __future__ import annotations
 
+import signal
 from pathlib import Path
 
 import numpy as np
 import pytest
+
+# A test run started with SIGINT ignored (under nohup, or as a background job of a shell
+# without job control) would hand that on to every child it starts, and the children of the
+# Ctrl-C tests would never see their interrupt. Catching it here makes the children start
+# with the default, as under a terminal.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 SHARED_MESHES = SHARED / "data" / "meshes"
