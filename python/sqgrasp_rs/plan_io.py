@@ -316,6 +316,20 @@ def _check_members(a: dict[str, np.ndarray]) -> int:
     return n
 
 
+def _optional_member(z: Any, name: str, shape: tuple[int, ...], kind: str) -> np.ndarray | None:
+    """An optional NPZ member (None where the plan predates it), checked for its shape and
+    dtype kind."""
+    if name not in z.files:
+        return None
+    m = z[name]
+    if m.shape != shape or (m.size and m.dtype.kind != kind):
+        raise PlanError(
+            f"member {name!r} has shape {m.shape} and dtype {m.dtype}; "
+            f"expected shape {shape} of dtype kind {kind!r}"
+        )
+    return m
+
+
 def _dicts_from_npz(z: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """The meta dict and one dict per grasp; each member is read once (linear in the plan)."""
     missing = [k for k in _MEMBERS if k not in z.files]
@@ -323,20 +337,10 @@ def _dicts_from_npz(z: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
         raise PlanError(f"missing members {missing}")
     a = {k: z[k] for k in _MEMBERS}
     n = _check_members(a)
-    preshapes = z["preshapes"] if _OPTIONAL_PRESHAPES in z.files else None
-    if preshapes is not None and (
-        preshapes.shape != a["dofs"].shape or (preshapes.size and preshapes.dtype.kind != "f")
-    ):
-        raise PlanError(
-            f"member 'preshapes' has shape {preshapes.shape} and dtype {preshapes.dtype}; "
-            f"expected floats shaped like 'dofs' {a['dofs'].shape}"
-        )
-    refined = z[_OPTIONAL_REFINED] if _OPTIONAL_REFINED in z.files else np.zeros(n, bool)
-    if refined.shape != (n,) or (refined.size and refined.dtype.kind != "b"):
-        raise PlanError(
-            f"member 'refined' has shape {refined.shape} and dtype {refined.dtype}; "
-            f"expected ({n},) booleans"
-        )
+    preshapes = _optional_member(z, _OPTIONAL_PRESHAPES, a["dofs"].shape, "f")
+    refined = _optional_member(z, _OPTIONAL_REFINED, (n,), "b")
+    if refined is None:
+        refined = np.zeros(n, bool)
     meta = json.loads(str(a["meta"]))
     names = [str(x) for x in a["joint_names"]]
     off = a["contact_offsets"].astype(int)
