@@ -16,9 +16,8 @@ Run:  python benches/shake_diagnostics.py [--meshes DIR] [--per-object 10] [--on
 from __future__ import annotations
 
 import argparse
-import os
-import pickle
 import time
+import zlib
 from pathlib import Path
 from typing import Any
 
@@ -59,29 +58,29 @@ SETTINGS: dict[str, tuple[float, dict[str, Any]]] = {
 
 
 def grasp_set(mesh_dir: Path, per_object: int, only: str, cache: Path | None):
-    """[(name, mesh, dynamic object, grasps)] over the objects, planned once (cached)."""
-    key = f"{mesh_dir}|{per_object}|{only}"
-    if cache is not None and cache.exists():
-        stored = pickle.loads(cache.read_bytes())
-        if stored["key"] == key:
-            return [(n, m, dynamic_object(m), g) for n, m, g in stored["sets"]]
+    """[(name, mesh, dynamic object, grasps)] over the objects, planned once: with ``cache`` (a
+    folder), each object's chosen grasps are kept there as a plan file and read back."""
     hand = sg.Hand.barrett()
-    rng = np.random.default_rng(0)
     sets = []
     for name, mesh in objects(mesh_dir):
         if only and not any(s in name for s in only.split(",")):
             continue
-        plan = sg.plan_grasps(mesh, hand, n=6, seed=0, paper=True)
-        stable = [g for g in plan.grasps if g.epsilon >= 0.1]
-        if len(stable) > per_object:
-            stable = [stable[i] for i in sorted(rng.choice(len(stable), per_object, False))]
-        sets.append((name, mesh, stable))
-        print(f"planned {name}: {len(stable)} grasps", flush=True)
-    if cache is not None:
-        tmp = cache.with_suffix(".tmp")
-        tmp.write_bytes(pickle.dumps({"key": key, "sets": sets}))
-        os.replace(tmp, cache)
-    return [(n, m, dynamic_object(m), g) for n, m, g in sets]
+        path = None if cache is None else cache / f"{name.replace('/', '_')}-{per_object}.npz"
+        if path is not None and path.exists():
+            stable = list(sg.load_plan(path).grasps)
+        else:
+            plan = sg.plan_grasps(mesh, hand, n=6, seed=0, paper=True)
+            stable = [g for g in plan.grasps if g.epsilon >= 0.1]
+            if len(stable) > per_object:
+                # Seeded per object, so that a partly cached set picks the same grasps.
+                rng = np.random.default_rng(zlib.crc32(name.encode()))
+                stable = [stable[i] for i in sorted(rng.choice(len(stable), per_object, False))]
+            if path is not None:
+                cache.mkdir(parents=True, exist_ok=True)
+                sg.GraspPlan(stable, dict(plan.stats), plan.hand_name).save(path)
+        sets.append((name, mesh, dynamic_object(mesh), stable))
+        print(f"{name}: {len(stable)} grasps", flush=True)
+    return sets
 
 
 def run(hand, sets, timestep: float, solver: dict[str, Any], **load: Any):
@@ -102,7 +101,7 @@ def main() -> None:
     parser.add_argument("--per-object", type=int, default=10)
     parser.add_argument("--only", default="")
     parser.add_argument("--settings", default="", help="comma-separated names (default all)")
-    parser.add_argument("--cache", type=Path, default=None, help="pickle of the planned set")
+    parser.add_argument("--cache", type=Path, default=None, help="folder keeping the planned set")
     args = parser.parse_args()
     hand = sg.Hand.barrett()
     sets = grasp_set(args.meshes, args.per_object, args.only, args.cache)
