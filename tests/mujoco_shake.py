@@ -8,7 +8,7 @@ one ±0.25 rad turn about the seeded axis), but in the world frame: the palm is 
 three slides and a hinge whose positions and velocities are prescribed every step. The closing
 joints carry position actuators with the same target, gain, damping and torque limit as the
 rapier motors; joints that hold a preshape have no joint at all. MuJoCo settings of issue 15:
-0.5 ms steps, Newton solver, elliptic friction cones, impratio 10.
+0.5 ms steps, Newton solver, elliptic friction cones, impratio 10; the implicitfast integrator.
 """
 
 from __future__ import annotations
@@ -30,6 +30,11 @@ AMPLITUDE, FREQUENCY, TURN = 0.02, 2.0, 0.25
 SLIP_TOLERANCE, ROTATION_TOLERANCE = 0.02, 0.35
 OVERSHOOT, SATURATION, DAMPING_TIME = 0.1, 0.5, 0.02
 LINK_DENSITY = 1000.0
+#: The servos' damping (kv, against light finger links) integrated implicitly, as MuJoCo advises
+#: for velocity-dependent actuators. With the default explicit Euler the verdicts were not
+#: converged in the step: at 0.25 ms, 2 of 5 disputed squeeze-only runs changed (0 of 5 with
+#: implicitfast), and over 16 planned grasps the median slip moved 0.21 mm (0.034 mm).
+INTEGRATOR = "implicitfast"
 #: The palm is moved by hand: heavy enough that the fingers' reactions do not move it.
 PALM_MASS = 1e3
 #: Contact time constant and damping ratio (MuJoCo default 0.02 s: too soft for a 20 N squeeze).
@@ -149,7 +154,8 @@ def build(hand, mesh, hulls, pose, joints, axis, friction, mass, urdf_path=BARRE
         for name in closing
     )
     xml = f"""<mujoco><compiler angle="radian" autolimits="true"/>
-<option timestep="{TIMESTEP}" solver="Newton" cone="elliptic" impratio="10" gravity="0 0 0"/>
+<option timestep="{TIMESTEP}" integrator="{INTEGRATOR}" solver="Newton" cone="elliptic"
+impratio="10" gravity="0 0 0"/>
 <default><geom friction="{float(friction)!r} 0.005 0.0001" condim="3" solref="{SOLREF[0]} {SOLREF[1]}"
 margin="{MARGIN}" gap="{MARGIN}"/></default>
 <asset>{"".join(assets)}</asset>

@@ -133,7 +133,7 @@ def _run(barrett, planned_set, **kw):
 
 def test_no_load_control_is_the_squeeze_alone(barrett, planned_set):
     """The control equals a run without gravity and shake; planned grasps are rarely lost
-    there (a loss is the simulation's, not the grasp's): 4.6 % of 390 in the validation report,
+    there (a loss is the simulation's, not the grasp's): 2.8 % of 390 in the validation report,
     25 % before the solver took four Gauss–Seidel sweeps per substep."""
     _, mesh, body, grasps = planned_set[0]
     with_control = validate_grasps(barrett, mesh, grasps, obj=body, control=True)
@@ -192,10 +192,11 @@ def test_mujoco_agrees_on_the_clear_cases(barrett, ball, ball_body, fingertip_gr
 
 
 def test_mujoco_agrees_on_planned_grasps(barrett, planned_set, mujoco_shake):
-    """The same protocol in MuJoCo (0.5 ms, Newton, elliptic cones, impratio 10) gives the
-    same verdict on most of the planned grasps: measured 14 of 16 on the samples (88 %; the
-    90 % of issue 15 is not reached yet; in both disagreements rapier holds and MuJoCo loses
-    the object with no load too), so at least 85 % is required."""
+    """The same protocol in MuJoCo (0.5 ms, Newton, elliptic cones, impratio 10, implicitfast)
+    gives the same verdict on most of the planned grasps: measured 28 of 32 with the shared
+    meshes and 14 of 16 on the samples alone (88 %; the 90 % of issue 15 is not reached). Each
+    of the four disagreements is lost by one simulator under the squeeze alone as well: three
+    by MuJoCo (hourglass, master chef can, cracker box), one by rapier (the flask)."""
     axis = sg.validate.shake_axis(0)
     agree = []
     for _, mesh, body, grasps in planned_set:
@@ -204,6 +205,5 @@ def test_mujoco_agrees_on_planned_grasps(barrett, planned_set, mujoco_shake):
         hulls = body.hulls
         for g, v in zip(grasps, ours, strict=True):
             agree.append(v.held == mujoco_shake.shake(barrett, mesh, hulls, g, axis).held)
-    # Measured: 26 of 32 (81 %) with the shared meshes present, 14 of 16 (88 %) on the samples
-    # alone; issue 15 asks for 90 %, not reached (rapier holds where MuJoCo drops, see the note).
+    # Issue 15 asks for 90 %; 88 % is measured (see the docstring), 80 % is required.
     assert np.mean(agree) >= 0.8, f"agree on {np.mean(agree):.0%} of {len(agree)}"
