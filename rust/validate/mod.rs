@@ -26,20 +26,17 @@
 //! relative to the palm within [`ShakeOptions::rotation_tolerance`], throughout.
 
 mod object;
+mod scene;
 
-use nalgebra::{Isometry3, Point3, Unit, UnitQuaternion, Vector3};
-use rapier3d_f64::dynamics::{MassProperties, MotorModel, RigidBodyBuilder};
-use rapier3d_f64::geometry::{
-    ColliderBuilder, Group, InteractionGroups, InteractionTestMode, SharedShape,
-};
-use rapier3d_f64::parry::math::Vector;
-use rapier3d_f64::pipeline::PhysicsWorld;
+use nalgebra::{Isometry3, Matrix3, Point3, Unit, UnitQuaternion, Vector3};
+use rapier3d_f64::dynamics::RigidBody;
 
 use crate::error::{input_err, Result};
-use crate::geometry::glam::{from_pose, from_vec, to_glam, to_pose};
-use crate::grasp::{ConvexPiece, HandGeometry};
-use crate::hand::{free_axis, insert_hand, HandModel, JointKind};
+use crate::geometry::glam::{from_pose, from_vec, to_glam};
+use crate::grasp::HandGeometry;
+use crate::hand::HandModel;
 pub use object::{DynamicObject, DECOMPOSITION_RESOLUTION, MAX_CONVEX_PIECES};
+use scene::ShakeScene;
 
 /// Density of the finger links (kg/m³): solid plastic. The Barrett's hull pieces then weigh
 /// about 0.05 kg per finger link, the order of the real hand (1.18 kg with its palm).
@@ -59,9 +56,6 @@ pub const SOLVER_ITERATIONS: usize = 4;
 /// every step: 25 % of planned ε ≥ 0.1 grasps crept out under the squeeze alone, more at half
 /// the time step (benches/shake_diagnostics.py). Four sweeps: 0.8 %; more substeps barely help.
 pub const PGS_ITERATIONS: usize = 4;
-
-const HAND_GROUP: Group = Group::GROUP_1;
-const OBJECT_GROUP: Group = Group::GROUP_2;
 
 /// Knobs of the shake test; the defaults are the documented test.
 #[derive(Debug, Clone, PartialEq)]
@@ -352,15 +346,6 @@ pub fn shake_axis(seed: u64) -> Unit<Vector3<f64>> {
     }
 }
 
-fn piece_shape(piece: &ConvexPiece) -> SharedShape {
-    match piece {
-        ConvexPiece::Polyhedron(p) => SharedShape::new(p.clone()),
-        ConvexPiece::Cuboid(c) => SharedShape::new(*c),
-        ConvexPiece::Cylinder(c) => SharedShape::new(*c),
-        ConvexPiece::Ball(b) => SharedShape::ball(b.radius),
-    }
-}
-
 /// The palm frame's motion `t` seconds into the shake, for a palm whose origin is `centre`:
 /// its rotation about the origin, its uniform acceleration, angular velocity and angular
 /// acceleration, all in the simulation (palm-fixed) coordinates.
@@ -438,46 +423,6 @@ fn shake_motion(t: f64, axis: &Unit<Vector3<f64>>, o: &ShakeOptions) -> FrameMot
 /// angle, so a revolute and a prismatic finger overshoot about alike.
 pub const PRISMATIC_LEVER: f64 = 0.05;
 
-/// Motor effort limit of each driven joint: for a revolute joint its DOF's fingertip force times
-/// the reach of the links the joint moves, measured from the joint axis at the grasp pose (a
-/// torque); for a prismatic joint the fingertip force itself.
-fn effort_limits(hand: &HandModel, geometry: &HandGeometry, poses: &[Isometry3<f64>]) -> Vec<f64> {
-    (0..hand.joints().len())
-        .map(|j| {
-            let Some((d, _)) = hand.driver(j) else {
-                return 0.0;
-            };
-            let dof = &hand.dofs()[d];
-            let joint = &hand.joints()[j];
-            if joint.kind == JointKind::Prismatic {
-                return dof.force;
-            }
-            let axis_point = poses[joint.child].translation.vector;
-            let axis = poses[joint.child].rotation * joint.axis.into_inner();
-            let mut reach = 1e-3_f64;
-            for l in hand.descendants(joint.child) {
-                for (local, piece) in &geometry.pieces[l] {
-                    let pose = poses[l] * local;
-                    for p in piece.probe_points() {
-                        let r = (pose * Point3::new(p.x, p.y, p.z)).coords - axis_point;
-                        reach = reach.max((r - axis * axis.dot(&r)).norm());
-                    }
-                }
-            }
-            dof.force * reach
-        })
-        .collect()
-}
-
-/// A joint's motion per radian of overshoot: 1 for a revolute joint, [`PRISMATIC_LEVER`] metres
-/// for a prismatic one.
-fn overshoot_unit(kind: JointKind) -> f64 {
-    match kind {
-        JointKind::Prismatic => PRISMATIC_LEVER,
-        _ => 1.0,
-    }
-}
-
 /// Runs the shake test for a grasp: palm at `palm`, hand joints at `joints` (the simulated
 /// grasp's joint values), object in its own frame.
 pub fn validate_grasp(
@@ -497,136 +442,40 @@ pub fn validate_grasp(
             hand.links().len()
         ));
     }
-    let link_poses = hand.link_poses_from_joints(palm, joints);
-    let effort = effort_limits(hand, geometry, &link_poses);
+    let scene = ShakeScene::new(hand, geometry, object, palm, joints, opts)?;
+    Ok(run_protocol(scene, object, palm, opts))
+}
 
-    let mut world = PhysicsWorld::new();
-    world.gravity = to_glam(&Vector3::zeros());
-    world.integration_parameters.dt = opts.timestep;
-    // Hand-sized scene: rapier's error and prediction distances scale with the length unit.
-    world.integration_parameters.length_unit = LENGTH_UNIT;
-    opts.solver.apply(&mut world.integration_parameters);
-    // No CCD: the palm moves at most ~1 mm per step (±2 cm at 2 Hz), far below the size of
-    // any piece, and rapier's automatic CCD of "fast" bodies costs more than the whole step.
-    world.integration_parameters.max_ccd_substeps = 0;
-    let hand_groups = InteractionGroups::new(HAND_GROUP, OBJECT_GROUP, InteractionTestMode::And);
-    let object_groups = InteractionGroups::new(OBJECT_GROUP, HAND_GROUP, InteractionTestMode::And);
-    let inserted = insert_hand(
-        &hand.parts(),
-        &mut world.bodies,
-        &mut world.multibody_joints,
-        RigidBodyBuilder::fixed().pose(to_pose(palm)).build(),
-        |l| {
-            RigidBodyBuilder::dynamic()
-                .pose(to_pose(&link_poses[l]))
-                .can_sleep(false)
-                .build()
-        },
-        |j, mut data| {
-            // Only closing joints stay free (the others are welded): each motor aims a little
-            // past the grasp angle, in the closing sense.
-            let joint = &hand.joints()[j];
-            if let (Some((_, ratio)), Some(axis)) = (hand.driver(j), free_axis(joint.kind)) {
-                let unit = overshoot_unit(joint.kind);
-                let push = opts.squeeze_overshoot * unit * ratio.signum();
-                let target = (joints[j] + push).clamp(joint.lower, joint.upper);
-                // Force based: the spring saturates at the effort limit once the joint is
-                // half the overshoot short of its target, so a blocked finger presses with
-                // its full force.
-                let stiffness = effort[j]
-                    / (opts.solver.motor_saturation * opts.squeeze_overshoot.max(1e-3) * unit);
-                data.set_motor_model(axis, MotorModel::ForceBased)
-                    .set_motor_position(
-                        axis,
-                        target,
-                        stiffness,
-                        opts.solver.motor_damping_time * stiffness,
-                    )
-                    .set_motor_max_force(axis, effort[j]);
-            }
-            data
-        },
-        false,
-        // Rigid: fixed joints, and joints that hold a preshape (the Barrett spread is a
-        // non-backdrivable worm drive), at their grasp angles.
-        |j| {
-            let holds = hand.driver(j).is_none_or(|(d, _)| !hand.dofs()[d].closes);
-            holds.then_some(joints[j])
-        },
-    )?;
-    for (l, pieces) in geometry.pieces.iter().enumerate() {
-        for (local, piece) in pieces {
-            let collider = ColliderBuilder::new(piece_shape(piece))
-                .position(to_pose(&(inserted.offsets[l] * local)))
-                .density(opts.solver.link_density)
-                .friction(opts.friction)
-                .collision_groups(hand_groups)
-                .build();
-            world
-                .colliders
-                .insert_with_parent(collider, inserted.bodies[l], &mut world.bodies);
-        }
-    }
-    // Start the fingers at the grasp's joint angles.
-    let slots: Vec<(usize, usize)> = (0..hand.links().len())
-        .filter_map(|l| {
-            let j = hand.links()[l].parent_joint?;
-            let link = world.multibody_joints.rigid_body_link(inserted.bodies[l])?;
-            (hand.joints()[j].kind != JointKind::Fixed).then_some((link.id, j))
-        })
-        .collect();
-    if let Some(mb) = world.multibody_joints.get_multibody_mut(inserted.multibody) {
-        let mut displacement = vec![0.0; mb.ndofs()];
-        for (id, j) in slots {
-            if let Some(slot) = mb.link(id).map(|link| link.assembly_id()) {
-                if slot < displacement.len() {
-                    displacement[slot] = joints[j];
-                }
-            }
-        }
-        mb.apply_displacements(&displacement);
-        mb.forward_kinematics(&world.bodies, true);
-        mb.update_rigid_bodies(&mut world.bodies, true);
-    }
-    let body = world.bodies.insert(
-        RigidBodyBuilder::dynamic()
-            .additional_mass_properties(object.mass_properties(opts.mass))
-            .can_sleep(false)
-            .build(),
-    );
-    for piece in object.pieces() {
-        // Massless pieces (the body carries the mesh's mass properties); explicit, so rapier
-        // does not integrate every piece's volume again for each test.
-        let collider = ColliderBuilder::new(piece.clone())
-            .mass_properties(MassProperties::new(Vector::ZERO, 0.0, Vector::ZERO))
-            .friction(opts.friction)
-            .collision_groups(object_groups)
-            .build();
-        world
-            .colliders
-            .insert_with_parent(collider, body, &mut world.bodies);
-    }
+/// The object's inertia tensor about its centre of mass, in its own frame, for a total mass.
+fn inertia_in_object_frame(object: &DynamicObject, mass: f64) -> Matrix3<f64> {
+    let m = object.mass_properties(mass);
+    let frame = m.principal_inertia_local_frame;
+    let frame = UnitQuaternion::new_normalize(nalgebra::Quaternion::new(
+        frame.w, frame.x, frame.y, frame.z,
+    ))
+    .to_rotation_matrix();
+    let i = m.principal_inertia();
+    frame.matrix()
+        * Matrix3::from_diagonal(&Vector3::new(i.x, i.y, i.z))
+        * frame.matrix().transpose()
+}
 
+/// Steps the scene through the squeeze, gravity and shake phases, tracking the object's slip
+/// and rotation relative to the palm.
+fn run_protocol(
+    mut scene: ShakeScene,
+    object: &DynamicObject,
+    palm: &Isometry3<f64>,
+    opts: &ShakeOptions,
+) -> ShakeResult {
     let com = object.centre_of_mass();
-    let in_palm =
-        |palm: &Isometry3<f64>, obj: &Isometry3<f64>| -> (Point3<f64>, UnitQuaternion<f64>) {
-            let rel = palm.inverse() * obj;
-            (rel * com, rel.rotation)
-        };
-    let (com0, rot0) = in_palm(palm, &Isometry3::identity());
-    let axis = shake_axis(opts.seed);
-    let inertia_local = {
-        let m = object.mass_properties(opts.mass);
-        let frame = m.principal_inertia_local_frame;
-        let frame = UnitQuaternion::new_normalize(nalgebra::Quaternion::new(
-            frame.w, frame.x, frame.y, frame.z,
-        ))
-        .to_rotation_matrix();
-        let i = m.principal_inertia();
-        frame.matrix()
-            * nalgebra::Matrix3::from_diagonal(&Vector3::new(i.x, i.y, i.z))
-            * frame.matrix().transpose()
+    let in_palm = |obj: &Isometry3<f64>| -> (Point3<f64>, UnitQuaternion<f64>) {
+        let rel = palm.inverse() * obj;
+        (rel * com, rel.rotation)
     };
+    let (com0, rot0) = in_palm(&Isometry3::identity());
+    let axis = shake_axis(opts.seed);
+    let inertia_local = inertia_in_object_frame(object, opts.mass);
     let (t_squeeze, t_gravity) = (opts.squeeze_time, opts.squeeze_time + opts.gravity_time);
     let duration = t_gravity + opts.shake_time();
     let steps = (duration / opts.timestep).ceil() as usize;
@@ -638,6 +487,7 @@ pub fn validate_grasp(
         lost_in: None,
         duration,
     };
+    let world = &mut scene.world;
     for step in 1..=steps {
         let t = step as f64 * opts.timestep;
         let phase = if t <= t_squeeze {
@@ -661,29 +511,18 @@ pub fn validate_grasp(
         } else {
             to_glam(&(motion.turn.inverse() * opts.gravity - motion.acceleration))
         };
-        // Turning part, on the object: Euler, centrifugal and Coriolis forces at its centre of
-        // mass (relative to the palm origin), and the Euler torque.
-        if let Some(rb) = world.bodies.get_mut(body) {
-            rb.reset_forces(false);
-            rb.reset_torques(false);
-            if motion.omega != Vector3::zeros() || motion.alpha != Vector3::zeros() {
-                let pose = from_pose(rb.position());
-                let r = (pose * com).coords - palm.translation.vector;
-                let v = from_vec(rb.linvel());
-                let (w, a) = (motion.omega, motion.alpha);
-                let force = -opts.mass * (a.cross(&r) + w.cross(&w.cross(&r)) + 2.0 * w.cross(&v));
-                let rot = pose.rotation.to_rotation_matrix();
-                let inertia = rot.matrix() * inertia_local * rot.matrix().transpose();
-                let torque = -(inertia * a) - w.cross(&(inertia * w));
-                rb.add_force(to_glam(&force), true);
-                rb.add_torque(to_glam(&torque), true);
-            }
+        if let Some(rb) = world.bodies.get_mut(scene.object) {
+            apply_turning_forces(rb, &motion, com, palm, &inertia_local, opts.mass);
         }
         world.step();
-        let Some(obj) = world.bodies.get(body).map(|rb| from_pose(rb.position())) else {
+        let Some(obj) = world
+            .bodies
+            .get(scene.object)
+            .map(|rb| from_pose(rb.position()))
+        else {
             break;
         };
-        let (c, r) = in_palm(palm, &obj);
+        let (c, r) = in_palm(&obj);
         let slip = (c - com0).norm();
         let rotation = (r * rot0.inverse()).angle();
         result.slip = result.slip.max(slip);
@@ -698,7 +537,34 @@ pub fn validate_grasp(
             break;
         }
     }
-    Ok(result)
+    result
+}
+
+/// The turning part of the palm frame's inertial forces, on the object: Euler, centrifugal and
+/// Coriolis forces at its centre of mass `com` (relative to the palm origin), and the Euler
+/// torque; none while the frame does not turn.
+fn apply_turning_forces(
+    rb: &mut RigidBody,
+    motion: &FrameMotion,
+    com: Point3<f64>,
+    palm: &Isometry3<f64>,
+    inertia_local: &Matrix3<f64>,
+    mass: f64,
+) {
+    rb.reset_forces(false);
+    rb.reset_torques(false);
+    if motion.omega != Vector3::zeros() || motion.alpha != Vector3::zeros() {
+        let pose = from_pose(rb.position());
+        let r = (pose * com).coords - palm.translation.vector;
+        let v = from_vec(rb.linvel());
+        let (w, a) = (motion.omega, motion.alpha);
+        let force = -mass * (a.cross(&r) + w.cross(&w.cross(&r)) + 2.0 * w.cross(&v));
+        let rot = pose.rotation.to_rotation_matrix();
+        let inertia = rot.matrix() * inertia_local * rot.matrix().transpose();
+        let torque = -(inertia * a) - w.cross(&(inertia * w));
+        rb.add_force(to_glam(&force), true);
+        rb.add_torque(to_glam(&torque), true);
+    }
 }
 
 /// Shake tests of many grasps (palm pose, joint values) in parallel, one rapier world per

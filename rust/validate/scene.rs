@@ -1,0 +1,226 @@
+//! The rapier world of one shake test: the hand's multibody rooted at the fixed palm, its
+//! closing joints driven by force-limited motors that squeeze a little past the grasp, and the
+//! object as a free body of convex pieces carrying the mesh's mass properties.
+
+use nalgebra::{Isometry3, Point3, Vector3};
+use rapier3d_f64::dynamics::{MassProperties, MotorModel, RigidBodyBuilder, RigidBodyHandle};
+use rapier3d_f64::geometry::{
+    ColliderBuilder, Group, InteractionGroups, InteractionTestMode, SharedShape,
+};
+use rapier3d_f64::parry::math::Vector;
+use rapier3d_f64::pipeline::PhysicsWorld;
+
+use super::{DynamicObject, ShakeOptions, LENGTH_UNIT, PRISMATIC_LEVER};
+use crate::error::Result;
+use crate::geometry::glam::{to_glam, to_pose};
+use crate::grasp::{ConvexPiece, HandGeometry};
+use crate::hand::{free_axis, insert_hand, HandModel, InsertedHand, JointKind};
+
+const HAND_GROUP: Group = Group::GROUP_1;
+const OBJECT_GROUP: Group = Group::GROUP_2;
+
+/// A shake test's world at its start: fingers at the grasp's joint angles, object at rest in
+/// its own frame.
+pub(super) struct ShakeScene {
+    pub world: PhysicsWorld,
+    /// The object's body.
+    pub object: RigidBodyHandle,
+}
+
+impl ShakeScene {
+    /// Builds the world of a grasp: palm at `palm`, hand joints at `joints` (checked by the
+    /// caller), object in its own frame.
+    pub fn new(
+        hand: &HandModel,
+        geometry: &HandGeometry,
+        object: &DynamicObject,
+        palm: &Isometry3<f64>,
+        joints: &[f64],
+        opts: &ShakeOptions,
+    ) -> Result<Self> {
+        let mut world = empty_world(opts);
+        let link_poses = hand.link_poses_from_joints(palm, joints);
+        let effort = effort_limits(hand, geometry, &link_poses);
+        let inserted = insert_hand(
+            &hand.parts(),
+            &mut world.bodies,
+            &mut world.multibody_joints,
+            RigidBodyBuilder::fixed().pose(to_pose(palm)).build(),
+            |l| {
+                RigidBodyBuilder::dynamic()
+                    .pose(to_pose(&link_poses[l]))
+                    .can_sleep(false)
+                    .build()
+            },
+            |j, mut data| {
+                // Only closing joints stay free (the others are welded): each motor aims a
+                // little past the grasp angle, in the closing sense.
+                let joint = &hand.joints()[j];
+                if let (Some((_, ratio)), Some(axis)) = (hand.driver(j), free_axis(joint.kind)) {
+                    let unit = overshoot_unit(joint.kind);
+                    let push = opts.squeeze_overshoot * unit * ratio.signum();
+                    let target = (joints[j] + push).clamp(joint.lower, joint.upper);
+                    // Force based: the spring saturates at the effort limit once the joint is
+                    // half the overshoot short of its target, so a blocked finger presses with
+                    // its full force.
+                    let stiffness = effort[j]
+                        / (opts.solver.motor_saturation * opts.squeeze_overshoot.max(1e-3) * unit);
+                    data.set_motor_model(axis, MotorModel::ForceBased)
+                        .set_motor_position(
+                            axis,
+                            target,
+                            stiffness,
+                            opts.solver.motor_damping_time * stiffness,
+                        )
+                        .set_motor_max_force(axis, effort[j]);
+                }
+                data
+            },
+            false,
+            // Rigid: fixed joints, and joints that hold a preshape (the Barrett spread is a
+            // non-backdrivable worm drive), at their grasp angles.
+            |j| {
+                let holds = hand.driver(j).is_none_or(|(d, _)| !hand.dofs()[d].closes);
+                holds.then_some(joints[j])
+            },
+        )?;
+        let hand_groups =
+            InteractionGroups::new(HAND_GROUP, OBJECT_GROUP, InteractionTestMode::And);
+        for (l, pieces) in geometry.pieces.iter().enumerate() {
+            for (local, piece) in pieces {
+                let collider = ColliderBuilder::new(piece_shape(piece))
+                    .position(to_pose(&(inserted.offsets[l] * local)))
+                    .density(opts.solver.link_density)
+                    .friction(opts.friction)
+                    .collision_groups(hand_groups)
+                    .build();
+                world
+                    .colliders
+                    .insert_with_parent(collider, inserted.bodies[l], &mut world.bodies);
+            }
+        }
+        start_at_joint_angles(&mut world, hand, &inserted, joints);
+        let object = insert_object(&mut world, object, opts);
+        Ok(ShakeScene { world, object })
+    }
+}
+
+/// A world without bodies, stepped as the options say.
+fn empty_world(opts: &ShakeOptions) -> PhysicsWorld {
+    let mut world = PhysicsWorld::new();
+    world.gravity = to_glam(&Vector3::zeros());
+    world.integration_parameters.dt = opts.timestep;
+    // Hand-sized scene: rapier's error and prediction distances scale with the length unit.
+    world.integration_parameters.length_unit = LENGTH_UNIT;
+    opts.solver.apply(&mut world.integration_parameters);
+    // No CCD: the palm moves at most ~1 mm per step (±2 cm at 2 Hz), far below the size of
+    // any piece, and rapier's automatic CCD of "fast" bodies costs more than the whole step.
+    world.integration_parameters.max_ccd_substeps = 0;
+    world
+}
+
+/// Moves the multibody's free joints to the grasp's joint angles.
+fn start_at_joint_angles(
+    world: &mut PhysicsWorld,
+    hand: &HandModel,
+    inserted: &InsertedHand,
+    joints: &[f64],
+) {
+    let slots: Vec<(usize, usize)> = (0..hand.links().len())
+        .filter_map(|l| {
+            let j = hand.links()[l].parent_joint?;
+            let link = world.multibody_joints.rigid_body_link(inserted.bodies[l])?;
+            (hand.joints()[j].kind != JointKind::Fixed).then_some((link.id, j))
+        })
+        .collect();
+    if let Some(mb) = world.multibody_joints.get_multibody_mut(inserted.multibody) {
+        let mut displacement = vec![0.0; mb.ndofs()];
+        for (id, j) in slots {
+            if let Some(slot) = mb.link(id).map(|link| link.assembly_id()) {
+                if slot < displacement.len() {
+                    displacement[slot] = joints[j];
+                }
+            }
+        }
+        mb.apply_displacements(&displacement);
+        mb.forward_kinematics(&world.bodies, true);
+        mb.update_rigid_bodies(&mut world.bodies, true);
+    }
+}
+
+/// The object's free body at the origin of its frame, its pieces colliding with the hand only.
+fn insert_object(
+    world: &mut PhysicsWorld,
+    object: &DynamicObject,
+    opts: &ShakeOptions,
+) -> RigidBodyHandle {
+    let body = world.bodies.insert(
+        RigidBodyBuilder::dynamic()
+            .additional_mass_properties(object.mass_properties(opts.mass))
+            .can_sleep(false)
+            .build(),
+    );
+    let object_groups = InteractionGroups::new(OBJECT_GROUP, HAND_GROUP, InteractionTestMode::And);
+    for piece in object.pieces() {
+        // Massless pieces (the body carries the mesh's mass properties); explicit, so rapier
+        // does not integrate every piece's volume again for each test.
+        let collider = ColliderBuilder::new(piece.clone())
+            .mass_properties(MassProperties::new(Vector::ZERO, 0.0, Vector::ZERO))
+            .friction(opts.friction)
+            .collision_groups(object_groups)
+            .build();
+        world
+            .colliders
+            .insert_with_parent(collider, body, &mut world.bodies);
+    }
+    body
+}
+
+fn piece_shape(piece: &ConvexPiece) -> SharedShape {
+    match piece {
+        ConvexPiece::Polyhedron(p) => SharedShape::new(p.clone()),
+        ConvexPiece::Cuboid(c) => SharedShape::new(*c),
+        ConvexPiece::Cylinder(c) => SharedShape::new(*c),
+        ConvexPiece::Ball(b) => SharedShape::ball(b.radius),
+    }
+}
+
+/// Motor effort limit of each driven joint: for a revolute joint its DOF's fingertip force times
+/// the reach of the links the joint moves, measured from the joint axis at the grasp pose (a
+/// torque); for a prismatic joint the fingertip force itself.
+fn effort_limits(hand: &HandModel, geometry: &HandGeometry, poses: &[Isometry3<f64>]) -> Vec<f64> {
+    (0..hand.joints().len())
+        .map(|j| {
+            let Some((d, _)) = hand.driver(j) else {
+                return 0.0;
+            };
+            let dof = &hand.dofs()[d];
+            let joint = &hand.joints()[j];
+            if joint.kind == JointKind::Prismatic {
+                return dof.force;
+            }
+            let axis_point = poses[joint.child].translation.vector;
+            let axis = poses[joint.child].rotation * joint.axis.into_inner();
+            let mut reach = 1e-3_f64;
+            for l in hand.descendants(joint.child) {
+                for (local, piece) in &geometry.pieces[l] {
+                    let pose = poses[l] * local;
+                    for p in piece.probe_points() {
+                        let r = (pose * Point3::new(p.x, p.y, p.z)).coords - axis_point;
+                        reach = reach.max((r - axis * axis.dot(&r)).norm());
+                    }
+                }
+            }
+            dof.force * reach
+        })
+        .collect()
+}
+
+/// A joint's motion per radian of overshoot: 1 for a revolute joint, [`PRISMATIC_LEVER`] metres
+/// for a prismatic one.
+fn overshoot_unit(kind: JointKind) -> f64 {
+    match kind {
+        JointKind::Prismatic => PRISMATIC_LEVER,
+        _ => 1.0,
+    }
+}
