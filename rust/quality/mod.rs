@@ -138,24 +138,7 @@ pub fn grasp_wrenches(
             "max_radius must be positive and finite, got {max_radius}"
         ));
     }
-    if !(opts.friction.is_finite() && opts.friction >= 0.0) {
-        return Err(input_err!(
-            "friction must be non-negative and finite, got {}",
-            opts.friction
-        ));
-    }
-    if !(3..=64).contains(&opts.cone_edges) {
-        return Err(input_err!(
-            "cone_edges must be between 3 and 64, got {}",
-            opts.cone_edges
-        ));
-    }
-    if !(opts.torsion.is_finite() && opts.torsion >= 0.0) {
-        return Err(input_err!(
-            "torsion must be non-negative, got {}",
-            opts.torsion
-        ));
-    }
+    opts.check()?;
     let gravity = opts.gravity.unwrap_or_else(Vector3::zeros);
     // Frictionless contacts have a single wrench each (all edges coincide).
     let edges = if opts.friction == 0.0 {
@@ -203,36 +186,62 @@ pub fn grasp_wrenches(
         .collect();
     let wrenches: Vec<Wrench> = match opts.space {
         WrenchSpace::L1 => per_contact.into_iter().flatten().collect(),
-        WrenchSpace::LInf => {
-            let total = per_contact
-                .iter()
-                .try_fold(1usize, |acc, w| acc.checked_mul(w.len()));
-            match total {
-                Some(t) if t <= MAX_LINF_POINTS => {
-                    let mut sums = vec![Wrench::zeros()];
-                    for set in &per_contact {
-                        sums = sums
-                            .iter()
-                            .flat_map(|s| set.iter().map(move |w| s + w))
-                            .collect();
-                    }
-                    sums
-                }
-                _ => {
-                    return Err(input_err!(
-                        "the L-infinity wrench space of {} contacts with {} wrenches each has \
-                         more than {MAX_LINF_POINTS} points; use gws=\"L1\" or fewer cone edges",
-                        points.len(),
-                        per_contact.first().map_or(0, |w| w.len())
-                    ))
-                }
-            }
-        }
+        WrenchSpace::LInf => minkowski_sum(&per_contact)?,
     };
     Ok(wrenches
         .iter()
         .map(|w| [w[0], w[1], w[2], w[3], w[4], w[5]])
         .collect())
+}
+
+/// The L∞ wrench space's points: every sum of one wrench per contact.
+fn minkowski_sum(per_contact: &[Vec<Wrench>]) -> Result<Vec<Wrench>> {
+    let total = per_contact
+        .iter()
+        .try_fold(1usize, |acc, w| acc.checked_mul(w.len()));
+    match total {
+        Some(t) if t <= MAX_LINF_POINTS => {
+            let mut sums = vec![Wrench::zeros()];
+            for set in per_contact {
+                sums = sums
+                    .iter()
+                    .flat_map(|s| set.iter().map(move |w| s + w))
+                    .collect();
+            }
+            Ok(sums)
+        }
+        _ => Err(input_err!(
+            "the L-infinity wrench space of {} contacts with {} wrenches each has \
+             more than {MAX_LINF_POINTS} points; use gws=\"L1\" or fewer cone edges",
+            per_contact.len(),
+            per_contact.first().map_or(0, |w| w.len())
+        )),
+    }
+}
+
+impl QualityOptions {
+    /// Checks friction (≥ 0), the cone's edge count (3 to 64) and the torsion radius (≥ 0).
+    pub fn check(&self) -> Result<()> {
+        if !(self.friction.is_finite() && self.friction >= 0.0) {
+            return Err(input_err!(
+                "friction must be non-negative and finite, got {}",
+                self.friction
+            ));
+        }
+        if !(3..=64).contains(&self.cone_edges) {
+            return Err(input_err!(
+                "cone_edges must be between 3 and 64, got {}",
+                self.cone_edges
+            ));
+        }
+        if !(self.torsion.is_finite() && self.torsion >= 0.0) {
+            return Err(input_err!(
+                "torsion must be non-negative, got {}",
+                self.torsion
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// ε (and, with `with_volume`, the volume) of the hull of a set of 6-D wrenches.
