@@ -139,7 +139,7 @@ pub fn simulate_grasp(
     opts.check()?;
     hand.check_dof_values(preshape)?;
     let target = 0.5 * opts.contact_threshold;
-    let mut q = hand.joint_values(preshape)?;
+    let q = hand.joint_values(preshape)?;
     let mut dofs = preshape.to_vec();
     let poses = hand.link_poses_from_joints(start, &q);
     let (obj, obs) = hand_gap(geometry, scene, &poses);
@@ -158,25 +158,61 @@ pub fn simulate_grasp(
     // mesh obstacles, closed form against planes), stopping at half the contact threshold.
     let dir = start.rotation * hand.grasp_frame().approach.normalize();
     let travel = approach_travel(geometry, scene, &poses, &dir, target, opts.max_approach);
-    let mut palm = Translation3::from(dir * travel) * start;
+    let palm = Translation3::from(dir * travel) * start;
     // Closing, one DOF at a time (fingers do not touch each other's paths).
+    let (palm, q) = close_fingers(hand, geometry, scene, palm, q, &mut dofs, opts);
+    let poses = hand.link_poses_from_joints(&palm, &q);
+    let contacts = collect_contacts(geometry, scene, &poses, opts.contact_threshold);
+    let status = if contacts.is_empty() {
+        GraspStatus::NoContact
+    } else {
+        GraspStatus::Ok
+    };
+    let quality = if contacts.is_empty() || !opts.score {
+        None
+    } else {
+        Some(score_contacts(hand, scene, &contacts, opts)?)
+    };
+    Ok(GraspOutcome {
+        status,
+        start_pose: *start,
+        pose: palm,
+        dofs,
+        joints: q,
+        contacts,
+        quality,
+    })
+}
+
+/// Closes every closing DOF in turn from the joint values `q` with the palm at `palm`; a
+/// parallel jaw may slide the palm to centre itself. Returns the palm pose and the joint
+/// values, and writes each closed DOF's value into `dofs`.
+fn close_fingers(
+    hand: &HandModel,
+    geometry: &HandGeometry,
+    scene: &Scene,
+    mut palm: Isometry3<f64>,
+    mut q: Vec<f64>,
+    dofs: &mut [f64],
+    opts: &SimulateOptions,
+) -> (Isometry3<f64>, Vec<f64>) {
+    let close = |dof: &Dof, palm: Isometry3<f64>, q: Vec<f64>| {
+        Closing::new(
+            hand,
+            geometry,
+            scene,
+            palm,
+            dof,
+            q,
+            opts.contact_threshold,
+            opts.self_collision,
+        )
+        .run()
+    };
     for (d, dof) in hand.dofs().iter().enumerate() {
         if !dof.closes {
             continue;
         }
-        let close = |dof: &Dof, palm: Isometry3<f64>, q: Vec<f64>| {
-            Closing::new(
-                hand,
-                geometry,
-                scene,
-                palm,
-                dof,
-                q,
-                opts.contact_threshold,
-                opts.self_collision,
-            )
-            .run()
-        };
         q = match ParallelJaw::of(hand, d, &q) {
             Some(jaw) => {
                 // Each finger on its own until it touches, then centred (see parallel_jaw).
@@ -201,27 +237,7 @@ pub fn simulate_grasp(
         };
         dofs[d] = hand.dof_value(d, &q);
     }
-    let poses = hand.link_poses_from_joints(&palm, &q);
-    let contacts = collect_contacts(geometry, scene, &poses, opts.contact_threshold);
-    let status = if contacts.is_empty() {
-        GraspStatus::NoContact
-    } else {
-        GraspStatus::Ok
-    };
-    let quality = if contacts.is_empty() || !opts.score {
-        None
-    } else {
-        Some(score_contacts(hand, scene, &contacts, opts)?)
-    };
-    Ok(GraspOutcome {
-        status,
-        start_pose: *start,
-        pose: palm,
-        dofs,
-        joints: q,
-        contacts,
-        quality,
-    })
+    (palm, q)
 }
 
 /// How the contacts of `hand` are scored under `opts`.
