@@ -153,20 +153,7 @@ pub(crate) fn merge(
             // No k-NN link left between the live regions (separate bodies): link each region
             // to its nearest live region.
             bridged += 1;
-            let live: Vec<usize> = alive.iter().copied().collect();
-            let mut new_pairs = BTreeSet::new();
-            for &a in &live {
-                let region_a = &slots[a];
-                let nearest = live
-                    .iter()
-                    .filter(|&&b| b != a)
-                    .map(|&b| (gap(fitter.points, region_a, &slots[b]), b))
-                    .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-                if let Some((_, b)) = nearest {
-                    new_pairs.insert((a.min(b), a.max(b)));
-                }
-            }
-            let new_pairs: Vec<(usize, usize)> = new_pairs.into_iter().collect();
+            let new_pairs = nearest_live_pairs(fitter.points, &slots, &alive);
             for &(a, b) in &new_pairs {
                 neighbours[a].insert(b);
                 neighbours[b].insert(a);
@@ -211,8 +198,40 @@ pub(crate) fn merge(
              joined through their nearest regions ({bridged} bridging round(s))"
         ));
     }
-    // The tree starts at the snapshot of n live regions; earlier merges only shaped leaves.
     let leaves = leaves.expect("the merge passes through every region count down to one");
+    tree_from_history(fitter, &slots, &leaves, &merges)
+}
+
+/// Each live region paired with its nearest other live region (by [`gap`], ties to the lower
+/// id), each pair once, lower id first.
+fn nearest_live_pairs(
+    points: &[Point3<f64>],
+    slots: &[Region],
+    alive: &BTreeSet<usize>,
+) -> Vec<(usize, usize)> {
+    let mut pairs = BTreeSet::new();
+    for &a in alive {
+        let nearest = alive
+            .iter()
+            .filter(|&&b| b != a)
+            .map(|&b| (gap(points, &slots[a], &slots[b]), b))
+            .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        if let Some((_, b)) = nearest {
+            pairs.insert((a.min(b), a.max(b)));
+        }
+    }
+    pairs.into_iter().collect()
+}
+
+/// The tree of the merge history: it starts at the snapshot of the n live regions `leaves`
+/// (earlier merges only shaped leaves) and takes every later merge of two tree nodes; each
+/// node's fit error is the mean radial distance of its points.
+fn tree_from_history(
+    fitter: &RegionFitter,
+    slots: &[Region],
+    leaves: &[usize],
+    merges: &[([usize; 2], usize)],
+) -> Result<DecompositionTree> {
     let mut tree_id = vec![usize::MAX; slots.len()];
     let mut tree_leaves = Vec::with_capacity(leaves.len());
     for (k, &s) in leaves.iter().enumerate() {
@@ -220,7 +239,7 @@ pub(crate) fn merge(
         tree_leaves.push((slots[s].superquadric.clone(), slots[s].indices.clone()));
     }
     let mut tree_merges = Vec::with_capacity(leaves.len().saturating_sub(1));
-    for &([a, b], c) in &merges {
+    for &([a, b], c) in merges {
         if tree_id[a] != usize::MAX && tree_id[b] != usize::MAX {
             tree_id[c] = tree_leaves.len() + tree_merges.len();
             tree_merges.push((
