@@ -232,6 +232,153 @@ fn hand_err(msg: String) -> Error {
     Error::Hand(msg)
 }
 
+/// The links with their parent joints, checking each joint's links and limits, that no link
+/// has two parents and that the palm has none.
+fn link_tree(link_names: Vec<String>, joints: &[Joint], palm: usize) -> Result<Vec<Link>> {
+    let n = link_names.len();
+    let mut links: Vec<Link> = link_names
+        .into_iter()
+        .map(|name| Link {
+            name,
+            parent_joint: None,
+        })
+        .collect();
+    for (j, joint) in joints.iter().enumerate() {
+        if joint.parent >= n || joint.child >= n {
+            return Err(hand_err(format!("joint {}: unknown link", joint.name)));
+        }
+        if !(joint.lower.is_finite() && joint.upper.is_finite() && joint.lower <= joint.upper) {
+            return Err(hand_err(format!(
+                "joint {}: limits [{}, {}] are not a finite interval",
+                joint.name, joint.lower, joint.upper
+            )));
+        }
+        if links[joint.child].parent_joint.is_some() {
+            return Err(hand_err(format!(
+                "link {} has two parent joints (a kinematic loop or a duplicated joint)",
+                links[joint.child].name
+            )));
+        }
+        links[joint.child].parent_joint = Some(j);
+    }
+    if let Some(j) = links[palm].parent_joint {
+        return Err(hand_err(format!(
+            "the palm link {} has a parent joint {}; the palm must be the root",
+            links[palm].name, joints[j].name
+        )));
+    }
+    Ok(links)
+}
+
+/// The links ordered by depth below the palm (then index), checking that every link reaches
+/// the palm through its parents without a loop.
+fn root_first_order(links: &[Link], joints: &[Joint], palm: usize) -> Result<Vec<usize>> {
+    let n = links.len();
+    // Every link must reach the palm through its parents, without cycles.
+    let mut order = Vec::with_capacity(n);
+    let mut depth = vec![usize::MAX; n];
+    depth[palm] = 0;
+    for start in 0..n {
+        let mut chain = vec![start];
+        let mut cur = start;
+        while depth[cur] == usize::MAX {
+            let Some(j) = links[cur].parent_joint else {
+                return Err(hand_err(format!(
+                    "link {} is not connected to the palm {}",
+                    links[cur].name, links[palm].name
+                )));
+            };
+            cur = joints[j].parent;
+            if chain.contains(&cur) {
+                return Err(hand_err(format!(
+                    "the joints form a loop through link {}",
+                    links[cur].name
+                )));
+            }
+            chain.push(cur);
+        }
+        for (k, &l) in chain.iter().rev().enumerate() {
+            if depth[l] == usize::MAX {
+                depth[l] = depth[cur] + k;
+            }
+        }
+    }
+    order.extend(0..n);
+    order.sort_by_key(|&l| (depth[l], l));
+    Ok(order)
+}
+
+/// Binds every DOF to its joints: checks ratios, offsets, force and preshapes, sets the DOF's
+/// range from its joints' limits (and clamps its default into it), and returns each joint's
+/// driver (DOF, ratio, offset).
+fn bind_dofs(dofs: &mut [Dof], joints: &[Joint]) -> Result<Vec<Option<(usize, f64, f64)>>> {
+    let mut driver = vec![None; joints.len()];
+    for (d, dof) in dofs.iter_mut().enumerate() {
+        if dof.joints.is_empty() {
+            return Err(hand_err(format!("dof {}: drives no joint", dof.name)));
+        }
+        if dof.offsets.len() != dof.joints.len() || dof.offsets.iter().any(|o| !o.is_finite()) {
+            return Err(hand_err(format!(
+                "dof {}: {} offsets for {} joints; one finite offset per joint",
+                dof.name,
+                dof.offsets.len(),
+                dof.joints.len()
+            )));
+        }
+        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        for (&(j, ratio), &offset) in dof.joints.iter().zip(&dof.offsets) {
+            let joint = joints
+                .get(j)
+                .ok_or_else(|| hand_err(format!("dof {}: unknown joint index {j}", dof.name)))?;
+            if !(ratio.is_finite() && ratio != 0.0) {
+                return Err(hand_err(format!(
+                    "dof {}: joint {} has ratio {ratio}; ratios must be finite and non-zero",
+                    dof.name, joint.name
+                )));
+            }
+            if joint.kind == JointKind::Fixed {
+                return Err(hand_err(format!(
+                    "dof {}: joint {} is fixed and cannot be driven",
+                    dof.name, joint.name
+                )));
+            }
+            if driver[j].is_some() {
+                return Err(hand_err(format!(
+                    "joint {} is driven by two dofs",
+                    joint.name
+                )));
+            }
+            driver[j] = Some((d, ratio, offset));
+            let (a, b) = (
+                (joint.lower - offset) / ratio,
+                (joint.upper - offset) / ratio,
+            );
+            lo = lo.max(a.min(b));
+            hi = hi.min(a.max(b));
+        }
+        if lo > hi + 1e-12 {
+            return Err(hand_err(format!(
+                "dof {}: the joint limits leave no common range",
+                dof.name
+            )));
+        }
+        dof.lower = lo;
+        dof.upper = hi.max(lo);
+        if !dof.default.is_finite() {
+            return Err(hand_err(format!("dof {}: default is not finite", dof.name)));
+        }
+        if !(dof.force.is_finite() && dof.force > 0.0) {
+            return Err(hand_err(format!(
+                "dof {}: force {} must be positive and finite",
+                dof.name, dof.force
+            )));
+        }
+        dof.default = dof.default.clamp(dof.lower, dof.upper);
+        check_preshapes(dof)?;
+    }
+    Ok(driver)
+}
+
 impl HandModel {
     /// Builds and checks a hand. `joints` reference links by index; `dofs` reference joints.
     pub fn new(
@@ -247,132 +394,9 @@ impl HandModel {
                 "{name}: the palm link is not among the links"
             )));
         }
-        let mut links: Vec<Link> = link_names
-            .into_iter()
-            .map(|name| Link {
-                name,
-                parent_joint: None,
-            })
-            .collect();
-        for (j, joint) in joints.iter().enumerate() {
-            if joint.parent >= n || joint.child >= n {
-                return Err(hand_err(format!("joint {}: unknown link", joint.name)));
-            }
-            if !(joint.lower.is_finite() && joint.upper.is_finite() && joint.lower <= joint.upper) {
-                return Err(hand_err(format!(
-                    "joint {}: limits [{}, {}] are not a finite interval",
-                    joint.name, joint.lower, joint.upper
-                )));
-            }
-            if links[joint.child].parent_joint.is_some() {
-                return Err(hand_err(format!(
-                    "link {} has two parent joints (a kinematic loop or a duplicated joint)",
-                    links[joint.child].name
-                )));
-            }
-            links[joint.child].parent_joint = Some(j);
-        }
-        if let Some(j) = links[palm].parent_joint {
-            return Err(hand_err(format!(
-                "the palm link {} has a parent joint {}; the palm must be the root",
-                links[palm].name, joints[j].name
-            )));
-        }
-        // Every link must reach the palm through its parents, without cycles.
-        let mut order = Vec::with_capacity(n);
-        let mut depth = vec![usize::MAX; n];
-        depth[palm] = 0;
-        for start in 0..n {
-            let mut chain = vec![start];
-            let mut cur = start;
-            while depth[cur] == usize::MAX {
-                let Some(j) = links[cur].parent_joint else {
-                    return Err(hand_err(format!(
-                        "link {} is not connected to the palm {}",
-                        links[cur].name, links[palm].name
-                    )));
-                };
-                cur = joints[j].parent;
-                if chain.contains(&cur) {
-                    return Err(hand_err(format!(
-                        "the joints form a loop through link {}",
-                        links[cur].name
-                    )));
-                }
-                chain.push(cur);
-            }
-            for (k, &l) in chain.iter().rev().enumerate() {
-                if depth[l] == usize::MAX {
-                    depth[l] = depth[cur] + k;
-                }
-            }
-        }
-        order.extend(0..n);
-        order.sort_by_key(|&l| (depth[l], l));
-        let mut driver = vec![None; joints.len()];
-        for (d, dof) in dofs.iter_mut().enumerate() {
-            if dof.joints.is_empty() {
-                return Err(hand_err(format!("dof {}: drives no joint", dof.name)));
-            }
-            if dof.offsets.len() != dof.joints.len() || dof.offsets.iter().any(|o| !o.is_finite()) {
-                return Err(hand_err(format!(
-                    "dof {}: {} offsets for {} joints; one finite offset per joint",
-                    dof.name,
-                    dof.offsets.len(),
-                    dof.joints.len()
-                )));
-            }
-            let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
-            for (&(j, ratio), &offset) in dof.joints.iter().zip(&dof.offsets) {
-                let joint = joints.get(j).ok_or_else(|| {
-                    hand_err(format!("dof {}: unknown joint index {j}", dof.name))
-                })?;
-                if !(ratio.is_finite() && ratio != 0.0) {
-                    return Err(hand_err(format!(
-                        "dof {}: joint {} has ratio {ratio}; ratios must be finite and non-zero",
-                        dof.name, joint.name
-                    )));
-                }
-                if joint.kind == JointKind::Fixed {
-                    return Err(hand_err(format!(
-                        "dof {}: joint {} is fixed and cannot be driven",
-                        dof.name, joint.name
-                    )));
-                }
-                if driver[j].is_some() {
-                    return Err(hand_err(format!(
-                        "joint {} is driven by two dofs",
-                        joint.name
-                    )));
-                }
-                driver[j] = Some((d, ratio, offset));
-                let (a, b) = (
-                    (joint.lower - offset) / ratio,
-                    (joint.upper - offset) / ratio,
-                );
-                lo = lo.max(a.min(b));
-                hi = hi.min(a.max(b));
-            }
-            if lo > hi + 1e-12 {
-                return Err(hand_err(format!(
-                    "dof {}: the joint limits leave no common range",
-                    dof.name
-                )));
-            }
-            dof.lower = lo;
-            dof.upper = hi.max(lo);
-            if !dof.default.is_finite() {
-                return Err(hand_err(format!("dof {}: default is not finite", dof.name)));
-            }
-            if !(dof.force.is_finite() && dof.force > 0.0) {
-                return Err(hand_err(format!(
-                    "dof {}: force {} must be positive and finite",
-                    dof.name, dof.force
-                )));
-            }
-            dof.default = dof.default.clamp(dof.lower, dof.upper);
-            check_preshapes(dof)?;
-        }
+        let links = link_tree(link_names, &joints, palm)?;
+        let order = root_first_order(&links, &joints, palm)?;
+        let driver = bind_dofs(&mut dofs, &joints)?;
         let kinematics = HandKinematics::new(&HandParts {
             links: &links,
             joints: &joints,
