@@ -234,6 +234,20 @@ pub struct HandGeometry {
     pub pieces: Vec<Vec<(Isometry3<f64>, ConvexPiece)>>,
 }
 
+impl HandGeometry {
+    /// Checks that the geometry has one entry per link of `hand`.
+    pub fn check_for(&self, hand: &crate::hand::HandModel) -> Result<()> {
+        if self.pieces.len() != hand.links().len() {
+            return Err(crate::error::input_err!(
+                "hand geometry has {} links, the hand {}",
+                self.pieces.len(),
+                hand.links().len()
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// How near a posed piece is to something: the gap (0 when overlapping) and, when computed
 /// exactly, the piece's closest point with the unit direction towards the other shape.
 pub(crate) struct Near {

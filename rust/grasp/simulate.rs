@@ -129,13 +129,7 @@ pub fn simulate_grasp(
     preshape: &[f64],
     opts: &SimulateOptions,
 ) -> Result<GraspOutcome> {
-    if geometry.pieces.len() != hand.links().len() {
-        return Err(input_err!(
-            "hand geometry has {} links, the hand {}",
-            geometry.pieces.len(),
-            hand.links().len()
-        ));
-    }
+    geometry.check_for(hand)?;
     opts.check()?;
     hand.check_dof_values(preshape)?;
     let target = 0.5 * opts.contact_threshold;

@@ -435,13 +435,7 @@ pub fn validate_grasp(
 ) -> Result<ShakeResult> {
     opts.check()?;
     hand.check_joint_values(joints)?;
-    if geometry.pieces.len() != hand.links().len() {
-        return Err(input_err!(
-            "hand geometry has {} links, the hand {}",
-            geometry.pieces.len(),
-            hand.links().len()
-        ));
-    }
+    geometry.check_for(hand)?;
     let scene = ShakeScene::new(hand, geometry, object, palm, joints, opts)?;
     Ok(run_protocol(scene, object, palm, opts))
 }
