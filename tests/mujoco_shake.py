@@ -7,8 +7,9 @@ protocol (squeeze 0.25 s without gravity, gravity 0.5 s, one 2 Hz ±2 cm stroke 
 one ±0.25 rad turn about the seeded axis), but in the world frame: the palm is a heavy body on
 three slides and a hinge whose positions and velocities are prescribed every step. The closing
 joints carry position actuators with the same target, gain, damping and torque limit as the
-rapier motors; joints that hold a preshape have no joint at all. MuJoCo settings of issue 15:
-0.5 ms steps, Newton solver, elliptic friction cones, impratio 10; the implicitfast integrator.
+rapier motors; joints that hold a preshape have no joint at all. MuJoCo settings of issue 15
+(Newton solver, elliptic friction cones, impratio 10) with the implicitfast integrator, at
+0.25 ms rather than the issue's 0.5 ms (see ``TIMESTEP``).
 """
 
 from __future__ import annotations
@@ -24,7 +25,12 @@ from scipy.spatial.transform import Rotation
 
 from sqgrasp_rs.hand import BARRETT_URDF
 
-TIMESTEP = 5e-4
+#: The oracle's own verdicts converge here: over the 32 planned grasps of the tests, 31 keep
+#: their verdict at 0.125 ms (median slip change 0.2 mm), against 30 between 0.5 and 0.25 ms
+#: (0.5 mm). The two flask grasps that change between 0.5 and 0.25 ms start with the thumb
+#: about 3 mm inside a convex piece (V-HACD pieces stand out of the mesh), and how hard it is
+#: pushed out depends on the step.
+TIMESTEP = 2.5e-4
 SQUEEZE_TIME, GRAVITY_TIME = 0.25, 0.5
 AMPLITUDE, FREQUENCY, TURN = 0.02, 2.0, 0.25
 SLIP_TOLERANCE, ROTATION_TOLERANCE = 0.02, 0.35
@@ -39,10 +45,14 @@ INTEGRATOR = "implicitfast"
 PALM_MASS = 1e3
 #: Contact time constant and damping ratio (MuJoCo default 0.02 s: too soft for a 20 N squeeze).
 SOLREF = (0.004, 1.0)
-#: Contacts enter the solver this far before touching (rapier's prediction distance, 2 mm):
-#: the fingers start within a tenth of a millimetre of the object, and without it the
-#: saturated motors slam them into it in the first steps and knock the object out.
-MARGIN = 0.002
+#: Contacts are found this far before touching (rapier's prediction distance, 2 mm) but push
+#: only once the surfaces touch. MuJoCo 4 sums the two geoms' margins and gaps, detects a pair
+#: within margin + gap and pushes it apart to the margin: so each geom gets no margin and half
+#: of this as its gap. (With a 2 mm margin on each geom, as before, the fingers held the object
+#: 4 mm off its surface and started 4 mm "inside" it, and the kick of that cushion lost three
+#: planned grasps under the squeeze alone.)
+DETECTION_DISTANCE = 0.002
+GEOM_MARGIN, GEOM_GAP = 0.0, DETECTION_DISTANCE / 2
 
 
 @dataclass
@@ -157,7 +167,7 @@ def build(hand, mesh, hulls, pose, joints, axis, friction, mass, urdf_path=BARRE
 <option timestep="{TIMESTEP}" integrator="{INTEGRATOR}" solver="Newton" cone="elliptic"
 impratio="10" gravity="0 0 0"/>
 <default><geom friction="{float(friction)!r} 0.005 0.0001" condim="3" solref="{SOLREF[0]} {SOLREF[1]}"
-margin="{MARGIN}" gap="{MARGIN}"/></default>
+margin="{GEOM_MARGIN}" gap="{GEOM_GAP}"/></default>
 <asset>{"".join(assets)}</asset>
 <worldbody>
 <body name="palm" {_pos_quat(pose)} gravcomp="1">{slides}{hinge}

@@ -192,11 +192,11 @@ def test_mujoco_agrees_on_the_clear_cases(barrett, ball, ball_body, fingertip_gr
 
 
 def test_mujoco_agrees_on_planned_grasps(barrett, planned_set, mujoco_shake):
-    """The same protocol in MuJoCo (0.5 ms, Newton, elliptic cones, impratio 10, implicitfast)
-    gives the same verdict on most of the planned grasps: measured 28 of 32 with the shared
-    meshes and 14 of 16 on the samples alone (88 %; the 90 % of issue 15 is not reached). Each
-    of the four disagreements is lost by one simulator under the squeeze alone as well: three
-    by MuJoCo (hourglass, master chef can, cracker box), one by rapier (the flask)."""
+    """The same protocol in MuJoCo (0.25 ms, Newton, elliptic cones, impratio 10, implicitfast)
+    gives the same verdict on at least 90 % of the planned grasps (issue 15): measured 31 of 32
+    with the shared meshes (0.5 ms: 29; 0.125 ms: 30). The one disagreement, a grasp of the
+    flask, rapier loses under the squeeze alone as well. Before the harness's contact margin was
+    fixed (it held the object 4 mm off the fingers), 28 of 32."""
     axis = sg.validate.shake_axis(0)
     agree = []
     for _, mesh, body, grasps in planned_set:
@@ -205,5 +205,4 @@ def test_mujoco_agrees_on_planned_grasps(barrett, planned_set, mujoco_shake):
         hulls = body.hulls
         for g, v in zip(grasps, ours, strict=True):
             agree.append(v.held == mujoco_shake.shake(barrett, mesh, hulls, g, axis).held)
-    # Issue 15 asks for 90 %; 88 % is measured (see the docstring), 80 % is required.
-    assert np.mean(agree) >= 0.8, f"agree on {np.mean(agree):.0%} of {len(agree)}"
+    assert np.mean(agree) >= 0.9, f"agree on {np.mean(agree):.0%} of {len(agree)}"
