@@ -7,7 +7,11 @@ Per object: a tree plan (n = 6); every grasp with ε ≥ 0.1 is validated (at mo
 seeded random choice beyond that), plus as many grasps with ε < 0.1 (force-closed or not) for
 the comparison. Writes a Markdown table to ``--out``.
 
-Run:  python benches/validation_report.py [--meshes DIR] [--out FILE] [--cap 60]
+With ``--oracle`` the ε ≥ 0.1 grasps lost without load are also squeezed in the MuJoCo harness
+of the tests (``tests/mujoco_shake.py``, needs ``mujoco``): a loss that MuJoCo keeps is rapier's
+alone, one it loses too is the hand squeezing the object out.
+
+Run:  python benches/validation_report.py [--meshes DIR] [--out FILE] [--cap 60] [--oracle]
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import sys
 import time
 from pathlib import Path
 
@@ -41,12 +46,22 @@ def pick(grasps: list[sg.Grasp], cap: int, rng: np.random.Generator) -> list[sg.
     return [grasps[i] for i in sorted(rng.choice(len(grasps), cap, replace=False))]
 
 
+def oracle_keeps(hand: sg.Hand, mesh, hulls, grasps: list[sg.Grasp]) -> int:
+    """How many of ``grasps`` the MuJoCo harness keeps under the squeeze alone."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+    import mujoco_shake
+
+    axis = sg.validate.shake_axis(0)
+    return sum(mujoco_shake.shake(hand, mesh, hulls, g, axis, load=False).held for g in grasps)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--meshes", type=Path, default=DEFAULT_MESHES)
     parser.add_argument("--out", type=Path, default=Path("validation.md"))
     parser.add_argument("--cap", type=int, default=60)
     parser.add_argument("--only", default="")
+    parser.add_argument("--oracle", action="store_true", help="MuJoCo on the no-load losses")
     args = parser.parse_args()
     hand = sg.Hand.barrett()
     rng = np.random.default_rng(0)
@@ -59,8 +74,15 @@ def main() -> None:
         weak = [g for g in plan.grasps if g.epsilon < 0.1]
         chosen = pick(stable, args.cap, rng) + pick(weak, args.cap, rng)
         t = time.perf_counter()
-        results = validate_grasps(hand, mesh, chosen, obj=dynamic_object(mesh), control=True)
+        body = dynamic_object(mesh)
+        results = validate_grasps(hand, mesh, chosen, obj=body, control=True)
         seconds = time.perf_counter() - t
+        lost = [
+            g
+            for g, v in zip(chosen, results, strict=True)
+            if g.epsilon >= 0.1 and not v.control_held
+        ]
+        kept_by_oracle = oracle_keeps(hand, mesh, body.hulls, lost) if args.oracle else None
         held_stable = [v.held for g, v in zip(chosen, results, strict=True) if g.epsilon >= 0.1]
         held_weak = [v.held for g, v in zip(chosen, results, strict=True) if g.epsilon < 0.1]
         pooled += [
@@ -74,11 +96,8 @@ def main() -> None:
                 float(np.mean(held_stable)) if held_stable else float("nan"),
                 len(held_weak),
                 float(np.mean(held_weak)) if held_weak else float("nan"),
-                sum(
-                    not v.control_held
-                    for g, v in zip(chosen, results, strict=True)
-                    if g.epsilon >= 0.1
-                ),
+                len(lost),
+                kept_by_oracle,
                 1e3 * seconds / max(len(chosen), 1),
             )
         )
@@ -91,13 +110,14 @@ def main() -> None:
         "shake test of `sqgrasp_rs.validate` and its no-load control (ms / test: both, wall time "
         "over both cores).",
         "",
-        "| object | grasps ε ≥ 0.1 | validated | held | lost without load "
-        "| validated ε < 0.1 | held | ms / test |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|",
+        "| object | grasps ε ≥ 0.1 | validated | held | lost without load | of them, MuJoCo "
+        "keeps | validated ε < 0.1 | held | ms / test |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
-    for name, n_stable, n_vs, h_s, n_vw, h_w, lost, ms in rows:
+    for name, n_stable, n_vs, h_s, n_vw, h_w, lost, kept, ms in rows:
         lines.append(
-            f"| {name} | {n_stable} | {n_vs} | {h_s:.0%} | {lost} | {n_vw} | {h_w:.0%} | {ms:.0f} |"
+            f"| {name} | {n_stable} | {n_vs} | {h_s:.0%} | {lost} | {'—' if kept is None else kept} "
+            f"| {n_vw} | {h_w:.0%} | {ms:.0f} |"
         )
     eps = np.array([e for e, _, _ in pooled])
     held = np.array([h for _, h, _ in pooled])
@@ -121,6 +141,12 @@ def main() -> None:
             f"control): {int((~control[stable_sel]).sum())} of {int(stable_sel.sum())} "
             f"({(~control[stable_sel]).mean():.1%}) with ε ≥ 0.1.",
         ]
+        if args.oracle:
+            alone = sum(kept for *_, kept, _ in rows)
+            lines[-1] += (
+                f" Of those, the MuJoCo harness keeps {alone}: the losses that are rapier's alone "
+                f"are {alone} of {int(stable_sel.sum())} ({alone / stable_sel.sum():.1%})."
+            )
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text("\n".join(lines) + "\n")
     print(f"wrote {args.out}")
