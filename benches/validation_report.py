@@ -48,7 +48,9 @@ def pick(grasps: list[sg.Grasp], cap: int, rng: np.random.Generator) -> list[sg.
 
 def oracle_keeps(hand: sg.Hand, mesh, hulls, grasps: list[sg.Grasp]) -> int:
     """How many of ``grasps`` the MuJoCo harness keeps under the squeeze alone."""
-    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+    tests = str(Path(__file__).resolve().parent.parent / "tests")
+    if tests not in sys.path:
+        sys.path.insert(0, tests)
     import mujoco_shake
 
     axis = sg.validate.shake_axis(0)
@@ -77,17 +79,13 @@ def main() -> None:
         body = dynamic_object(mesh)
         results = validate_grasps(hand, mesh, chosen, obj=body, control=True)
         seconds = time.perf_counter() - t
-        lost = [
-            g
-            for g, v in zip(chosen, results, strict=True)
-            if g.epsilon >= 0.1 and not v.control_held
-        ]
+        pairs = list(zip(chosen, results, strict=True))
+        stable_pairs = [(g, v) for g, v in pairs if g.epsilon >= 0.1]
+        held_stable = [v.held for _, v in stable_pairs]
+        held_weak = [v.held for g, v in pairs if g.epsilon < 0.1]
+        lost = [g for g, v in stable_pairs if not v.control_held]
         kept_by_oracle = oracle_keeps(hand, mesh, body.hulls, lost) if args.oracle else None
-        held_stable = [v.held for g, v in zip(chosen, results, strict=True) if g.epsilon >= 0.1]
-        held_weak = [v.held for g, v in zip(chosen, results, strict=True) if g.epsilon < 0.1]
-        pooled += [
-            (g.epsilon, v.held, v.control_held) for g, v in zip(chosen, results, strict=True)
-        ]
+        pooled += [(g.epsilon, v.held, v.control_held) for g, v in pairs]
         rows.append(
             (
                 name,
