@@ -7,6 +7,7 @@ use parry::query::ShapeCastOptions;
 use rapier3d_f64::parry;
 
 use super::geometry::{ConvexPiece, HandGeometry, Obstacle, Scene};
+use super::sweep::mesh_cast;
 use crate::geometry::glam::to_pose;
 
 /// How far the hand at `poses` can move along `dir` before some piece comes within `target`
@@ -20,7 +21,6 @@ pub(super) fn approach_travel(
     max_travel: f64,
 ) -> f64 {
     let vel = parry::math::Vector::new(dir.x, dir.y, dir.z);
-    let zero = parry::math::Vector::ZERO;
     let options = ShapeCastOptions {
         max_time_of_impact: max_travel,
         target_distance: target,
@@ -39,17 +39,8 @@ pub(super) fn approach_travel(
             for ob in &scene.obstacles {
                 match ob {
                     Obstacle::Mesh(m) => {
-                        let hit = parry::query::cast_shapes(
-                            &p,
-                            vel,
-                            piece.shape(),
-                            &Pose::IDENTITY,
-                            zero,
-                            m.as_ref(),
-                            options,
-                        );
-                        if let Ok(Some(h)) = hit {
-                            travel = travel.min(h.time_of_impact);
+                        if let Some(t) = mesh_cast(m, &p, vel, piece, options) {
+                            travel = travel.min(t);
                         }
                     }
                     Obstacle::Plane { normal, .. } => {
@@ -73,20 +64,18 @@ pub(super) fn approach_travel(
             break;
         }
         let ahead = Pose::from_parts(p.translation + vel * skip, p.rotation);
-        let hit = parry::query::cast_shapes(
+        let hit = mesh_cast(
+            &scene.object,
             &ahead,
             vel,
-            piece.shape(),
-            &Pose::IDENTITY,
-            zero,
-            &scene.object,
+            piece,
             ShapeCastOptions {
                 max_time_of_impact: travel - skip,
                 ..options
             },
         );
-        if let Ok(Some(h)) = hit {
-            travel = travel.min(skip + h.time_of_impact);
+        if let Some(t) = hit {
+            travel = travel.min(skip + t);
         }
     }
     travel.max(0.0)

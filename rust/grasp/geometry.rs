@@ -414,16 +414,16 @@ const HULL_GATE: f64 = 2e-3;
 
 /// A piece's bounding box posed in the mesh frame: the cheap stand-in that prunes mesh
 /// triangles before an exact query.
-struct PosedBox {
-    centre: Vector,
-    axes: [Vector; 3],
-    half: [f64; 3],
+pub(super) struct PosedBox {
+    pub(super) centre: Vector,
+    pub(super) axes: [Vector; 3],
+    pub(super) half: [f64; 3],
     /// Half extents of the axis-aligned box around it.
-    aligned_half: Vector,
+    pub(super) aligned_half: Vector,
 }
 
 impl PosedBox {
-    fn new(pose: &Pose, piece: &ConvexPiece) -> Self {
+    pub(super) fn new(pose: &Pose, piece: &ConvexPiece) -> Self {
         let (centre, half) = piece.local_box();
         let axes = [
             pose.rotation * Vector::X,

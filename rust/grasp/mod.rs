@@ -19,6 +19,7 @@ mod contacts;
 mod geometry;
 mod parallel_jaw;
 mod simulate;
+mod sweep;
 
 pub use contacts::Contact;
 pub use geometry::{trimesh, ConvexPiece, HandGeometry, ObjectFrame, Obstacle, Scene};
