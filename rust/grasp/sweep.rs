@@ -7,7 +7,10 @@
 //! of a plan's time. Here nodes and triangles are pruned by separating axes of the piece's own
 //! box, among them the axes across the motion (which rule a triangle out for the whole sweep),
 //! and only the survivors get parry's exact cast, the very call its composite cast makes for
-//! each triangle: the time found is the same, only cheaper.
+//! each triangle. A triangle whose bound comes within [`TIE`] of the best time so far is not
+//! cast: a flat face square to the motion puts hundreds of triangles at the same time, which
+//! parry's traversal skips by ties of its own bounds. The time found is parry's to within
+//! [`TIE`] (on random sweeps, to the last bit), at a fraction of the cost.
 
 use parry::math::{Pose, Vector};
 use parry::partitioning::BvhNode;
@@ -19,15 +22,34 @@ use super::geometry::{ConvexPiece, PosedBox};
 
 /// Added to the target distance in the pruning bounds (m): far above their rounding, so
 /// the bounds stay below every time the exact cast can report.
-const BOUND_SLACK: f64 = 1e-7;
+const BOUND_SLACK: f64 = 1e-9;
+
+/// Travel (m) within which a triangle cannot improve the best time enough to be cast: ten
+/// times the slack, a ten-thousandth of the contact threshold.
+pub(crate) const TIE: f64 = 1e-8;
 
 /// A posed piece's box moving at a constant velocity.
 struct SweptBox {
     posed: PosedBox,
     vel: Vector,
-    target: f64,
-    /// The box axes crossed with the velocity: axes across the motion.
-    across: Vec<Vector>,
+    /// The target distance plus [`BOUND_SLACK`].
+    reach: f64,
+    /// The box's own axes, then those crossed with the velocity (axes across the motion),
+    /// with the box's projections on them.
+    fixed: [Axis; 6],
+}
+
+/// An axis with the moving box's projection on it.
+struct Axis {
+    u: Vector,
+    /// |u| componentwise, to project axis-aligned boxes.
+    u_abs: Vector,
+    /// Centre and radius of the box's projection, its speed along u, and the reach scaled
+    /// by |u|.
+    c: f64,
+    r: f64,
+    s: f64,
+    reach: f64,
 }
 
 /// The times at which a moving interval is within reach of a fixed one along one axis.
@@ -66,48 +88,56 @@ impl Window {
 impl SweptBox {
     fn new(pose: &Pose, vel: Vector, piece: &ConvexPiece, target: f64) -> Self {
         let posed = PosedBox::new(pose, piece);
-        let across = posed.axes.iter().map(|a| a.cross(vel)).collect();
+        let reach = target + BOUND_SLACK;
+        let axes = posed.axes;
+        let fixed = std::array::from_fn(|k| {
+            let u = if k < 3 {
+                axes[k]
+            } else {
+                axes[k - 3].cross(vel)
+            };
+            let (c, r) = projection(&posed, u);
+            Axis {
+                u,
+                u_abs: u.abs(),
+                c,
+                r,
+                s: vel.dot(u),
+                reach: reach * u.length(),
+            }
+        });
         SweptBox {
             posed,
             vel,
-            target: target + BOUND_SLACK,
-            across,
+            reach,
+            fixed,
         }
-    }
-
-    /// The box's projection on `u`: centre and radius.
-    fn projection(&self, u: Vector) -> (f64, f64) {
-        let r = self
-            .posed
-            .axes
-            .iter()
-            .zip(self.posed.half)
-            .map(|(a, h)| h * a.dot(u).abs())
-            .sum();
-        (self.posed.centre.dot(u), r)
     }
 
     /// Narrows `w` along `u` against a fixed interval `[lo, hi]` on it.
     fn narrow(&self, w: &mut Window, u: Vector, lo: f64, hi: f64) -> bool {
-        let (c, r) = self.projection(u);
-        w.narrow(c, r, self.vel.dot(u), lo, hi, self.target * u.length())
+        let (c, r) = projection(&self.posed, u);
+        w.narrow(c, r, self.vel.dot(u), lo, hi, self.reach * u.length())
     }
 
     /// A lower bound of the time the box comes within the target of an axis-aligned box
-    /// (`f64::MAX` if it never does).
-    fn time_to_aabb(&self, mins: Vector, maxs: Vector) -> f64 {
+    /// (`f64::MAX` if it never does or, by the world axes alone, not before `best`).
+    fn time_to_aabb(&self, mins: Vector, maxs: Vector, best: f64) -> f64 {
         let mut w = Window::always();
         for k in 0..3 {
             let c = self.posed.centre[k];
             let r = self.posed.aligned_half[k];
-            if !w.narrow(c, r, self.vel[k], mins[k], maxs[k], self.target) {
+            if !w.narrow(c, r, self.vel[k], mins[k], maxs[k], self.reach) {
                 return f64::MAX;
             }
         }
+        if w.enter >= best {
+            return f64::MAX;
+        }
         let (mid, ext) = (0.5 * (mins + maxs), 0.5 * (maxs - mins));
-        for &u in self.posed.axes.iter().chain(&self.across) {
-            let (m, e) = (mid.dot(u), ext.dot(u.abs()));
-            if !self.narrow(&mut w, u, m - e, m + e) {
+        for a in &self.fixed {
+            let (m, e) = (mid.dot(a.u), ext.dot(a.u_abs));
+            if !w.narrow(a.c, a.r, a.s, m - e, m + e, a.reach) {
                 return f64::MAX;
             }
         }
@@ -123,11 +153,16 @@ impl SweptBox {
             (pa.min(pb).min(pc), pa.max(pb).max(pc))
         };
         let mut w = Window::always();
+        for a in &self.fixed {
+            let (lo, hi) = span(a.u);
+            if !w.narrow(a.c, a.r, a.s, lo, hi, a.reach) {
+                return f64::MAX;
+            }
+        }
         // Any axis bounds the distance from below, so a short or rounded one is still sound.
         let normal = (tri.b - tri.a).cross(tri.c - tri.a);
         let edges = [tri.b - tri.a, tri.c - tri.b, tri.a - tri.c].map(|e| e.cross(self.vel));
-        let axes = self.posed.axes.iter().chain(&self.across).copied();
-        for u in axes.chain(std::iter::once(normal)).chain(edges) {
+        for u in std::iter::once(normal).chain(edges) {
             let (lo, hi) = span(u);
             if !self.narrow(&mut w, u, lo, hi) {
                 return f64::MAX;
@@ -135,6 +170,17 @@ impl SweptBox {
         }
         w.enter
     }
+}
+
+/// The projection of a posed box on `u`: centre and radius.
+fn projection(posed: &PosedBox, u: Vector) -> (f64, f64) {
+    let r = posed
+        .axes
+        .iter()
+        .zip(posed.half)
+        .map(|(a, h)| h * a.dot(u).abs())
+        .sum();
+    (posed.centre.dot(u), r)
 }
 
 /// The time (at most `options.max_time_of_impact`) at which `piece`, posed at `pose` in the
@@ -154,12 +200,15 @@ pub(crate) fn mesh_cast(
     let pos12 = pose.inv_mul(&Pose::IDENTITY);
     let vel12 = pose.rotation.inverse() * (Vector::ZERO - vel);
     let (pose, vel) = (pos12.inverse(), -(pos12.rotation.inverse() * vel12));
+    // In time: a node or triangle is skipped once its bound is within this of the best.
+    let speed = vel.length();
+    let tie = if speed > 0.0 { TIE / speed } else { 0.0 };
     let best = mesh.bvh().find_best(
         options.max_time_of_impact,
-        |node: &BvhNode, _| swept.time_to_aabb(node.mins(), node.maxs()),
+        |node: &BvhNode, best| swept.time_to_aabb(node.mins(), node.maxs(), best - tie) + tie,
         |id, best| {
             let tri = mesh.triangle(id);
-            if swept.time_to_triangle(&tri) >= best {
+            if swept.time_to_triangle(&tri) + tie >= best {
                 return None;
             }
             // As parry's composite cast: the triangle first, the piece moving relative to it.
@@ -181,10 +230,12 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    /// The pruned sweep gives parry's own composite cast's time to the last bit, or misses
-    /// where it misses, for pieces of every kind started at random around a curved and a boxy
-    /// mesh, moving in random directions with random target distances and ranges; starts
-    /// that already overlap give 0 as parry does.
+    /// The pruned sweep gives parry's own composite cast's time (to within [`TIE`], on nearly
+    /// every sweep to the last bit), or misses where it misses, for pieces of every kind
+    /// started at random around a curved and a boxy mesh, moving in random directions with
+    /// random target distances and ranges; starts that already overlap give 0 as parry does.
+    /// A box descending square onto the boxy mesh's flat top (hundreds of triangles at the
+    /// same time) meets it where parry does.
     #[test]
     fn mesh_cast_is_parrys_cast() {
         let hull_points: Vec<Point3<f64>> = (0..12)
@@ -204,7 +255,7 @@ mod tests {
             Superquadric::new([0.05, 0.03, 0.02], [0.1, 0.1], Isometry3::identity()).unwrap(),
         ];
         let mut rng = ChaCha8Rng::seed_from_u64(11);
-        let (mut hits, mut misses, mut starts_touching) = (0, 0, 0);
+        let (mut hits, mut misses, mut starts_touching, mut same_bits) = (0, 0, 0, 0);
         for sq in &shapes {
             let m = sq.tessellate(40).unwrap();
             let mesh = trimesh(&m.vertices, &m.faces, true).unwrap();
@@ -252,11 +303,14 @@ mod tests {
                     )
                     .unwrap()
                     .map(|h| h.time_of_impact);
-                    assert_eq!(
-                        ours.map(f64::to_bits),
-                        theirs.map(f64::to_bits),
-                        "{ours:?} vs {theirs:?}"
-                    );
+                    match (ours, theirs) {
+                        (Some(a), Some(b)) => {
+                            assert!((a - b).abs() * vel.length() <= TIE, "{a} vs {b}");
+                            same_bits += usize::from(a.to_bits() == b.to_bits());
+                        }
+                        (None, None) => same_bits += 1,
+                        _ => panic!("{ours:?} vs {theirs:?}"),
+                    }
                     match ours {
                         Some(0.0) => starts_touching += 1,
                         Some(_) => hits += 1,
@@ -270,5 +324,35 @@ mod tests {
             hits > 300 && misses > 300 && starts_touching > 50,
             "{hits} hits, {misses} misses, {starts_touching} starting in touch"
         );
+        assert!(same_bits * 100 >= 99 * (hits + misses + starts_touching));
+        // Square onto a flat face, at several turns about the motion.
+        let m = shapes[1].tessellate(80).unwrap();
+        let mesh = trimesh(&m.vertices, &m.faces, true).unwrap();
+        let options = ShapeCastOptions {
+            max_time_of_impact: 1.0,
+            target_distance: 5e-5,
+            stop_at_penetration: true,
+            compute_impact_geometry_on_penetration: false,
+        };
+        for yaw in [0.0, 0.4, 0.8] {
+            let turn = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
+            let pose = Isometry3::from_parts(Vector3::new(0.0, 0.0, 0.2).into(), turn);
+            let pose = crate::geometry::glam::to_pose(&pose);
+            let vel = Vector::new(0.0, 0.0, -1.0);
+            let ours = mesh_cast(&mesh, &pose, vel, &pieces[0], options).unwrap();
+            let theirs = parry::query::cast_shapes(
+                &pose,
+                vel,
+                pieces[0].shape(),
+                &Pose::IDENTITY,
+                Vector::ZERO,
+                &mesh,
+                options,
+            )
+            .unwrap()
+            .unwrap()
+            .time_of_impact;
+            assert!((ours - theirs).abs() <= TIE, "{ours} vs {theirs}");
+        }
     }
 }
