@@ -280,7 +280,9 @@ def test_hand_from_a_mutated_spec(raw):
 
 # -- numbers ---------------------------------------------------------------------------------
 
-REALS = st.floats(allow_nan=True, allow_infinity=True, width=64) | st.integers(-(2**70), 2**70)
+#: Array elements: any float64, or an integer a float64 holds exactly (hypothesis refuses to
+#: put one that rounds, such as 2**53 + 1, into a float array).
+REALS = st.floats(allow_nan=True, allow_infinity=True, width=64) | st.integers(-(2**53), 2**53)
 ODD = st.none() | st.text(max_size=3) | st.booleans() | st.lists(st.floats(), max_size=3)
 
 
