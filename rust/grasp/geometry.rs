@@ -732,7 +732,7 @@ impl Scene {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use crate::superquadric::Superquadric;
     use nalgebra::UnitQuaternion;
@@ -767,24 +767,34 @@ mod tests {
     /// The pruned mesh query agrees with parry's own composite query (which tests every
     /// triangle the piece's aligned box reaches) on pieces of every kind, posed at random near a
     /// curved and a boxy mesh: the same distance, overlap and disjointness.
-    #[test]
-    fn mesh_closest_points_match_parry() {
+    /// A piece of every kind, finger-sized: a box, a cylinder, a ball and a 12-point hull.
+    pub(in crate::grasp) fn pieces_of_every_kind() -> [ConvexPiece; 4] {
         let hull_points: Vec<Point3<f64>> = (0..12)
             .map(|k| {
                 let a = k as f64 * 0.9;
                 Point3::new(0.01 * a.cos(), 0.015 * a.sin(), 0.004 * (k % 3) as f64)
             })
             .collect();
-        let pieces = [
+        [
             ConvexPiece::cuboid([0.05, 0.02, 0.01]).unwrap(),
             ConvexPiece::cylinder(0.01, 0.04).unwrap().1,
             ConvexPiece::ball(0.008),
             ConvexPiece::hull(&hull_points).unwrap(),
-        ];
-        let shapes = [
+        ]
+    }
+
+    /// A curved (can-like) and a boxy object shape to mesh.
+    pub(in crate::grasp) fn curved_and_boxy() -> [Superquadric; 2] {
+        [
             Superquadric::new([0.035, 0.035, 0.06], [0.3, 1.0], Isometry3::identity()).unwrap(),
             Superquadric::new([0.05, 0.03, 0.02], [0.1, 0.1], Isometry3::identity()).unwrap(),
-        ];
+        ]
+    }
+
+    #[test]
+    fn mesh_closest_points_match_parry() {
+        let pieces = pieces_of_every_kind();
+        let shapes = curved_and_boxy();
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let mut compared = [0usize; 3];
         for sq in &shapes {

@@ -224,9 +224,9 @@ pub(crate) fn mesh_cast(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::grasp::geometry::tests::{curved_and_boxy, pieces_of_every_kind};
     use crate::grasp::geometry::trimesh;
-    use crate::superquadric::Superquadric;
-    use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
+    use nalgebra::{Isometry3, UnitQuaternion, Vector3};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -238,22 +238,8 @@ mod tests {
     /// same time) meets it where parry does.
     #[test]
     fn mesh_cast_is_parrys_cast() {
-        let hull_points: Vec<Point3<f64>> = (0..12)
-            .map(|k| {
-                let a = k as f64 * 0.9;
-                Point3::new(0.01 * a.cos(), 0.015 * a.sin(), 0.004 * (k % 3) as f64)
-            })
-            .collect();
-        let pieces = [
-            ConvexPiece::cuboid([0.05, 0.02, 0.01]).unwrap(),
-            ConvexPiece::cylinder(0.01, 0.04).unwrap().1,
-            ConvexPiece::ball(0.008),
-            ConvexPiece::hull(&hull_points).unwrap(),
-        ];
-        let shapes = [
-            Superquadric::new([0.035, 0.035, 0.06], [0.3, 1.0], Isometry3::identity()).unwrap(),
-            Superquadric::new([0.05, 0.03, 0.02], [0.1, 0.1], Isometry3::identity()).unwrap(),
-        ];
+        let pieces = pieces_of_every_kind();
+        let shapes = curved_and_boxy();
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let (mut hits, mut misses, mut starts_touching, mut same_bits) = (0, 0, 0, 0);
         for sq in &shapes {
