@@ -25,7 +25,8 @@ import sqgrasp_rs as sg
 
 HERE = Path(__file__).resolve()
 PYTHON_DIR = Path(sg.__file__).resolve().parents[1]
-#: Offsets per kind: evenly over the length of one save, and a little beyond.
+#: Timed kills per kind: evenly over the length of one save, and a little beyond (one more
+#: kill follows as soon as the save's temporary file appears).
 OFFSETS = 5
 #: The largest file a process may write in the full-disk trials (every new file is larger).
 FULL_DISK = 4096
@@ -75,6 +76,11 @@ def _temporaries(folder: Path) -> list[Path]:
     return [p for p in folder.iterdir() if p.name.endswith(".tmp")]
 
 
+def _wait_for_temporary(folder: Path, deadline: float) -> None:
+    while not _temporaries(folder) and time.monotonic() < deadline:
+        time.sleep(2e-4)
+
+
 def _child(source: Path, folder: Path) -> None:
     for kind, (old_obj, new_obj) in _big_objects(source).items():
         target = folder / kind
@@ -84,14 +90,19 @@ def _child(source: Path, folder: Path) -> None:
         t = time.perf_counter()
         _write(kind, new_obj, folder / f"timing-{kind}")
         seconds = time.perf_counter() - t
-        for k in range(OFFSETS):
+        # Evenly timed kills, then one as soon as the temporary file shows (on a loaded
+        # machine the timed ones can all land before the write begins).
+        for k in range(OFFSETS + 1):
             _write(kind, old_obj, target)  # the old file again, whatever the last trial left
             old = _digest(target)
             pid = os.fork()
             if pid == 0:
                 _write(kind, new_obj, target)
                 os._exit(0)
-            time.sleep(seconds * 1.2 * k / (OFFSETS - 1))
+            if k < OFFSETS:
+                time.sleep(seconds * 1.2 * k / (OFFSETS - 1))
+            else:
+                _wait_for_temporary(folder, deadline=time.monotonic() + 10 * seconds + 10)
             os.kill(pid, signal.SIGKILL)
             os.waitpid(pid, 0)
             left = _temporaries(folder)
@@ -146,7 +157,7 @@ def test_kill_and_full_disk_leave_the_old_file(tmp_path):
     kinds = {"plan.npz", "plan.json", "tree.json", "picture.png"}
     for kind in kinds:
         kills = [t for t in trials if t["kind"] == kind and t["trial"] == "kill"]
-        assert len(kills) == OFFSETS
+        assert len(kills) == OFFSETS + 1
         assert all(t["state"] in ("old", "new") for t in kills), kills
         # Some kills landed inside the write (a temporary file was left behind) ...
         assert any(t["tmp"] for t in kills), kills
