@@ -791,6 +791,22 @@ pub(super) mod tests {
         ]
     }
 
+    /// A random pose: the centre uniform in the box of these half extents, any orientation
+    /// (Euler angles uniform). Returns the centre too.
+    pub(in crate::grasp) fn random_pose(
+        rng: &mut ChaCha8Rng,
+        half: [f64; 3],
+    ) -> (Vector3<f64>, Pose) {
+        let centre = Vector3::from_fn(|k, _| rng.random_range(-half[k]..half[k]));
+        let turn = UnitQuaternion::from_euler_angles(
+            rng.random_range(-3.2..3.2),
+            rng.random_range(-1.6..1.6),
+            rng.random_range(-3.2..3.2),
+        );
+        let pose = crate::geometry::glam::to_pose(&Isometry3::from_parts(centre.into(), turn));
+        (centre, pose)
+    }
+
     #[test]
     fn mesh_closest_points_match_parry() {
         let pieces = pieces_of_every_kind();
@@ -802,18 +818,7 @@ pub(super) mod tests {
             let mesh = trimesh(&m.vertices, &m.faces, true).unwrap();
             for piece in &pieces {
                 for _ in 0..400 {
-                    let centre = Vector3::new(
-                        rng.random_range(-0.08..0.08),
-                        rng.random_range(-0.08..0.08),
-                        rng.random_range(-0.09..0.09),
-                    );
-                    let turn = UnitQuaternion::from_euler_angles(
-                        rng.random_range(-3.2..3.2),
-                        rng.random_range(-1.6..1.6),
-                        rng.random_range(-3.2..3.2),
-                    );
-                    let pose =
-                        crate::geometry::glam::to_pose(&Isometry3::from_parts(centre.into(), turn));
+                    let (_, pose) = random_pose(&mut rng, [0.08, 0.08, 0.09]);
                     let margin = rng.random_range(0.0..0.02);
                     let ours = mesh_closest_points(&mesh, &pose, piece, margin);
                     let theirs = parry::query::closest_points(

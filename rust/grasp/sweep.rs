@@ -224,7 +224,7 @@ pub(crate) fn mesh_cast(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::grasp::geometry::tests::{curved_and_boxy, pieces_of_every_kind};
+    use crate::grasp::geometry::tests::{curved_and_boxy, pieces_of_every_kind, random_pose};
     use crate::grasp::geometry::trimesh;
     use nalgebra::{Isometry3, UnitQuaternion, Vector3};
     use rand::{Rng, SeedableRng};
@@ -247,18 +247,7 @@ mod tests {
             let mesh = trimesh(&m.vertices, &m.faces, true).unwrap();
             for piece in &pieces {
                 for _ in 0..400 {
-                    let centre = Vector3::new(
-                        rng.random_range(-0.12..0.12),
-                        rng.random_range(-0.12..0.12),
-                        rng.random_range(-0.14..0.14),
-                    );
-                    let turn = UnitQuaternion::from_euler_angles(
-                        rng.random_range(-3.2..3.2),
-                        rng.random_range(-1.6..1.6),
-                        rng.random_range(-3.2..3.2),
-                    );
-                    let pose =
-                        crate::geometry::glam::to_pose(&Isometry3::from_parts(centre.into(), turn));
+                    let (centre, pose) = random_pose(&mut rng, [0.12, 0.12, 0.14]);
                     // Mostly towards the mesh, sometimes anywhere.
                     let aim = Vector3::new(
                         rng.random_range(-0.05..0.05),
