@@ -250,3 +250,36 @@ fn bad_options_are_input_errors() {
         assert!(matches!(err, _core::Error::Input(_)), "{err:?}");
     }
 }
+
+#[test]
+fn a_deferred_volume_is_the_eager_one() {
+    let (hand, geometry) = barrett();
+    let scene = ball_scene(Vec::new());
+    let start = palm_down(0.2, 0.3);
+    let eager = SimulateOptions::default();
+    let (lazy, scoring) = eager.defer_volume(&hand, &scene);
+    let scoring = scoring.expect("the default options ask for the volume");
+    let simulate = |opts: &SimulateOptions| {
+        simulate_grasp(&hand, &geometry, &scene, &start, &hand.default_dofs(), opts).unwrap()
+    };
+    let (full, quick) = (simulate(&eager), simulate(&lazy));
+    let (qf, qq) = (full.quality.unwrap(), quick.quality.unwrap());
+    assert!(qf.volume.unwrap() > 0.0 && qq.volume.is_none());
+    // The contacts do not depend on scoring; ε within rounding of the whole hull's.
+    assert_eq!(full.contacts.len(), quick.contacts.len());
+    assert!(
+        (qf.epsilon - qq.epsilon).abs() <= 1e-12,
+        "{} {}",
+        qf.epsilon,
+        qq.epsilon
+    );
+    let points: Vec<_> = quick.contacts.iter().map(|c| c.point).collect();
+    let normals: Vec<_> = quick.contacts.iter().map(|c| c.normal).collect();
+    assert_eq!(
+        scoring.volume(&points, &normals).unwrap(),
+        qf.volume.unwrap()
+    );
+    assert_eq!(scoring.quality(&quick.contacts).unwrap(), qf);
+    // Options that do not ask for the volume have nothing to defer.
+    assert!(lazy.defer_volume(&hand, &scene).1.is_none());
+}

@@ -50,6 +50,7 @@ __all__ = [
     "farthest_point_sample",
     "fit_superquadric",
     "grasp_quality",
+    "grasp_volumes",
     "grasp_wrenches",
     "plan",
     "screen_candidates",
@@ -647,6 +648,7 @@ def epsilon_at_least(
     gravity: npt.NDArray[np.float64] | None = None,
     task_wrench: npt.NDArray[np.float64] | None = None,
 ) -> bool: ...
+def grasp_volumes(grasps: list[Grasp]) -> npt.NDArray[np.float64]: ...
 def grasp_wrenches(
     points: npt.NDArray[np.float64],
     normals: npt.NDArray[np.float64],

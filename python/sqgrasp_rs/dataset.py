@@ -466,6 +466,7 @@ def _peak_rss_mb() -> float:
 
 
 def _plan_rows(task: dict[str, Any]) -> dict[str, Any]:
+    from . import _core
     from .grasp import Plane
     from .mesh import load_mesh
     from .plan import plan_grasps
@@ -488,7 +489,7 @@ def _plan_rows(task: dict[str, Any]) -> dict[str, Any]:
             len(gs), len(joint_names)
         ),
         "epsilon": np.array([g.epsilon for g in gs], float),
-        "volume": np.array([g.volume for g in gs], float),
+        "volume": _core.grasp_volumes(list(gs)),
         "level": [g.level for g in gs],
         "node": [g.node for g in gs],
         "contacts": np.array([len(g.contact_points) for g in gs], np.int32),

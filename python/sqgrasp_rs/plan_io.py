@@ -185,7 +185,7 @@ def plan_arrays(grasps: list[_core.Grasp], hand: str, stats: dict[str, Any]) -> 
             len(gs), len(names)
         ),
         "epsilon": np.array([g.epsilon for g in gs], float),
-        "volume": np.array([g.volume for g in gs], float),
+        "volume": _core.grasp_volumes(gs),
         "force_closure": np.array([bool(g.quality and g.quality.force_closure) for g in gs]),
         "status": np.array([g.status for g in gs], dtype=str),
         "node": np.array([-1 if g.node is None else g.node for g in gs], int),
@@ -206,6 +206,7 @@ def plan_arrays(grasps: list[_core.Grasp], hand: str, stats: dict[str, Any]) -> 
 
 def plan_document(grasps: list[_core.Grasp], hand: str, stats: dict[str, Any]) -> dict[str, Any]:
     """The JSON document of a plan (see the module doc)."""
+    _core.grasp_volumes(grasps)  # the deferred volumes, in parallel
     return {**_meta(hand, stats), "grasps": [_grasp_to_dict(g) for g in grasps]}
 
 

@@ -16,6 +16,7 @@ __all__ = [
     "GraspQuality",
     "epsilon_at_least",
     "grasp_quality",
+    "grasp_volumes",
     "grasp_wrenches",
     "object_frame",
     "wrench_space_quality",
@@ -147,6 +148,19 @@ def grasp_wrenches(
         torsion=as_real(torsion, "torsion"),
         gravity=_optional(gravity, 3, "gravity"),
     )
+
+
+def grasp_volumes(grasps: Any) -> np.ndarray:
+    """The GWS volume of each grasp, as an (N,) array (0 where it was not computed).
+
+    Grasps from :func:`plan_grasps` and :func:`simulate_grasp` compute their volume when it is
+    first read, since the volume needs the whole 6-D hull where ε needs only its facets nearest
+    the origin; this computes many at once, in parallel, and each grasp keeps its value.
+    """
+    gs = list(grasps)
+    if not all(isinstance(g, _core.Grasp) for g in gs):
+        raise InputError("grasp_volumes needs Grasp objects")
+    return _core.grasp_volumes(gs)
 
 
 def wrench_space_quality(

@@ -24,7 +24,9 @@ mod sweep;
 pub use contacts::Contact;
 pub use geometry::{trimesh, ConvexPiece, HandGeometry, ObjectFrame, Obstacle, Scene};
 pub use parallel_jaw::ParallelJaw;
-pub use simulate::{epsilon_reaches, simulate_grasp, GraspOutcome, GraspStatus, SimulateOptions};
+pub use simulate::{
+    epsilon_reaches, simulate_grasp, ContactScoring, GraspOutcome, GraspStatus, SimulateOptions,
+};
 
 /// GraspIt!'s contact threshold at the time of the paper: bodies closer than this touch.
 pub const CONTACT_THRESHOLD: f64 = 1e-4;

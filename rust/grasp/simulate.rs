@@ -93,6 +93,22 @@ impl SimulateOptions {
         Ok(())
     }
 
+    /// These options with the volume deferred: the same options without the eager volume, and,
+    /// when these asked for it, the scoring that computes it later (for callers that may never
+    /// read it).
+    pub fn defer_volume(
+        &self,
+        hand: &HandModel,
+        scene: &Scene,
+    ) -> (SimulateOptions, Option<ContactScoring>) {
+        let deferred = self.volume.then(|| ContactScoring::new(hand, scene, self));
+        let eager = SimulateOptions {
+            volume: false,
+            ..self.clone()
+        };
+        (eager, deferred)
+    }
+
     /// The friction used with `hand`: the option's, or else the hand's.
     pub fn friction_for(&self, hand: &HandModel) -> f64 {
         self.friction.unwrap_or(hand.grasp_frame().friction)
@@ -165,7 +181,7 @@ pub fn simulate_grasp(
     let quality = if contacts.is_empty() || !opts.score {
         None
     } else {
-        Some(score_contacts(hand, scene, &contacts, opts)?)
+        Some(ContactScoring::new(hand, scene, opts).quality(&contacts)?)
     };
     Ok(GraspOutcome {
         status,
@@ -234,13 +250,64 @@ fn close_fingers(
     (palm, q)
 }
 
-/// How the contacts of `hand` are scored under `opts`.
-fn quality_options(hand: &HandModel, opts: &SimulateOptions) -> QualityOptions {
-    QualityOptions {
-        friction: opts.friction_for(hand),
-        torsion: hand.grasp_frame().torsion,
-        volume: opts.volume,
-        ..QualityOptions::default()
+/// How [`simulate_grasp`] scores contacts on a scene's object: the torque reference (the
+/// scene's object frame) and the quality options (friction, the hand's torsion, whether the
+/// volume is computed). ε and the volume of a grasp can be taken from it at any time, exactly as
+/// [`simulate_grasp`] would have taken them; that is how a caller defers the volume, the
+/// costliest part of scoring (the whole 6-D hull, where ε needs only its facets nearest the
+/// origin).
+#[derive(Debug, Clone)]
+pub struct ContactScoring {
+    centre: Point3<f64>,
+    max_radius: f64,
+    options: QualityOptions,
+}
+
+impl ContactScoring {
+    /// The scoring of `hand`'s contacts on the scene's object under `opts`.
+    pub fn new(hand: &HandModel, scene: &Scene, opts: &SimulateOptions) -> Self {
+        ContactScoring {
+            centre: scene.frame.centre,
+            max_radius: scene.frame.max_radius,
+            options: QualityOptions {
+                friction: opts.friction_for(hand),
+                torsion: hand.grasp_frame().torsion,
+                volume: opts.volume,
+                ..QualityOptions::default()
+            },
+        }
+    }
+
+    /// ε (and the volume when the options ask for it) of the contacts.
+    pub fn quality(&self, contacts: &[Contact]) -> Result<GraspQuality> {
+        self.score(contacts, &self.options)
+    }
+
+    /// The GWS volume of contacts at `points` with `normals` (0 for a degenerate set), equal to
+    /// the one [`ContactScoring::quality`] gives when the options ask for the volume.
+    pub fn volume(&self, points: &[Point3<f64>], normals: &[Vector3<f64>]) -> Result<f64> {
+        let with_volume = QualityOptions {
+            volume: true,
+            ..self.options.clone()
+        };
+        let q = grasp_quality(points, normals, &self.centre, self.max_radius, &with_volume)?;
+        Ok(q.volume.unwrap_or(0.0))
+    }
+
+    /// Whether ε of the contacts is at least `threshold`: the exact threshold form of ε, much
+    /// faster when the answer is clear (see [`crate::quality::epsilon_at_least`]).
+    pub fn epsilon_at_least(&self, contacts: &[Contact], threshold: f64) -> Result<bool> {
+        let (pts, nrm) = contact_arrays(contacts);
+        let opts = QualityOptions {
+            volume: false,
+            ..self.options.clone()
+        };
+        epsilon_at_least(&pts, &nrm, &self.centre, self.max_radius, &opts, threshold)
+    }
+
+    fn score(&self, contacts: &[Contact], opts: &QualityOptions) -> Result<GraspQuality> {
+        let (pts, nrm) = contact_arrays(contacts);
+        grasp_quality(&pts, &nrm, &self.centre, self.max_radius, opts)
     }
 }
 
@@ -252,27 +319,8 @@ fn contact_arrays(contacts: &[Contact]) -> (Vec<Point3<f64>>, Vec<Vector3<f64>>)
     )
 }
 
-/// ε (and the volume when asked) of contacts on the scene's object.
-fn score_contacts(
-    hand: &HandModel,
-    scene: &Scene,
-    contacts: &[Contact],
-    opts: &SimulateOptions,
-) -> Result<GraspQuality> {
-    let (pts, nrm) = contact_arrays(contacts);
-    grasp_quality(
-        &pts,
-        &nrm,
-        &scene.frame.centre,
-        scene.frame.max_radius,
-        &quality_options(hand, opts),
-    )
-}
-
 /// Whether a simulated grasp (simulated without scoring, or with) has ε ≥ `threshold` as
-/// [`simulate_grasp`] would score it: the exact threshold form of ε, much faster when the
-/// answer is clear (see [`crate::quality::epsilon_at_least`]). A grasp that did not touch
-/// has not.
+/// [`simulate_grasp`] would score it. A grasp that did not touch has not.
 pub fn epsilon_reaches(
     hand: &HandModel,
     scene: &Scene,
@@ -283,19 +331,7 @@ pub fn epsilon_reaches(
     if outcome.status != GraspStatus::Ok || outcome.contacts.is_empty() {
         return Ok(false);
     }
-    let (pts, nrm) = contact_arrays(&outcome.contacts);
-    let qopts = QualityOptions {
-        volume: false,
-        ..quality_options(hand, opts)
-    };
-    epsilon_at_least(
-        &pts,
-        &nrm,
-        &scene.frame.centre,
-        scene.frame.max_radius,
-        &qopts,
-        threshold,
-    )
+    ContactScoring::new(hand, scene, opts).epsilon_at_least(&outcome.contacts, threshold)
 }
 
 /// Smallest gap of the posed hand to the object, and to the obstacles.

@@ -1,5 +1,7 @@
 //! `_core.Scene`, `_core.simulate_grasps` and the candidate generators.
 
+use std::sync::Arc;
+
 use nalgebra::{Matrix4, Point3, Vector3};
 use numpy::ndarray::Axis;
 use numpy::{
@@ -157,6 +159,8 @@ pub fn simulate_grasps(
     let starts = guarded(|| poses_from(&poses))?;
     let preshape = dofs.map_or_else(|| hand.inner.default_dofs(), |d| d.as_array().to_vec());
     let opts = options.map(|o| o.inner).unwrap_or_default();
+    let (opts, deferred_volume) = opts.defer_volume(&hand.inner, &scene.inner);
+    let deferred_volume = deferred_volume.map(Arc::new);
     let outs = interruptible(py, || {
         plan::evaluate_candidates(
             &hand.inner,
@@ -176,7 +180,14 @@ pub fn simulate_grasps(
         .map(|(i, o)| {
             let m = given.index_axis(Axis(0), i);
             let start = Matrix4::from_fn(|r, c| m[[r, c]]);
-            PyGrasp::from_outcome(o, start, preshape.clone(), &hand.inner, &hand.joint_names)
+            PyGrasp::from_outcome(
+                o,
+                start,
+                preshape.clone(),
+                &hand.inner,
+                &hand.joint_names,
+                deferred_volume.as_ref(),
+            )
         })
         .collect())
 }

@@ -31,7 +31,7 @@ mod _core {
     #[pymodule_export]
     use super::quality::{epsilon_at_least, grasp_quality, grasp_wrenches, wrench_space_quality};
     #[pymodule_export]
-    use super::results::{PyGrasp, PyGraspQuality, PyValidation};
+    use super::results::{grasp_volumes, PyGrasp, PyGraspQuality, PyValidation};
     #[pymodule_export]
     use super::superquadric::{
         check_sample_budget, even_surface_samples, farthest_point_sample, fit_superquadric,

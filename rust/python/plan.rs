@@ -1,6 +1,6 @@
 //! `_core.plan`: the whole planner in one call, and its `PlanStats`.
 
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use nalgebra::Vector3;
 use numpy::{PyReadonlyArray2, PyReadonlyArray3};
@@ -122,7 +122,11 @@ pub fn plan(
     normals: Option<PyReadonlyArray2<'_, f64>>,
     progress: Option<Bound<'_, PyAny>>,
 ) -> PyResult<(Vec<PyGrasp>, PyPlanStats)> {
-    let opts = options.map(|o| o.inner).unwrap_or_default();
+    let mut opts = options.map(|o| o.inner).unwrap_or_default();
+    // Ranking needs ε only: each grasp computes its volume when it is first read.
+    let (simulate, deferred_volume) = opts.simulate.defer_volume(&hand.inner, &scene.inner);
+    opts.simulate = simulate;
+    let deferred_volume = deferred_volume.map(Arc::new);
     let surface = match (&points, &normals) {
         (Some(p), Some(n)) => {
             let p = guarded(|| points_from(p, "points"))?;
@@ -186,7 +190,7 @@ pub fn plan(
     let grasps = planned
         .grasps
         .into_iter()
-        .map(|g| PyGrasp::from_planned(g, &hand.inner, &hand.joint_names))
+        .map(|g| PyGrasp::from_planned(g, &hand.inner, &hand.joint_names, deferred_volume.as_ref()))
         .collect();
     Ok((
         grasps,

@@ -1,7 +1,7 @@
 //! Typed results: `GraspQuality`, `Validation` and `Grasp` as frozen pyclasses with getters,
 //! each built `From` its core type.
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use nalgebra::{Matrix4, Point3, Vector3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
@@ -11,7 +11,7 @@ use pyo3::types::PyDict;
 use super::convert::{matrix4_to_py, points_to_py, py_bool, py_option, vectors_to_py};
 use super::errors::{guarded, to_py_err};
 use crate::error::{input_err, Result};
-use crate::grasp::GraspOutcome;
+use crate::grasp::{ContactScoring, GraspOutcome};
 use crate::hand::HandModel;
 use crate::plan::PlannedGrasp;
 use crate::quality::{Closure, GraspQuality, STABLE_EPSILON};
@@ -307,20 +307,26 @@ pub struct PyGrasp {
     contact_links: Vec<String>,
     status: String,
     quality: Option<GraspQuality>,
+    /// How the volume is computed when it was deferred (`quality.volume` is then `None`).
+    deferred_volume: Option<Arc<ContactScoring>>,
+    /// The deferred volume, once computed.
+    volume_cache: OnceLock<f64>,
     node: Option<usize>,
     level: Option<usize>,
     validation: Option<PyValidation>,
 }
 
 impl PyGrasp {
-    /// A grasp from a core outcome; `start` is the start pose as the caller gave it, and the
-    /// joint and link indices are named by `hand`.
+    /// A grasp from a core outcome; `start` is the start pose as the caller gave it, the
+    /// joint and link indices are named by `hand`, and `deferred_volume` computes the volume
+    /// when it is first read (the outcome was scored without it).
     pub(crate) fn from_outcome(
         out: GraspOutcome,
         start: Matrix4<f64>,
         preshape: Vec<f64>,
         hand: &HandModel,
         joint_names: &Arc<Vec<String>>,
+        deferred_volume: Option<&Arc<ContactScoring>>,
     ) -> Self {
         let links = hand.links();
         PyGrasp {
@@ -340,6 +346,8 @@ impl PyGrasp {
                 .collect(),
             status: out.status.as_str().to_string(),
             quality: out.quality,
+            deferred_volume: deferred_volume.cloned(),
+            volume_cache: OnceLock::new(),
             node: None,
             level: None,
             validation: None,
@@ -351,6 +359,7 @@ impl PyGrasp {
         g: PlannedGrasp,
         hand: &HandModel,
         joint_names: &Arc<Vec<String>>,
+        deferred_volume: Option<&Arc<ContactScoring>>,
     ) -> Self {
         let PlannedGrasp {
             outcome,
@@ -367,9 +376,82 @@ impl PyGrasp {
             level,
             refined,
             validation: validation.map(Into::into),
-            ..PyGrasp::from_outcome(outcome, start, preshape, hand, joint_names)
+            ..PyGrasp::from_outcome(outcome, start, preshape, hand, joint_names, deferred_volume)
         }
     }
+
+    /// The GWS volume: as scored, or the deferred one (computed on first use); `None` when
+    /// the grasp was not scored or its volume not asked for.
+    fn resolved_volume(&self) -> Result<Option<f64>> {
+        let Some(q) = &self.quality else {
+            return Ok(None);
+        };
+        if q.volume.is_some() {
+            return Ok(q.volume);
+        }
+        let Some(scoring) = &self.deferred_volume else {
+            return Ok(None);
+        };
+        if let Some(&v) = self.volume_cache.get() {
+            return Ok(Some(v));
+        }
+        let v = scoring.volume(&self.contact_points, &self.contact_normals)?;
+        Ok(Some(*self.volume_cache.get_or_init(|| v)))
+    }
+}
+
+/// The GWS volume of each grasp (0 where not computed), computing deferred volumes in
+/// parallel without the GIL; each grasp keeps its volume, so reading it later is free. The
+/// threads are plain scoped threads, as many as the core's pool has, not the pool itself: a
+/// process forked after a plan (whose pool threads did not survive the fork) can still save it.
+#[pyfunction]
+pub fn grasp_volumes<'py>(
+    py: Python<'py>,
+    grasps: Vec<PyRef<'py, PyGrasp>>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let refs: Vec<&PyGrasp> = grasps.iter().map(|g| &**g).collect();
+    let pending: Vec<&PyGrasp> = refs
+        .iter()
+        .copied()
+        .filter(|g| {
+            g.deferred_volume.is_some()
+                && g.quality.as_ref().is_some_and(|q| q.volume.is_none())
+                && g.volume_cache.get().is_none()
+        })
+        .collect();
+    py.detach(|| guarded(|| compute_in_threads(&pending)))?;
+    let volumes = guarded(|| {
+        refs.iter()
+            .map(|g| Ok(g.resolved_volume()?.unwrap_or(0.0)))
+            .collect::<Result<Vec<f64>>>()
+    })?;
+    Ok(volumes.into_pyarray(py))
+}
+
+/// Computes the deferred volumes of `grasps` on scoped threads taking the next grasp in turn
+/// (a panic in one is raised again here, for [`guarded`]).
+fn compute_in_threads(grasps: &[&PyGrasp]) -> Result<()> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let next = AtomicUsize::new(0);
+    let threads = rayon::current_num_threads().clamp(1, grasps.len().max(1));
+    std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads)
+            .map(|_| {
+                scope.spawn(|| -> Result<()> {
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(g) = grasps.get(i) else {
+                            return Ok(());
+                        };
+                        g.resolved_volume()?;
+                    }
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .try_for_each(|w| w.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+    })
 }
 
 fn matrix_from(a: &PyReadonlyArray2<'_, f64>, name: &str) -> Result<Matrix4<f64>> {
@@ -448,6 +530,8 @@ impl PyGrasp {
                 contact_links,
                 status,
                 quality: quality.map(|q| q.inner.clone()),
+                deferred_volume: None,
+                volume_cache: OnceLock::new(),
                 node,
                 level,
                 validation: validation.map(|v| v.clone()),
@@ -515,18 +599,29 @@ impl PyGrasp {
     }
     /// ε, volume and closure (`None` when the grasp was not scored).
     #[getter]
-    fn quality(&self) -> Option<PyGraspQuality> {
-        self.quality.clone().map(Into::into)
+    fn quality(&self, py: Python<'_>) -> PyResult<Option<PyGraspQuality>> {
+        let volume = py.detach(|| guarded(|| self.resolved_volume()))?;
+        Ok(self.quality.clone().map(|q| {
+            GraspQuality {
+                volume: q.volume.or(volume),
+                ..q
+            }
+            .into()
+        }))
     }
     /// ε (0 when not scored).
     #[getter]
     fn epsilon(&self) -> f64 {
         self.quality.as_ref().map_or(0.0, |q| q.epsilon)
     }
-    /// GWS volume (0 when not computed).
+    /// GWS volume (0 when not computed). Grasps from the planner and `simulate_grasp` compute
+    /// it on first use (it is the costliest part of scoring), so ranking by ε never pays for
+    /// it; `grasp_volumes` computes many at once in parallel.
     #[getter]
-    fn volume(&self) -> f64 {
-        self.quality.as_ref().and_then(|q| q.volume).unwrap_or(0.0)
+    fn volume(&self, py: Python<'_>) -> PyResult<f64> {
+        Ok(py
+            .detach(|| guarded(|| self.resolved_volume()))?
+            .unwrap_or(0.0))
     }
     /// The tree node the candidate came from (`None`: not planned on a tree).
     #[getter]

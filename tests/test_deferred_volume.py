@@ -1,0 +1,121 @@
+"""Planned and simulated grasps compute their GWS volume when it is first read: the value is
+scipy's Qhull volume of the same wrenches, it is the same however it is reached (the grasp,
+its quality, the batch function, a saved plan), and ε does not depend on whether it is asked."""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+
+import numpy as np
+import pytest
+from scipy.spatial import ConvexHull, QhullError
+
+import sqgrasp_rs as sg
+
+
+@pytest.fixture(scope="module")
+def barrett():
+    return sg.Hand.barrett()
+
+
+@pytest.fixture(scope="module")
+def mesh():
+    return sg.sample_object("bottle")
+
+
+def _plan(mesh, hand, **kwargs):
+    return sg.plan_grasps(mesh, hand, n=2, spacing=0.04, refine=2, **kwargs)
+
+
+def test_a_planned_grasps_volume_is_qhulls(barrett, mesh):
+    plan = _plan(mesh, barrett)
+    scene = sg.grasp.make_scene(mesh)
+    checked = 0
+    for g in plan.grasps[:: max(1, len(plan.grasps) // 40)]:
+        w = sg.grasp_wrenches(
+            g.contact_points,
+            g.contact_normals,
+            np.asarray(scene.centre),
+            scene.max_radius,
+            friction=barrett.friction,
+            torsion=barrett.torsion,
+        )
+        try:
+            expected = ConvexHull(w).volume
+        except QhullError:  # too few or rank-deficient wrenches: a degenerate GWS
+            assert g.volume == 0.0 and g.quality.status == "degenerate"
+            continue
+        assert g.volume == pytest.approx(expected, rel=1e-9)
+        checked += 1
+    assert checked >= 20
+
+
+def test_every_way_of_reading_it_agrees(barrett, mesh):
+    first, second = _plan(mesh, barrett), _plan(mesh, barrett)
+    # One plan's volumes read one by one (quality first, then the grasp), the other's in a
+    # parallel batch: the same values to the bit, and kept by each grasp once computed.
+    one_by_one = np.array([g.quality.volume for g in first.grasps])
+    assert [g.volume for g in first.grasps] == list(one_by_one)
+    batch = sg.grasp_volumes(second.grasps)
+    np.testing.assert_array_equal(batch, one_by_one)
+    np.testing.assert_array_equal([g.volume for g in second.grasps], batch)
+    assert (batch > 0).sum() > len(batch) // 2
+    # simulate_grasp defers it the same way.
+    g = first.grasps[0]
+    again = sg.simulate_grasp(barrett, mesh, g.start_pose, dofs=g.preshape)
+    assert (again.epsilon, again.volume) == (g.epsilon, g.volume)
+
+
+def test_epsilon_does_not_depend_on_the_volume(barrett, mesh):
+    with_volume = _plan(mesh, barrett)
+    opts = sg.PlanOptions(n=2, spacing=0.04, refine=2)
+    without = sg.plan_grasps(
+        mesh, barrett, options=opts.replace(simulate=opts.simulate.replace(volume=False))
+    )
+    assert [g.epsilon for g in without.grasps] == [g.epsilon for g in with_volume.grasps]
+    assert all(g.volume == 0.0 and g.quality.volume is None for g in without.grasps)
+    np.testing.assert_array_equal(sg.grasp_volumes(without.grasps), 0.0)
+
+
+@pytest.mark.parametrize("suffix", [".json", ".npz"])
+def test_a_saved_plan_records_the_volumes(barrett, mesh, tmp_path, suffix):
+    plan = _plan(mesh, barrett)
+    expected = [g.volume for g in _plan(mesh, barrett).grasps]
+    back = sg.load_plan(plan.save(tmp_path / f"plan{suffix}"))
+    assert [g.volume for g in back.grasps] == expected
+    assert [g.quality.volume for g in back.grasps] == expected
+
+
+def test_grasp_volumes_wants_grasps(barrett, mesh):
+    assert sg.grasp_volumes([]).shape == (0,)
+    with pytest.raises(sg.InputError, match="Grasp"):
+        sg.grasp_volumes([1.0])
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork")
+def test_a_process_forked_after_a_plan_can_save_it(barrett, mesh, tmp_path):
+    """The core's thread pool does not survive a fork; the deferred volumes of a save are
+    computed on threads of their own, so the child does not wait for threads it lacks."""
+    plan = _plan(mesh, barrett)  # the pool is running in this process now
+    expected = [g.volume for g in _plan(mesh, barrett).grasps]
+    path = tmp_path / "forked.npz"
+    pid = os.fork()
+    if pid == 0:
+        try:
+            plan.save(path)
+        finally:
+            os._exit(0)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            break
+        time.sleep(0.05)
+    else:
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+        pytest.fail("the forked child did not finish saving the plan")
+    assert os.waitstatus_to_exitcode(status) == 0
+    assert [g.volume for g in sg.load_plan(path).grasps] == expected
