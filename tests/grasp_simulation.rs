@@ -1,5 +1,6 @@
 //! Grasp simulation on analytic shapes: contacts on a ball lie on its surface with normals
-//! towards its centre, breakaway, joint limits on empty space, a table, and determinism.
+//! towards its centre, breakaway, joint limits on empty space, a table, determinism, and a
+//! deferred volume.
 
 mod common;
 
