@@ -62,6 +62,11 @@ def test_every_way_of_reading_it_agrees(barrett, mesh):
     np.testing.assert_array_equal(batch, one_by_one)
     np.testing.assert_array_equal([g.volume for g in second.grasps], batch)
     assert (batch > 0).sum() > len(batch) // 2
+    # A quality whose volume is still deferred compares by its value.
+    fresh = _plan(mesh, barrett).grasps[0].quality
+    q = first.grasps[0].quality
+    assert fresh == q == sg.GraspQuality(q.epsilon, q.volume, q.status, wrenches=q.wrenches)
+    assert fresh != sg.GraspQuality(q.epsilon, 2 * q.volume, q.status, wrenches=q.wrenches)
     # simulate_grasp defers it the same way.
     g = first.grasps[0]
     again = sg.simulate_grasp(barrett, mesh, g.start_pose, dofs=g.preshape)

@@ -29,14 +29,72 @@ use crate::validate::{Phase, ShakeResult};
     eq,
     skip_from_py_object
 )]
-#[derive(Clone, PartialEq)]
+#[derive(Clone)]
 pub struct PyGraspQuality {
     pub(crate) inner: GraspQuality,
+    /// The volume when it is computed on first use (`inner.volume` is then `None`).
+    deferred: Option<Arc<DeferredVolume>>,
 }
 
 impl From<GraspQuality> for PyGraspQuality {
     fn from(inner: GraspQuality) -> Self {
-        PyGraspQuality { inner }
+        PyGraspQuality {
+            inner,
+            deferred: None,
+        }
+    }
+}
+
+impl PartialEq for PyGraspQuality {
+    fn eq(&self, other: &Self) -> bool {
+        let volume = |q: &Self| q.resolved_volume().ok().flatten();
+        GraspQuality {
+            volume: volume(self),
+            ..self.inner.clone()
+        } == GraspQuality {
+            volume: volume(other),
+            ..other.inner.clone()
+        }
+    }
+}
+
+impl PyGraspQuality {
+    /// The volume: as scored, or the deferred one (computed on first use); `None` when not
+    /// asked for.
+    fn resolved_volume(&self) -> Result<Option<f64>> {
+        match (&self.inner.volume, &self.deferred) {
+            (Some(v), _) => Ok(Some(*v)),
+            (None, Some(d)) => d.value().map(Some),
+            (None, None) => Ok(None),
+        }
+    }
+
+    /// Whether a deferred volume is still to be computed.
+    fn volume_pending(&self) -> bool {
+        self.inner.volume.is_none() && self.deferred.as_ref().is_some_and(|d| d.pending())
+    }
+}
+
+/// A GWS volume computed when it is first read: the scoring the grasp was made with and its
+/// contacts. Shared by a grasp and its quality, so whichever is read first computes it.
+pub(crate) struct DeferredVolume {
+    scoring: Arc<ContactScoring>,
+    points: Vec<Point3<f64>>,
+    normals: Vec<Vector3<f64>>,
+    value: OnceLock<f64>,
+}
+
+impl DeferredVolume {
+    fn value(&self) -> Result<f64> {
+        if let Some(&v) = self.value.get() {
+            return Ok(v);
+        }
+        let v = self.scoring.volume(&self.points, &self.normals)?;
+        Ok(*self.value.get_or_init(|| v))
+    }
+
+    fn pending(&self) -> bool {
+        self.value.get().is_none()
     }
 }
 
@@ -80,10 +138,11 @@ impl PyGraspQuality {
     fn epsilon(&self) -> f64 {
         self.inner.epsilon
     }
-    /// 6-D volume of the GWS (`None` when not computed).
+    /// 6-D volume of the GWS (`None` when not computed; a planned or simulated grasp's is
+    /// computed when first read).
     #[getter]
-    fn volume(&self) -> Option<f64> {
-        self.inner.volume
+    fn volume(&self, py: Python<'_>) -> PyResult<Option<f64>> {
+        py.detach(|| guarded(|| self.resolved_volume()))
     }
     /// Whether the grasp is force-closed (ε > 0).
     #[getter]
@@ -117,7 +176,7 @@ impl PyGraspQuality {
         format!(
             "GraspQuality(epsilon={:.4}, volume={}, status={:?})",
             self.inner.epsilon,
-            py_option(self.inner.volume),
+            py_option(self.resolved_volume().ok().flatten()),
             closure_name(&self.inner.closure)
         )
     }
@@ -306,11 +365,7 @@ pub struct PyGrasp {
     contact_normals: Vec<Vector3<f64>>,
     contact_links: Vec<String>,
     status: String,
-    quality: Option<GraspQuality>,
-    /// How the volume is computed when it was deferred (`quality.volume` is then `None`).
-    deferred_volume: Option<Arc<ContactScoring>>,
-    /// The deferred volume, once computed.
-    volume_cache: OnceLock<f64>,
+    quality: Option<PyGraspQuality>,
     node: Option<usize>,
     level: Option<usize>,
     validation: Option<PyValidation>,
@@ -329,6 +384,18 @@ impl PyGrasp {
         deferred_volume: Option<&Arc<ContactScoring>>,
     ) -> Self {
         let links = hand.links();
+        let quality = out.quality.map(|q| {
+            let deferred = match (q.volume, deferred_volume) {
+                (None, Some(scoring)) => Some(Arc::new(DeferredVolume {
+                    scoring: Arc::clone(scoring),
+                    points: out.contacts.iter().map(|c| c.point).collect(),
+                    normals: out.contacts.iter().map(|c| c.normal).collect(),
+                    value: OnceLock::new(),
+                })),
+                _ => None,
+            };
+            PyGraspQuality { inner: q, deferred }
+        });
         PyGrasp {
             start,
             preshape: Some(preshape),
@@ -345,9 +412,7 @@ impl PyGrasp {
                 .map(|c| links[c.link].name.clone())
                 .collect(),
             status: out.status.as_str().to_string(),
-            quality: out.quality,
-            deferred_volume: deferred_volume.cloned(),
-            volume_cache: OnceLock::new(),
+            quality,
             node: None,
             level: None,
             validation: None,
@@ -380,23 +445,11 @@ impl PyGrasp {
         }
     }
 
-    /// The GWS volume: as scored, or the deferred one (computed on first use); `None` when
-    /// the grasp was not scored or its volume not asked for.
+    /// The GWS volume (see [`PyGraspQuality::resolved_volume`]); `None` when not scored.
     fn resolved_volume(&self) -> Result<Option<f64>> {
-        let Some(q) = &self.quality else {
-            return Ok(None);
-        };
-        if q.volume.is_some() {
-            return Ok(q.volume);
-        }
-        let Some(scoring) = &self.deferred_volume else {
-            return Ok(None);
-        };
-        if let Some(&v) = self.volume_cache.get() {
-            return Ok(Some(v));
-        }
-        let v = scoring.volume(&self.contact_points, &self.contact_normals)?;
-        Ok(Some(*self.volume_cache.get_or_init(|| v)))
+        self.quality
+            .as_ref()
+            .map_or(Ok(None), PyGraspQuality::resolved_volume)
     }
 }
 
@@ -413,11 +466,7 @@ pub fn grasp_volumes<'py>(
     let pending: Vec<&PyGrasp> = refs
         .iter()
         .copied()
-        .filter(|g| {
-            g.deferred_volume.is_some()
-                && g.quality.as_ref().is_some_and(|q| q.volume.is_none())
-                && g.volume_cache.get().is_none()
-        })
+        .filter(|g| g.quality.as_ref().is_some_and(|q| q.volume_pending()))
         .collect();
     py.detach(|| guarded(|| compute_in_threads(&pending)))?;
     let volumes = guarded(|| {
@@ -529,9 +578,7 @@ impl PyGrasp {
                 contact_normals: normals.into_iter().map(|p| p.coords).collect(),
                 contact_links,
                 status,
-                quality: quality.map(|q| q.inner.clone()),
-                deferred_volume: None,
-                volume_cache: OnceLock::new(),
+                quality: quality.map(|q| q.clone()),
                 node,
                 level,
                 validation: validation.map(|v| v.clone()),
@@ -599,20 +646,13 @@ impl PyGrasp {
     }
     /// ε, volume and closure (`None` when the grasp was not scored).
     #[getter]
-    fn quality(&self, py: Python<'_>) -> PyResult<Option<PyGraspQuality>> {
-        let volume = py.detach(|| guarded(|| self.resolved_volume()))?;
-        Ok(self.quality.clone().map(|q| {
-            GraspQuality {
-                volume: q.volume.or(volume),
-                ..q
-            }
-            .into()
-        }))
+    fn quality(&self) -> Option<PyGraspQuality> {
+        self.quality.clone()
     }
     /// ε (0 when not scored).
     #[getter]
     fn epsilon(&self) -> f64 {
-        self.quality.as_ref().map_or(0.0, |q| q.epsilon)
+        self.quality.as_ref().map_or(0.0, |q| q.inner.epsilon)
     }
     /// GWS volume (0 when not computed). Grasps from the planner and `simulate_grasp` compute
     /// it on first use (it is the costliest part of scoring), so ranking by ε never pays for
