@@ -280,7 +280,8 @@ impl ContactScoring {
 
     /// ε (and the volume when the options ask for it) of the contacts.
     pub fn quality(&self, contacts: &[Contact]) -> Result<GraspQuality> {
-        self.score(contacts, &self.options)
+        let (pts, nrm) = contact_arrays(contacts);
+        self.score(&pts, &nrm, &self.options)
     }
 
     /// The GWS volume of contacts at `points` with `normals` (0 for a degenerate set), equal to
@@ -290,8 +291,10 @@ impl ContactScoring {
             volume: true,
             ..self.options.clone()
         };
-        let q = grasp_quality(points, normals, &self.centre, self.max_radius, &with_volume)?;
-        Ok(q.volume.unwrap_or(0.0))
+        Ok(self
+            .score(points, normals, &with_volume)?
+            .volume
+            .unwrap_or(0.0))
     }
 
     /// Whether ε of the contacts is at least `threshold`: the exact threshold form of ε, much
@@ -305,9 +308,13 @@ impl ContactScoring {
         epsilon_at_least(&pts, &nrm, &self.centre, self.max_radius, &opts, threshold)
     }
 
-    fn score(&self, contacts: &[Contact], opts: &QualityOptions) -> Result<GraspQuality> {
-        let (pts, nrm) = contact_arrays(contacts);
-        grasp_quality(&pts, &nrm, &self.centre, self.max_radius, opts)
+    fn score(
+        &self,
+        points: &[Point3<f64>],
+        normals: &[Vector3<f64>],
+        opts: &QualityOptions,
+    ) -> Result<GraspQuality> {
+        grasp_quality(points, normals, &self.centre, self.max_radius, opts)
     }
 }
 
