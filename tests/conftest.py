@@ -1,4 +1,5 @@
-"""Shared fixtures: the shared data folder (tests that need it skip cleanly without it)."""
+"""Shared fixtures: the shipped Barrett and bottle sample (one of each per test module), and
+the shared data folder (tests that need it skip cleanly without it)."""
 
 from __future__ import annotations
 
@@ -25,6 +26,20 @@ def shared_mesh_paths() -> list[Path]:
     return sorted(
         p for p in SHARED_MESHES.glob("*/*") if p.suffix.lower() in (".obj", ".ply", ".stl")
     )
+
+
+@pytest.fixture(scope="module")
+def barrett():
+    import sqgrasp_rs as sg
+
+    return sg.Hand.barrett()
+
+
+@pytest.fixture(scope="module")
+def bottle():
+    import sqgrasp_rs as sg
+
+    return sg.sample_object("bottle")
 
 
 @pytest.fixture

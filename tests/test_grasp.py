@@ -13,11 +13,6 @@ THRESHOLD = sg.grasp.CONTACT_THRESHOLD
 
 
 @pytest.fixture(scope="module")
-def barrett():
-    return sg.Hand.barrett()
-
-
-@pytest.fixture(scope="module")
 def sphere():
     return trimesh.creation.icosphere(subdivisions=5, radius=0.04)
 

@@ -47,11 +47,6 @@ def dh_fingertip(finger, spread, proximal, distal):
     return t @ dh_row(A3, -np.pi / 2, D3, 0.0)
 
 
-@pytest.fixture(scope="module")
-def barrett():
-    return sg.Hand.barrett()
-
-
 def test_barrett_description(barrett):
     assert barrett.dof_names == ["spread", "f1", "f2", "f3"]
     assert barrett.default_dofs[0] == pytest.approx(np.radians(60))

@@ -14,11 +14,6 @@ import sqgrasp_rs as sg
 
 
 @pytest.fixture(scope="module")
-def barrett():
-    return sg.Hand.barrett()
-
-
-@pytest.fixture(scope="module")
 def bottle_plan(barrett):
     return sg.plan_grasps(sg.sample_object("bottle"), barrett, n=4, seed=0)
 

@@ -12,16 +12,6 @@ import sqgrasp_rs as sg
 
 
 @pytest.fixture(scope="module")
-def barrett():
-    return sg.Hand.barrett()
-
-
-@pytest.fixture(scope="module")
-def bottle():
-    return sg.sample_object("bottle")
-
-
-@pytest.fixture(scope="module")
 def plans(barrett, bottle):
     """The paper's plan and the default one (the paper's plus refinement) on the bottle."""
     return (

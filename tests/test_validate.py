@@ -14,11 +14,6 @@ RADIUS = 0.025  # a 5 cm ball
 
 
 @pytest.fixture(scope="module")
-def barrett():
-    return sg.Hand.barrett()
-
-
-@pytest.fixture(scope="module")
 def ball():
     return trimesh.creation.icosphere(subdivisions=4, radius=RADIUS)
 
