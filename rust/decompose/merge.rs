@@ -123,20 +123,7 @@ pub(crate) fn merge(
     warnings: &mut Vec<String>,
 ) -> Result<DecompositionTree> {
     let n_leaves = opts.leaves.min(regions.len());
-    let mut labels = vec![0usize; fitter.points.len()];
-    for (r, region) in regions.iter().enumerate() {
-        for &i in &region.indices {
-            labels[i as usize] = r;
-        }
-    }
-    let mut neighbours: Vec<BTreeSet<usize>> = vec![BTreeSet::new(); regions.len()];
-    let pairs: Vec<(usize, usize)> = adjacency(fitter, &labels, opts.neighbours)
-        .into_iter()
-        .collect();
-    for &(a, b) in &pairs {
-        neighbours[a].insert(b);
-        neighbours[b].insert(a);
-    }
+    let (mut neighbours, pairs) = region_graph(fitter, &regions, opts.neighbours);
     // Every region ever made, by id; `alive` says which are still unmerged.
     let mut slots: Vec<Region> = regions;
     let mut heap = BinaryHeap::new();
@@ -169,20 +156,7 @@ pub(crate) fn merge(
         let (a, b) = (cand.a, cand.b);
         let c = slots.len();
         slots.push(cand.union);
-        alive.remove(&a);
-        alive.remove(&b);
-        let around: BTreeSet<usize> = neighbours[a]
-            .union(&neighbours[b])
-            .copied()
-            .filter(|x| alive.contains(x))
-            .collect();
-        for &x in &around {
-            neighbours[x].remove(&a);
-            neighbours[x].remove(&b);
-            neighbours[x].insert(c);
-        }
-        neighbours.push(around.clone());
-        alive.insert(c);
+        let around = join(&mut neighbours, &mut alive, a, b);
         merges.push(([a, b], c));
         if alive.len() == n_leaves {
             leaves = Some(alive.iter().copied().collect());
@@ -200,6 +174,54 @@ pub(crate) fn merge(
     }
     let leaves = leaves.expect("the merge passes through every region count down to one");
     tree_from_history(fitter, &slots, &leaves, &merges)
+}
+
+/// The regions' adjacency from the points' k-nearest-neighbour graph: each region's
+/// neighbours, and every adjacent pair once.
+fn region_graph(
+    fitter: &RegionFitter,
+    regions: &[Region],
+    k: usize,
+) -> (Vec<BTreeSet<usize>>, Vec<(usize, usize)>) {
+    let mut labels = vec![0usize; fitter.points.len()];
+    for (r, region) in regions.iter().enumerate() {
+        for &i in &region.indices {
+            labels[i as usize] = r;
+        }
+    }
+    let mut neighbours: Vec<BTreeSet<usize>> = vec![BTreeSet::new(); regions.len()];
+    let pairs: Vec<(usize, usize)> = adjacency(fitter, &labels, k).into_iter().collect();
+    for &(a, b) in &pairs {
+        neighbours[a].insert(b);
+        neighbours[b].insert(a);
+    }
+    (neighbours, pairs)
+}
+
+/// Replaces live regions `a` and `b` by their union, the next id (`neighbours.len()`): it
+/// inherits their live neighbours, which are returned.
+fn join(
+    neighbours: &mut Vec<BTreeSet<usize>>,
+    alive: &mut BTreeSet<usize>,
+    a: usize,
+    b: usize,
+) -> BTreeSet<usize> {
+    let c = neighbours.len();
+    alive.remove(&a);
+    alive.remove(&b);
+    let around: BTreeSet<usize> = neighbours[a]
+        .union(&neighbours[b])
+        .copied()
+        .filter(|x| alive.contains(x))
+        .collect();
+    for &x in &around {
+        neighbours[x].remove(&a);
+        neighbours[x].remove(&b);
+        neighbours[x].insert(c);
+    }
+    neighbours.push(around.clone());
+    alive.insert(c);
+    around
 }
 
 /// Each live region paired with its nearest other live region (by [`gap`], ties to the lower

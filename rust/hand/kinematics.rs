@@ -134,42 +134,53 @@ pub(crate) fn insert_hand(
         }
     };
     if couple {
-        let link_id = |j: usize| -> Option<usize> {
-            multibody_joints
-                .rigid_body_link(bodies_of[parts.joints[j].child])
-                .map(|l| l.id)
-        };
-        let coord = |j: usize| match parts.joints[j].kind {
-            JointKind::Prismatic => PRISMATIC_COORD,
-            _ => REVOLUTE_COORD,
-        };
-        let mut couplings = Vec::new();
-        for dof in parts.dofs {
-            let ((j0, r0), o0) = (dof.joints[0], dof.offsets[0]);
-            for (&(j, r), &o) in dof.joints[1..].iter().zip(&dof.offsets[1..]) {
-                if let (Some(link1), Some(link2)) = (link_id(j0), link_id(j)) {
-                    couplings.push(MultibodyDofCoupling {
-                        link1,
-                        dof1: 0,
-                        axis1: coord(j0),
-                        link2,
-                        dof2: 0,
-                        axis2: coord(j),
-                        coeff: r / r0,
-                        offset: o - r / r0 * o0,
-                    });
-                }
-            }
-        }
-        if let Some(mb) = multibody_joints.get_multibody_mut(multibody) {
-            couplings.into_iter().for_each(|c| mb.add_dof_coupling(c));
-        }
+        couple_dofs(parts, multibody_joints, &bodies_of, multibody);
     }
     Ok(InsertedHand {
         bodies: bodies_of,
         offsets,
         multibody,
     })
+}
+
+/// Makes each DOF's joint ratios rapier DOF couplings of the hand's multibody: every joint of
+/// a DOF follows its first joint.
+fn couple_dofs(
+    parts: &HandParts,
+    multibody_joints: &mut MultibodyJointSet,
+    bodies_of: &[RigidBodyHandle],
+    multibody: MultibodyIndex,
+) {
+    let link_id = |j: usize| -> Option<usize> {
+        multibody_joints
+            .rigid_body_link(bodies_of[parts.joints[j].child])
+            .map(|l| l.id)
+    };
+    let coord = |j: usize| match parts.joints[j].kind {
+        JointKind::Prismatic => PRISMATIC_COORD,
+        _ => REVOLUTE_COORD,
+    };
+    let mut couplings = Vec::new();
+    for dof in parts.dofs {
+        let ((j0, r0), o0) = (dof.joints[0], dof.offsets[0]);
+        for (&(j, r), &o) in dof.joints[1..].iter().zip(&dof.offsets[1..]) {
+            if let (Some(link1), Some(link2)) = (link_id(j0), link_id(j)) {
+                couplings.push(MultibodyDofCoupling {
+                    link1,
+                    dof1: 0,
+                    axis1: coord(j0),
+                    link2,
+                    dof2: 0,
+                    axis2: coord(j),
+                    coeff: r / r0,
+                    offset: o - r / r0 * o0,
+                });
+            }
+        }
+    }
+    if let Some(mb) = multibody_joints.get_multibody_mut(multibody) {
+        couplings.into_iter().for_each(|c| mb.add_dof_coupling(c));
+    }
 }
 
 /// The kinematic hand: a rapier multibody with a fixed palm, posed without simulation.

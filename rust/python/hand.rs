@@ -66,50 +66,14 @@ impl PyHandModel {
         dof_preshapes: Option<Vec<Vec<f64>>>,
     ) -> PyResult<Self> {
         guarded(|| {
-            let nj = joint_names.len();
-            let (origins, axes, limits) = (
-                joint_origins.as_array(),
-                joint_axes.as_array(),
-                joint_limits.as_array(),
-            );
-            if joint_kinds.len() != nj
-                || joint_links.len() != nj
-                || origins.shape() != [nj, 4, 4]
-                || axes.shape() != [nj, 3]
-                || limits.shape() != [nj, 2]
-            {
-                return Err(Error::Hand("joint arrays disagree in length".into()));
-            }
-            let mut joints = Vec::with_capacity(nj);
-            for j in 0..nj {
-                let name = joint_names[j].clone();
-                let kind = match joint_kinds[j].as_str() {
-                    "revolute" => JointKind::Revolute,
-                    "prismatic" => JointKind::Prismatic,
-                    "fixed" => JointKind::Fixed,
-                    other => {
-                        return Err(Error::Hand(format!(
-                            "joint {name}: unsupported type {other:?}"
-                        )))
-                    }
-                };
-                let m = Matrix4::from_fn(|r, c| origins[[j, r, c]]);
-                let axis = Vector3::new(axes[[j, 0]], axes[[j, 1]], axes[[j, 2]]);
-                let axis = Unit::try_new(axis, 1e-12)
-                    .ok_or_else(|| Error::Hand(format!("joint {name}: zero axis")))?;
-                joints.push(Joint {
-                    origin: super::convert::isometry_from_matrix(&m).ok_or_else(|| {
-                        Error::Hand(format!("joint {name}: origin is not a rigid transform"))
-                    })?,
-                    kind,
-                    parent: joint_links[j].0,
-                    child: joint_links[j].1,
-                    axis,
-                    lower: limits[[j, 0]],
-                    upper: limits[[j, 1]],
-                    name,
-                });
-            }
+            let joints = joints_from(
+                &joint_names,
+                &joint_kinds,
+                &joint_links,
+                &joint_origins,
+                &joint_axes,
+                &joint_limits,
+            )?;
             let nd = dof_names.len();
             if dof_joints.len() != nd
                 || dof_closes.len() != nd
@@ -307,4 +271,56 @@ fn pieces_from(links: usize, pieces: Vec<PieceSpec<'_>>) -> crate::Result<grasp:
         geometry.pieces[link].push((iso * frame, piece));
     }
     Ok(geometry)
+}
+
+/// The joints of a hand from the constructor's per-joint arrays (URDF order).
+fn joints_from(
+    names: &[String],
+    kinds: &[String],
+    links: &[(usize, usize)],
+    origins: &PyReadonlyArray3<'_, f64>,
+    axes: &PyReadonlyArray2<'_, f64>,
+    limits: &PyReadonlyArray2<'_, f64>,
+) -> crate::Result<Vec<Joint>> {
+    let nj = names.len();
+    let (origins, axes, limits) = (origins.as_array(), axes.as_array(), limits.as_array());
+    if kinds.len() != nj
+        || links.len() != nj
+        || origins.shape() != [nj, 4, 4]
+        || axes.shape() != [nj, 3]
+        || limits.shape() != [nj, 2]
+    {
+        return Err(Error::Hand("joint arrays disagree in length".into()));
+    }
+    (0..nj)
+        .map(|j| {
+            let name = names[j].clone();
+            let kind = match kinds[j].as_str() {
+                "revolute" => JointKind::Revolute,
+                "prismatic" => JointKind::Prismatic,
+                "fixed" => JointKind::Fixed,
+                other => {
+                    return Err(Error::Hand(format!(
+                        "joint {name}: unsupported type {other:?}"
+                    )))
+                }
+            };
+            let m = Matrix4::from_fn(|r, c| origins[[j, r, c]]);
+            let axis = Vector3::new(axes[[j, 0]], axes[[j, 1]], axes[[j, 2]]);
+            let axis = Unit::try_new(axis, 1e-12)
+                .ok_or_else(|| Error::Hand(format!("joint {name}: zero axis")))?;
+            Ok(Joint {
+                origin: super::convert::isometry_from_matrix(&m).ok_or_else(|| {
+                    Error::Hand(format!("joint {name}: origin is not a rigid transform"))
+                })?,
+                kind,
+                parent: links[j].0,
+                child: links[j].1,
+                axis,
+                lower: limits[[j, 0]],
+                upper: limits[[j, 1]],
+                name,
+            })
+        })
+        .collect()
 }

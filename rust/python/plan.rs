@@ -2,7 +2,7 @@
 
 use std::sync::{Arc, Mutex};
 
-use nalgebra::Vector3;
+use nalgebra::{Point3, Vector3};
 use numpy::{PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -127,22 +127,7 @@ pub fn plan(
     let (simulate, deferred_volume) = opts.simulate.defer_volume(&hand.inner, &scene.inner);
     opts.simulate = simulate;
     let deferred_volume = deferred_volume.map(Arc::new);
-    let surface = match (&points, &normals) {
-        (Some(p), Some(n)) => {
-            let p = guarded(|| points_from(p, "points"))?;
-            let n: Vec<Vector3<f64>> = guarded(|| points_from(n, "normals"))?
-                .into_iter()
-                .map(|q| q.coords)
-                .collect();
-            Some((p, n))
-        }
-        (None, None) => None,
-        _ => {
-            return Err(to_py_err(input_err!(
-                "give both points and normals, or neither"
-            )))
-        }
-    };
+    let surface = surface_from(points.as_ref(), normals.as_ref())?;
     let source = match (&tree, &surface) {
         (Some(t), None) => PlanSource::Tree(&t.inner),
         (None, Some((p, n))) => PlanSource::Surface {
@@ -198,6 +183,27 @@ pub fn plan(
             inner: planned.stats,
         },
     ))
+}
+
+/// The uniform strategy's surface samples and outward normals, when given (both or neither).
+fn surface_from(
+    points: Option<&PyReadonlyArray2<'_, f64>>,
+    normals: Option<&PyReadonlyArray2<'_, f64>>,
+) -> PyResult<Option<(Vec<Point3<f64>>, Vec<Vector3<f64>>)>> {
+    match (points, normals) {
+        (Some(p), Some(n)) => {
+            let p = guarded(|| points_from(p, "points"))?;
+            let n: Vec<Vector3<f64>> = guarded(|| points_from(n, "normals"))?
+                .into_iter()
+                .map(|q| q.coords)
+                .collect();
+            Ok(Some((p, n)))
+        }
+        (None, None) => Ok(None),
+        _ => Err(to_py_err(input_err!(
+            "give both points and normals, or neither"
+        ))),
+    }
 }
 
 /// Indices of the first `k` of `poses` ((N, 4, 4), best first) that are distinct: a pose is

@@ -339,7 +339,29 @@ impl<'a> Builder<'a> {
 
     /// Adds the farthest outside point of facet `fi` to the hull. Returns the new facets.
     fn expand(&mut self, fi: usize) -> Result<std::ops::Range<usize>, HullError> {
-        let apex = *self.facets[fi]
+        let apex = self.farthest_outside(fi);
+        let p = self.points[apex as usize];
+        let (visible, horizon) = self.visible_region(fi, &p);
+        for &v in &visible {
+            self.facets[v as usize].alive = false;
+        }
+        // One new facet per horizon ridge: the ridge plus the apex.
+        let first_new = self.facets.len();
+        self.ridges.clear();
+        for &(v, slot, other) in &horizon {
+            self.add_cone_facet(v, slot, other, apex)?;
+        }
+        self.link_cone();
+        for &v in &visible {
+            self.facets[v as usize].outside = Vec::new();
+        }
+        self.stamp.resize(self.facets.len(), 0);
+        Ok(first_new..self.facets.len())
+    }
+
+    /// The outside point of facet `fi` farthest above it (ties to the lower index).
+    fn farthest_outside(&self, fi: usize) -> u32 {
+        *self.facets[fi]
             .outside
             .iter()
             .max_by(|&&a, &&b| {
@@ -347,17 +369,20 @@ impl<'a> Builder<'a> {
                     .total_cmp(&self.height(fi, b))
                     .then(b.cmp(&a))
             })
-            .expect("expand needs outside points");
-        let p = self.points[apex as usize];
+            .expect("expand needs outside points")
+    }
+
+    /// The facets that `p` sees, by flood fill from `fi`, and the horizon ridges where
+    /// visibility stops, as (visible facet, slot, hidden neighbour).
+    fn visible_region(&mut self, fi: usize, p: &Vec6) -> (Vec<u32>, Vec<(u32, usize, u32)>) {
         self.generation += 2;
         let (seen_visible, seen_hidden) = (self.generation, self.generation + 1);
         if self.stamp.len() < self.facets.len() {
             self.stamp.resize(self.facets.len(), 0);
         }
-        // Visible facets by flood fill; horizon ridges where visibility stops.
         let mut visible = vec![fi as u32];
         self.stamp[fi] = seen_visible;
-        let mut horizon: Vec<(u32, usize, u32)> = Vec::new(); // (visible facet, slot, other)
+        let mut horizon = Vec::new();
         let mut q = 0;
         while q < visible.len() {
             let v = visible[q] as usize;
@@ -366,7 +391,7 @@ impl<'a> Builder<'a> {
                 let g = self.facets[v].neighbours[slot] as usize;
                 if self.stamp[g] != seen_visible && self.stamp[g] != seen_hidden {
                     let gf = &self.facets[g];
-                    self.stamp[g] = if gf.normal.dot(&p) - gf.offset > self.tol {
+                    self.stamp[g] = if gf.normal.dot(p) - gf.offset > self.tol {
                         visible.push(g as u32);
                         seen_visible
                     } else {
@@ -378,69 +403,79 @@ impl<'a> Builder<'a> {
                 }
             }
         }
-        for &v in &visible {
-            self.facets[v as usize].alive = false;
-        }
-        // One new facet per horizon ridge: the ridge plus the apex.
-        let first_new = self.facets.len();
-        self.ridges.clear();
-        for &(v, slot, other) in &horizon {
-            let mut vertices = self.facets[v as usize].vertices;
-            vertices[slot] = apex;
-            let pts = vertices.map(|i| self.points[i as usize]);
-            let (normal, offset) = plane_from_ridge(
-                &pts,
-                slot,
-                &self.facets[v as usize].normal,
-                &self.facets[other as usize].normal,
-                &self.interior,
-                self.tol,
-            )
-            .ok_or(HullError::Flat(DIM - 1))?;
-            let id = self.facets.len() as u32;
-            let mut neighbours = [u32::MAX; DIM];
-            neighbours[slot] = other;
-            let back = self.facets[other as usize]
-                .neighbours
-                .iter()
-                .position(|&x| x == v)
-                .expect("neighbourhood is symmetric");
-            self.facets[other as usize].neighbours[back] = id;
-            // Points outside the new facet were outside one of the two facets at its ridge.
-            self.point_generation += 1;
-            let mark = self.point_generation;
-            let mut outside = Vec::new();
-            for src in [v as usize, other as usize] {
-                for &i in &self.facets[src].outside {
-                    if i != apex && self.point_stamp[i as usize] != mark {
-                        self.point_stamp[i as usize] = mark;
-                        if normal.dot(&self.points[i as usize]) - offset > self.tol {
-                            outside.push(i);
-                        }
+        (visible, horizon)
+    }
+
+    /// Adds the facet of the horizon ridge (`v`, `slot`) and `apex`, linked across the ridge
+    /// to `other`, with the outside points it inherits; lists its ridges through the apex in
+    /// `self.ridges` for [`Self::link_cone`].
+    fn add_cone_facet(
+        &mut self,
+        v: u32,
+        slot: usize,
+        other: u32,
+        apex: u32,
+    ) -> Result<(), HullError> {
+        let mut vertices = self.facets[v as usize].vertices;
+        vertices[slot] = apex;
+        let pts = vertices.map(|i| self.points[i as usize]);
+        let (normal, offset) = plane_from_ridge(
+            &pts,
+            slot,
+            &self.facets[v as usize].normal,
+            &self.facets[other as usize].normal,
+            &self.interior,
+            self.tol,
+        )
+        .ok_or(HullError::Flat(DIM - 1))?;
+        let id = self.facets.len() as u32;
+        let mut neighbours = [u32::MAX; DIM];
+        neighbours[slot] = other;
+        let back = self.facets[other as usize]
+            .neighbours
+            .iter()
+            .position(|&x| x == v)
+            .expect("neighbourhood is symmetric");
+        self.facets[other as usize].neighbours[back] = id;
+        // Points outside the new facet were outside one of the two facets at its ridge.
+        self.point_generation += 1;
+        let mark = self.point_generation;
+        let mut outside = Vec::new();
+        for src in [v as usize, other as usize] {
+            for &i in &self.facets[src].outside {
+                if i != apex && self.point_stamp[i as usize] != mark {
+                    self.point_stamp[i as usize] = mark;
+                    if normal.dot(&self.points[i as usize]) - offset > self.tol {
+                        outside.push(i);
                     }
                 }
             }
-            self.facets.push(Work {
-                vertices,
-                normal,
-                offset,
-                neighbours,
-                outside,
-                alive: true,
-            });
-            // Ridges through the apex connect the new facets with each other: listed here with
-            // their sorted vertices (one sort of the facet's six), paired below.
-            let mut order: [usize; DIM] = std::array::from_fn(|k| k);
-            order.sort_unstable_by_key(|&k| vertices[k]);
-            for s in (0..DIM).filter(|&s| s != slot) {
-                let key = order
-                    .iter()
-                    .filter(|&&k| k != s)
-                    .fold(0u128, |key, &k| (key << 25) | u128::from(vertices[k]));
-                self.ridges.push((key, id, s));
-            }
         }
-        // Each ridge through the apex is shared by exactly two new facets: adjacent after sorting.
+        self.facets.push(Work {
+            vertices,
+            normal,
+            offset,
+            neighbours,
+            outside,
+            alive: true,
+        });
+        // Ridges through the apex connect the new facets with each other: listed here with
+        // their sorted vertices (one sort of the facet's six), paired by `link_cone`.
+        let mut order: [usize; DIM] = std::array::from_fn(|k| k);
+        order.sort_unstable_by_key(|&k| vertices[k]);
+        for s in (0..DIM).filter(|&s| s != slot) {
+            let key = order
+                .iter()
+                .filter(|&&k| k != s)
+                .fold(0u128, |key, &k| (key << 25) | u128::from(vertices[k]));
+            self.ridges.push((key, id, s));
+        }
+        Ok(())
+    }
+
+    /// Links the new facets with each other: each ridge through the apex is shared by exactly
+    /// two of them, adjacent once the listed ridges are sorted.
+    fn link_cone(&mut self) {
         self.ridges.sort_unstable_by_key(|r| r.0);
         let mut k = 0;
         while k + 1 < self.ridges.len() {
@@ -453,11 +488,6 @@ impl<'a> Builder<'a> {
                 k += 1;
             }
         }
-        for &v in &visible {
-            self.facets[v as usize].outside = Vec::new();
-        }
-        self.stamp.resize(self.facets.len(), 0);
-        Ok(first_new..self.facets.len())
     }
 
     fn run(&mut self, goal: Goal) -> Result<Option<f64>, HullError> {

@@ -512,6 +512,35 @@ pub fn fit_superquadric(points: &[Point3<f64>], opts: &FitOptions) -> Result<Fit
         ln_a_min: (SIZE_FLOOR * stats.diagonal).ln(),
         ln_a_max: (SIZE_CAP * stats.diagonal).ln(),
     };
+    let (fit_set, screen) = subsamples(points, opts)?;
+    let surface = surface_term(opts, &fit_set)?;
+    let starts = starts(&fit_set, opts, &bounds);
+    let screened = screen_starts(&screen, &starts, opts, &bounds);
+    let start_costs = screened.iter().map(|s| (s.kind, s.radial)).collect();
+    let best = refine_best(&fit_set, surface.as_ref(), &screened, opts, &bounds)?;
+    let superquadric = best.params.to_superquadric()?;
+    let mean_radial_error = points
+        .iter()
+        .map(|p| superquadric.radial_distance(p, false))
+        .sum::<f64>()
+        / points.len() as f64;
+    Ok(FitReport {
+        superquadric,
+        mean_radial_error,
+        cost: best.cost,
+        iterations: best.iterations,
+        start: best.kind,
+        start_costs,
+        points_used: fit_set.len(),
+    })
+}
+
+/// The fitting subsample of `points` (at most `max_points`) and the screening subsample (at
+/// most `screen_points`), both farthest-point samples from a seeded first point.
+fn subsamples(
+    points: &[Point3<f64>],
+    opts: &FitOptions,
+) -> Result<(Vec<Point3<f64>>, Vec<Point3<f64>>)> {
     let first = (mix_seed(opts.seed) % points.len() as u64) as usize;
     let pick = |count: usize| -> Result<Vec<Point3<f64>>> {
         let picked = farthest_point_sampling(points, StopRule::Count(count), first)?;
@@ -519,8 +548,7 @@ pub fn fit_superquadric(points: &[Point3<f64>], opts: &FitOptions) -> Result<Fit
     };
     // A farthest-point order is even at every prefix, so the screening subsample is the head
     // of the fitting subsample when the cloud is reduced, and its own short run otherwise.
-    let (fit_set, screen): (Vec<Point3<f64>>, Vec<Point3<f64>>) = if points.len() > opts.max_points
-    {
+    let (fit_set, screen) = if points.len() > opts.max_points {
         let fit_set = pick(opts.max_points)?;
         let screen = fit_set[..opts.screen_points.min(fit_set.len())].to_vec();
         (fit_set, screen)
@@ -535,84 +563,115 @@ pub fn fit_superquadric(points: &[Point3<f64>], opts: &FitOptions) -> Result<Fit
             screen.len()
         )));
     }
-    let surface = surface_term(opts, &fit_set)?;
-    let screen = &screen[..];
-    let starts = starts(&fit_set, opts, &bounds);
-    let screen_objective = Objective {
+    Ok((fit_set, screen))
+}
+
+/// One LM run: where it started, where it ended, and what it cost.
+#[derive(Debug, Clone, Copy)]
+struct Run {
+    kind: StartKind,
+    params: Params,
+    /// The objective's value (with the volume factor and any surface term).
+    cost: f64,
+    /// The plain radial cost, by which basins are compared.
+    radial: f64,
+    iterations: usize,
+}
+
+/// A short LM run from every start on the screening subsample, serial or in parallel.
+fn screen_starts(
+    screen: &[Point3<f64>],
+    starts: &[(StartKind, Params)],
+    opts: &FitOptions,
+    bounds: &Bounds,
+) -> Vec<Run> {
+    let objective = Objective {
         points: screen,
         surface: None,
         volume_factor: opts.volume_factor,
         parallel: false,
     };
-    let run_screen = |(kind, start): &(StartKind, Params)| {
-        let (p, cost, it) = levenberg_marquardt(
-            &screen_objective,
+    let run = |(kind, start): &(StartKind, Params)| {
+        let (params, cost, iterations) = levenberg_marquardt(
+            &objective,
             *start,
-            &bounds,
+            bounds,
             opts.screen_iterations,
             SCREEN_TOLERANCE,
         );
-        (*kind, p, cost, radial_cost(screen, None, &p), it)
+        let radial = radial_cost(screen, None, &params);
+        Run {
+            kind: *kind,
+            params,
+            cost,
+            radial,
+            iterations,
+        }
     };
-    let screened: Vec<_> = if opts.parallel {
-        starts.par_iter().map(run_screen).collect()
+    if opts.parallel {
+        starts.par_iter().map(run).collect()
     } else {
-        starts.iter().map(run_screen).collect()
-    };
-    let start_costs = screened.iter().map(|s| (s.0, s.3)).collect();
+        starts.iter().map(run).collect()
+    }
+}
+
+/// Refines on the whole fitting set every screened start within [`REFINE_TIE`] of the best
+/// screened radial cost, and keeps the refined run of least radial cost.
+fn refine_best(
+    fit_set: &[Point3<f64>],
+    surface: Option<&SurfaceTerm>,
+    screened: &[Run],
+    opts: &FitOptions,
+    bounds: &Bounds,
+) -> Result<Run> {
     // Basins are compared by the plain radial cost: with the volume factor the objective also
     // falls as a superquadric shrinks to a point (d → |q| while k → 0), so a start that slid
     // towards that collapse must not win on the scaled cost.
     let mut ranked: Vec<usize> = (0..screened.len()).collect();
-    ranked.sort_by(|&a, &b| screened[a].3.total_cmp(&screened[b].3).then(a.cmp(&b)));
+    ranked.sort_by(|&a, &b| {
+        screened[a]
+            .radial
+            .total_cmp(&screened[b].radial)
+            .then(a.cmp(&b))
+    });
     let objective = Objective {
-        points: &fit_set,
-        surface: surface.as_ref(),
+        points: fit_set,
+        surface,
         volume_factor: opts.volume_factor,
         parallel: opts.parallel,
     };
     // Screening stops early, so the best starts are always refined on the whole fitting set.
     let refine = |&i: &usize| {
-        let (kind, p, _, _, it) = screened[i];
-        let (p, cost, more) =
-            levenberg_marquardt(&objective, p, &bounds, opts.max_iterations, COST_TOLERANCE);
-        (
-            kind,
-            p,
+        let seed = screened[i];
+        let (params, cost, more) = levenberg_marquardt(
+            &objective,
+            seed.params,
+            bounds,
+            opts.max_iterations,
+            COST_TOLERANCE,
+        );
+        Run {
+            kind: seed.kind,
+            params,
             cost,
-            radial_cost(&fit_set, surface.as_ref(), &p),
-            it + more,
-        )
+            radial: radial_cost(fit_set, surface, &params),
+            iterations: seed.iterations + more,
+        }
     };
-    let best_cost = screened[ranked[0]].3;
+    let best_cost = screened[ranked[0]].radial;
     let best_few: Vec<usize> = ranked
         .iter()
         .copied()
-        .filter(|&i| screened[i].3 <= best_cost * REFINE_TIE)
+        .filter(|&i| screened[i].radial <= best_cost * REFINE_TIE)
         .collect();
-    let refined: Vec<_> = if opts.parallel {
+    let refined: Vec<Run> = if opts.parallel {
         best_few.par_iter().map(refine).collect()
     } else {
         best_few.iter().map(refine).collect()
     };
-    let (kind, params, cost, _, iterations) = refined
+    refined
         .into_iter()
-        .filter(|r| r.2.is_finite() && r.3.is_finite())
-        .min_by(|a, b| a.3.total_cmp(&b.3))
-        .ok_or_else(|| Error::Fit("every start diverged; check the input points".into()))?;
-    let superquadric = params.to_superquadric()?;
-    let mean_radial_error = points
-        .iter()
-        .map(|p| superquadric.radial_distance(p, false))
-        .sum::<f64>()
-        / points.len() as f64;
-    Ok(FitReport {
-        superquadric,
-        mean_radial_error,
-        cost,
-        iterations,
-        start: kind,
-        start_costs,
-        points_used: fit_set.len(),
-    })
+        .filter(|r| r.cost.is_finite() && r.radial.is_finite())
+        .min_by(|a, b| a.radial.total_cmp(&b.radial))
+        .ok_or_else(|| Error::Fit("every start diverged; check the input points".into()))
 }
