@@ -9,6 +9,7 @@ use parry::shape::{
 };
 use rapier3d_f64::parry;
 
+use super::climbing::ClimbingHull;
 use crate::error::{Error, Result};
 use crate::geometry::glam::{from_vec, to_glam, to_vec};
 use crate::geometry::{farthest_point_sampling, StopRule};
@@ -273,9 +274,11 @@ pub enum Obstacle {
 /// vertices, inflated by `margin`, the farthest any vertex lies outside it. Every point of
 /// the object is within `margin` of `coarse`, so `distance(piece, coarse) − margin` is a lower
 /// bound of the distance to the mesh — at the cost of a few dozen support points instead of the
-/// thousands of a full hull (a convex 15k-triangle mesh is its own hull).
+/// thousands of a full hull (a convex 15k-triangle mesh is its own hull). Queries take its
+/// support points by climbing (`climbing`, the same vertices), not by a scan of all 128.
 struct OuterBound {
     coarse: ConvexPolyhedron,
+    climbing: ClimbingHull,
     margin: f64,
 }
 
@@ -324,7 +327,11 @@ impl OuterBound {
         };
         let margin = hull.points().iter().map(outside).fold(0.0, f64::max);
         let margin = left_out.par_iter().map(outside).reduce(|| margin, f64::max);
-        Some(OuterBound { coarse, margin })
+        Some(OuterBound {
+            climbing: ClimbingHull::new(&coarse),
+            coarse,
+            margin,
+        })
     }
 
     /// The vertices the full hull is built on (all of them for a small mesh) and the rest.
@@ -568,21 +575,37 @@ impl Scene {
     ) -> Option<f64> {
         match &self.hull {
             None => Some(0.0),
-            Some(h) => parry::query::cast_shapes(
-                pose,
-                vel,
-                piece.shape(),
-                &Pose::IDENTITY,
-                Vector::ZERO,
-                &h.coarse,
-                parry::query::ShapeCastOptions {
+            Some(h) => {
+                // parry's cast in the piece's frame (pos12, vel12), with the bound's support
+                // points by climbing.
+                let pos12 = pose.inverse();
+                let vel12 = pose.rotation.inverse() * -vel;
+                let options = parry::query::ShapeCastOptions {
                     target_distance: options.target_distance + h.margin,
                     ..options
-                },
-            )
-            .ok()
-            .flatten()
-            .map(|hit| hit.time_of_impact),
+                };
+                let hit = match piece.shape().as_support_map() {
+                    Some(support) => parry::query::details::cast_shapes_support_map_support_map(
+                        &pos12,
+                        vel12,
+                        support,
+                        &h.climbing,
+                        options,
+                    ),
+                    None => parry::query::cast_shapes(
+                        pose,
+                        vel,
+                        piece.shape(),
+                        &Pose::IDENTITY,
+                        Vector::ZERO,
+                        &h.coarse,
+                        options,
+                    )
+                    .ok()
+                    .flatten(),
+                };
+                hit.map(|hit| hit.time_of_impact)
+            }
         }
     }
 
@@ -590,9 +613,21 @@ impl Scene {
     /// outer bound (0 if unknown).
     pub(crate) fn hull_gap(&self, pose: &Pose, piece: &ConvexPiece) -> f64 {
         self.hull.as_ref().map_or(0.0, |h| {
-            parry::query::distance(pose, piece.shape(), &Pose::IDENTITY, &h.coarse)
-                .map(|d| (d.distance - h.margin).max(0.0))
-                .unwrap_or(0.0)
+            let distance = match piece {
+                // parry's closed form for a ball (a point's distance, less the radius).
+                ConvexPiece::Ball(_) => {
+                    parry::query::distance(pose, piece.shape(), &Pose::IDENTITY, &h.coarse)
+                        .map_or(0.0, |d| d.distance)
+                }
+                _ => piece.shape().as_support_map().map_or(0.0, |support| {
+                    parry::query::details::distance_support_map_support_map(
+                        &pose.inverse(),
+                        support,
+                        &h.climbing,
+                    )
+                }),
+            };
+            (distance - h.margin).max(0.0)
         })
     }
 

@@ -14,6 +14,7 @@
 //! the next one skips its exact query.
 
 mod approach;
+mod climbing;
 mod closing;
 mod contacts;
 mod geometry;
