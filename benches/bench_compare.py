@@ -168,7 +168,7 @@ def budgets() -> dict[str, sg.PlanOptions]:
     default = sg.PlanOptions()
     return {
         f"{k} × {r}": default.replace(refine=k, refine_rounds=r)
-        for k, r in ((5, 3), (10, 3), (10, 5), (20, 3), (20, 5))
+        for k, r in ((5, 3), (10, 3), (10, 5), (20, 3), (20, 5), (40, 8), (80, 12))
     }
 
 
