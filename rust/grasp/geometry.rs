@@ -110,13 +110,18 @@ impl ConvexPiece {
         }
     }
 
-    fn support(&self, pose: &Pose, dir: Vector) -> Vector {
+    /// The piece as a support map, for GJK against shapes parry does not know.
+    pub(crate) fn support_map(&self) -> &dyn SupportMap {
         match self {
-            ConvexPiece::Polyhedron(p) => p.support_point(pose, dir),
-            ConvexPiece::Cuboid(c) => c.support_point(pose, dir),
-            ConvexPiece::Cylinder(c) => c.support_point(pose, dir),
-            ConvexPiece::Ball(b) => b.support_point(pose, dir),
+            ConvexPiece::Polyhedron(p) => p,
+            ConvexPiece::Cuboid(c) => c,
+            ConvexPiece::Cylinder(c) => c,
+            ConvexPiece::Ball(b) => b,
         }
+    }
+
+    fn support(&self, pose: &Pose, dir: Vector) -> Vector {
+        self.support_map().support_point(pose, dir)
     }
 
     /// Points of the piece used as contact candidates (vertices; a ball's 6 poles), link frame.
@@ -584,26 +589,13 @@ impl Scene {
                     target_distance: options.target_distance + h.margin,
                     ..options
                 };
-                let hit = match piece.shape().as_support_map() {
-                    Some(support) => parry::query::details::cast_shapes_support_map_support_map(
-                        &pos12,
-                        vel12,
-                        support,
-                        &h.climbing,
-                        options,
-                    ),
-                    None => parry::query::cast_shapes(
-                        pose,
-                        vel,
-                        piece.shape(),
-                        &Pose::IDENTITY,
-                        Vector::ZERO,
-                        &h.coarse,
-                        options,
-                    )
-                    .ok()
-                    .flatten(),
-                };
+                let hit = parry::query::details::cast_shapes_support_map_support_map(
+                    &pos12,
+                    vel12,
+                    piece.support_map(),
+                    &h.climbing,
+                    options,
+                );
                 hit.map(|hit| hit.time_of_impact)
             }
         }
@@ -619,13 +611,11 @@ impl Scene {
                     parry::query::distance(pose, piece.shape(), &Pose::IDENTITY, &h.coarse)
                         .map_or(0.0, |d| d.distance)
                 }
-                _ => piece.shape().as_support_map().map_or(0.0, |support| {
-                    parry::query::details::distance_support_map_support_map(
-                        &pose.inverse(),
-                        support,
-                        &h.climbing,
-                    )
-                }),
+                _ => parry::query::details::distance_support_map_support_map(
+                    &pose.inverse(),
+                    piece.support_map(),
+                    &h.climbing,
+                ),
             };
             (distance - h.margin).max(0.0)
         })
