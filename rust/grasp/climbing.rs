@@ -1,8 +1,8 @@
 //! A convex polyhedron whose support point is found by climbing its vertex graph.
 //!
 //! parry's `ConvexPolyhedron` scans every vertex for each support point, and GJK asks for one
-//! at every iteration: with the object's 128-vertex outer bound that scan was most of the time
-//! of a piece-to-bound distance. On a convex polytope a linear function has no local maximum
+//! at every iteration: with the object's 128-vertex outer bound that scan was about 40 % of the
+//! time of a piece-to-bound distance. On a convex polytope a linear function has no local maximum
 //! on the vertex graph that is not global, so walking from a good start vertex to the best of
 //! its neighbours, while one is better, ends on the support point after a few vertices.
 //!
@@ -14,6 +14,7 @@
 
 use parry::math::Vector;
 use parry::shape::{ConvexPolyhedron, SupportMap};
+use parry::utils::point_cloud_support_point_id;
 use rapier3d_f64::parry;
 
 /// Dots within this fraction of the hull's radius (times the direction's length) are level:
@@ -37,9 +38,13 @@ pub struct ClimbingHull {
 impl ClimbingHull {
     /// The graph of `hull`'s triangulated faces: its vertices on a face, each linked to those
     /// it shares a triangle with (the polytope's edges, and diagonals of merged faces, which
-    /// do no harm: a local maximum of a graph holding every edge is a global one).
-    pub fn new(hull: &ConvexPolyhedron) -> Self {
+    /// do no harm: a local maximum of a graph holding every edge is a global one). `None` for
+    /// a hull without faces.
+    pub fn new(hull: &ConvexPolyhedron) -> Option<Self> {
         let (vertices, triangles) = hull.to_trimesh();
+        if triangles.is_empty() {
+            return None;
+        }
         let mut on_face = vec![u32::MAX; vertices.len()];
         let mut points = Vec::new();
         for t in &triangles {
@@ -70,16 +75,16 @@ impl ClimbingHull {
         first.push(neighbours.len() as u32);
         let starts = std::array::from_fn(|octant| {
             let diagonal = octant_diagonal(octant);
-            scan(&points, diagonal) as u32
+            point_cloud_support_point_id(diagonal, &points) as u32
         });
         let radius = points.iter().map(|p| p.length()).fold(0.0, f64::max);
-        ClimbingHull {
+        Some(ClimbingHull {
             points,
             first,
             neighbours,
             starts,
             radius,
-        }
+        })
     }
 
     fn neighbours_of(&self, v: usize) -> &[u32] {
@@ -88,9 +93,6 @@ impl ClimbingHull {
 
     /// The index of a vertex of greatest `dir · p`.
     pub fn support_id(&self, dir: Vector) -> usize {
-        if self.points.is_empty() {
-            return 0;
-        }
         let octant = usize::from(dir.x < 0.0)
             | usize::from(dir.y < 0.0) << 1
             | usize::from(dir.z < 0.0) << 2;
@@ -165,18 +167,6 @@ fn octant_diagonal(octant: usize) -> Vector {
     Vector::new(sign(1), sign(2), sign(4))
 }
 
-/// The index of a point of greatest `dir · p`, by a scan (the first of equals).
-fn scan(points: &[Vector], dir: Vector) -> usize {
-    let mut best = (0, f64::NEG_INFINITY);
-    for (i, p) in points.iter().enumerate() {
-        let d = p.dot(dir);
-        if d > best.1 {
-            best = (i, d);
-        }
-    }
-    best.0
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -210,10 +200,10 @@ mod tests {
     /// The climb's support point, from the octant's start and from every vertex, is as high
     /// as the best of all the hull's vertices.
     fn assert_supports(hull: &ConvexPolyhedron, rng: &mut ChaCha8Rng) {
-        let climbing = ClimbingHull::new(hull);
+        let climbing = ClimbingHull::new(hull).expect("a hull with faces");
         let tolerance = 1e-11 * climbing.radius;
         for dir in directions(rng) {
-            let best = hull.points()[scan(hull.points(), dir)].dot(dir);
+            let best = hull.points()[point_cloud_support_point_id(dir, hull.points())].dot(dir);
             let got = climbing.local_support_point(dir).dot(dir);
             assert!(
                 got >= best - tolerance * dir.length(),

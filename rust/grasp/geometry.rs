@@ -333,7 +333,7 @@ impl OuterBound {
         let margin = hull.points().iter().map(outside).fold(0.0, f64::max);
         let margin = left_out.par_iter().map(outside).reduce(|| margin, f64::max);
         Some(OuterBound {
-            climbing: ClimbingHull::new(&coarse),
+            climbing: ClimbingHull::new(&coarse)?,
             coarse,
             margin,
         })
