@@ -13,7 +13,7 @@
 //! stops on a level face that is not the maximum.
 
 use parry::math::Vector;
-use parry::shape::{ConvexPolyhedron, SupportMap};
+use parry::shape::SupportMap;
 use parry::utils::point_cloud_support_point_id;
 use rapier3d_f64::parry;
 
@@ -36,18 +36,25 @@ pub struct ClimbingHull {
 }
 
 impl ClimbingHull {
-    /// The graph of `hull`'s triangulated faces: its vertices on a face, each linked to those
-    /// it shares a triangle with (the polytope's edges, and diagonals of merged faces, which
-    /// do no harm: a local maximum of a graph holding every edge is a global one). `None` for
-    /// a hull without faces.
-    pub fn new(hull: &ConvexPolyhedron) -> Option<Self> {
-        let (vertices, triangles) = hull.to_trimesh();
+    /// The convex hull of `points` (parry's Quickhull, its triangles unmerged: merging nearly
+    /// coplanar faces into polygons drops edges and vertices a climb needs) with its vertex
+    /// graph. `None` when the points span no volume.
+    pub fn new(points: &[Vector]) -> Option<Self> {
+        let (vertices, triangles) = parry::transformation::try_convex_hull(points).ok()?;
+        Self::from_triangles(&vertices, &triangles)
+    }
+
+    /// The vertex graph of a closed convex triangle mesh: its vertices on a triangle, each
+    /// linked to those it shares a triangle with (the polytope's edges, and diagonals of flat
+    /// faces, which do no harm: a local maximum of a graph holding every edge is a global
+    /// one). `None` without triangles.
+    pub fn from_triangles(vertices: &[Vector], triangles: &[[u32; 3]]) -> Option<Self> {
         if triangles.is_empty() {
             return None;
         }
         let mut on_face = vec![u32::MAX; vertices.len()];
         let mut points = Vec::new();
-        for t in &triangles {
+        for t in triangles {
             for &v in t {
                 if on_face[v as usize] == u32::MAX {
                     on_face[v as usize] = points.len() as u32;
@@ -56,7 +63,7 @@ impl ClimbingHull {
             }
         }
         let mut lists: Vec<Vec<u32>> = vec![Vec::new(); points.len()];
-        for t in &triangles {
+        for t in triangles {
             let ids = t.map(|v| on_face[v as usize]);
             for k in 0..3 {
                 let (a, b) = (ids[k], ids[(k + 1) % 3]);
@@ -198,12 +205,11 @@ mod tests {
     }
 
     /// The climb's support point, from the octant's start and from every vertex, is as high
-    /// as the best of all the hull's vertices.
-    fn assert_supports(hull: &ConvexPolyhedron, rng: &mut ChaCha8Rng) {
-        let climbing = ClimbingHull::new(hull).expect("a hull with faces");
+    /// as the best of all the points (a scan).
+    fn assert_supports(points: &[Vector], climbing: &ClimbingHull, rng: &mut ChaCha8Rng) {
         let tolerance = 1e-11 * climbing.radius;
         for dir in directions(rng) {
-            let best = hull.points()[point_cloud_support_point_id(dir, hull.points())].dot(dir);
+            let best = points[point_cloud_support_point_id(dir, points)].dot(dir);
             let got = climbing.local_support_point(dir).dot(dir);
             assert!(
                 got >= best - tolerance * dir.length(),
@@ -223,14 +229,15 @@ mod tests {
             let points: Vec<Vector> = (0..count)
                 .map(|_| random_direction(&mut rng).normalize() * 0.1 + Vector::new(0.3, -0.2, 0.1))
                 .collect();
-            let hull = ConvexPolyhedron::from_convex_hull(&points).unwrap();
-            assert_supports(&hull, &mut rng);
+            let climbing = ClimbingHull::new(&points).unwrap();
+            assert_supports(&points, &climbing, &mut rng);
         }
     }
 
-    /// A box whose faces are 4 × 4 grids of triangle pairs: it keeps vertices on its edges and
-    /// inside its faces, so directions along the axes meet level faces and edges.
-    fn gridded_box(half: Vector) -> ConvexPolyhedron {
+    /// A box whose faces are 4 × 4 grids of triangle pairs (vertices and triangles): it has
+    /// vertices on its edges and inside its faces, so directions along the axes meet level
+    /// faces and edges.
+    fn gridded_box(half: Vector) -> (Vec<Vector>, Vec<[u32; 3]>) {
         const N: i64 = 4;
         let mut ids = std::collections::BTreeMap::new();
         let mut vertices = Vec::new();
@@ -269,7 +276,7 @@ mod tests {
                 }
             }
         }
-        ConvexPolyhedron::from_convex_mesh(vertices, &triangles).expect("a closed convex box")
+        (vertices, triangles)
     }
 
     #[test]
@@ -281,9 +288,10 @@ mod tests {
                 rng.random_range(0.01..0.2),
                 rng.random_range(0.01..0.2),
             );
-            let hull = gridded_box(half);
-            assert!(hull.points().len() > 8, "the box keeps its grid vertices");
-            assert_supports(&hull, &mut rng);
+            let (vertices, triangles) = gridded_box(half);
+            let climbing = ClimbingHull::from_triangles(&vertices, &triangles).unwrap();
+            assert_eq!(climbing.points.len(), 6 * 16 + 2);
+            assert_supports(&vertices, &climbing, &mut rng);
         }
     }
 }

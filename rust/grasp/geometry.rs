@@ -333,7 +333,7 @@ impl OuterBound {
         let margin = hull.points().iter().map(outside).fold(0.0, f64::max);
         let margin = left_out.par_iter().map(outside).reduce(|| margin, f64::max);
         Some(OuterBound {
-            climbing: ClimbingHull::new(&coarse)?,
+            climbing: ClimbingHull::new(&chosen)?,
             coarse,
             margin,
         })
@@ -881,5 +881,99 @@ pub(super) mod tests {
         }
         // Every kind of answer was exercised.
         assert!(compared.iter().all(|&n| n > 50), "{compared:?}");
+    }
+    /// The outer bound, queried by climbing its hull, gives what parry's queries on the same
+    /// hull give, to 10 nm in distance and 1 µm in the cast's first-contact time (GJK stops
+    /// within its tolerance, on iterates that a different support point among equals changes;
+    /// the approach keeps 100 µm of slack), and it bounds the
+    /// mesh from below: its gap is at most the mesh distance and its cast meets the target
+    /// distance no later than the cast against the mesh does.
+    #[test]
+    fn the_outer_bound_climbs_to_parrys_answers_and_bounds_the_mesh() {
+        let pieces = pieces_of_every_kind();
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut hits = 0;
+        for sq in &curved_and_boxy() {
+            let m = sq.tessellate(40).unwrap();
+            let scene = Scene::new(trimesh(&m.vertices, &m.faces, true).unwrap(), vec![], true);
+            let bound = scene
+                .hull
+                .as_ref()
+                .expect("a solid mesh has an outer bound");
+            for piece in &pieces {
+                for _ in 0..300 {
+                    let (centre, pose) = random_pose(&mut rng, [0.12, 0.12, 0.13]);
+                    let gap = scene.hull_gap(&pose, piece);
+                    let parrys = parry::query::distance(
+                        &pose,
+                        piece.shape(),
+                        &Pose::IDENTITY,
+                        &bound.coarse,
+                    )
+                    .unwrap()
+                    .distance;
+                    let d = (gap - (parrys - bound.margin).max(0.0)).abs();
+                    assert!(d < 1e-8, "{gap} vs {parrys} - {}", bound.margin);
+                    let mesh = parry::query::distance(
+                        &pose,
+                        piece.shape(),
+                        &Pose::IDENTITY,
+                        &scene.object,
+                    )
+                    .unwrap()
+                    .distance;
+                    assert!(gap <= mesh + 1e-12, "{gap} > {mesh}");
+                    // Towards the object's middle, as an approach goes.
+                    let v = -centre.normalize();
+                    let vel = Vector::new(v.x, v.y, v.z);
+                    let options = parry::query::ShapeCastOptions {
+                        max_time_of_impact: 1.0,
+                        target_distance: 5e-5,
+                        stop_at_penetration: true,
+                        compute_impact_geometry_on_penetration: false,
+                    };
+                    let time = scene.hull_cast(&pose, vel, piece, options);
+                    let theirs = parry::query::cast_shapes(
+                        &pose,
+                        vel,
+                        piece.shape(),
+                        &Pose::IDENTITY,
+                        Vector::ZERO,
+                        &bound.coarse,
+                        parry::query::ShapeCastOptions {
+                            target_distance: options.target_distance + bound.margin,
+                            ..options
+                        },
+                    )
+                    .unwrap()
+                    .map(|hit| hit.time_of_impact);
+                    match (time, theirs) {
+                        (Some(a), Some(b)) => assert!((a - b).abs() <= 1e-6, "{a} vs {b}"),
+                        (None, None) => {}
+                        other => panic!("{other:?}"),
+                    }
+                    let on_mesh = parry::query::cast_shapes(
+                        &pose,
+                        vel,
+                        piece.shape(),
+                        &Pose::IDENTITY,
+                        Vector::ZERO,
+                        &scene.object,
+                        options,
+                    )
+                    .unwrap();
+                    if let Some(hit) = on_mesh {
+                        hits += 1;
+                        let t = time.expect("what meets the mesh meets its outer bound");
+                        assert!(
+                            t <= hit.time_of_impact + 1e-9,
+                            "{t} > {}",
+                            hit.time_of_impact
+                        );
+                    }
+                }
+            }
+        }
+        assert!(hits > 500, "{hits}");
     }
 }
