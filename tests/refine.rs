@@ -3,6 +3,7 @@
 
 mod common;
 
+use _core::geometry::isometry_from_matrix;
 use _core::grasp::{
     simulate_grasp, trimesh, ConvexPiece, GraspOutcome, GraspStatus, HandGeometry, ObjectFrame,
     Obstacle, Scene, SimulateOptions,
@@ -13,7 +14,7 @@ use _core::plan::{
 };
 use _core::Superquadric;
 use common::barrett::barrett;
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, Matrix4, Point3, Vector3};
 
 /// A rounded can, 7 cm across and 12 cm tall, standing on the table z = 0.
 fn can() -> Superquadric {
@@ -51,11 +52,14 @@ fn seeds(hand: &HandModel, geometry: &HandGeometry, scene: &Scene) -> Vec<Refine
             .unwrap();
     let preshape = hand.default_dofs();
     let opts = SimulateOptions::default();
-    let mut found: Vec<(Isometry3<f64>, GraspOutcome)> = starts
+    // Each simulated as a caller holding its 4×4 start pose would pass it.
+    let mut found: Vec<(Matrix4<f64>, GraspOutcome)> = starts
         .iter()
         .map(|s| {
-            let out = simulate_grasp(hand, geometry, scene, s, &preshape, &opts).unwrap();
-            (*s, out)
+            let m = s.to_homogeneous();
+            let start = isometry_from_matrix(&m).unwrap();
+            let out = simulate_grasp(hand, geometry, scene, &start, &preshape, &opts).unwrap();
+            (m, out)
         })
         .filter(|(_, out)| out.status == GraspStatus::Ok && epsilon(out) > 0.0)
         .collect();
@@ -147,12 +151,12 @@ fn refinement_only_improves_and_never_enters_the_object_or_the_table() {
         assert!(e1 >= e0, "refined to {e1} from {e0}");
         assert_eq!(a.improved, e1 > e0);
         improved += usize::from(a.improved);
-        // The refined grasp is what its start and preshape simulate to.
+        // The refined grasp is what its 4×4 start and preshape simulate to, bit for bit.
         let again = simulate_grasp(
             &hand,
             &geometry,
             &scene,
-            &a.start,
+            &isometry_from_matrix(&a.start).unwrap(),
             &a.preshape,
             &SimulateOptions::default(),
         )

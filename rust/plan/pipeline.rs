@@ -419,7 +419,7 @@ impl Planner<'_, '_> {
             .iter()
             .map(|&i| {
                 let g = &self.grasps[i];
-                RefineSeed::new(g.outcome.start_pose, g.preshape.clone(), g.outcome.clone())
+                RefineSeed::new(g.start, g.preshape.clone(), g.outcome.clone())
             })
             .collect();
         let ctx = RefineContext {
@@ -437,7 +437,7 @@ impl Planner<'_, '_> {
             improved += 1;
             let (node, level) = (self.grasps[i].node, self.grasps[i].level);
             self.grasps.push(PlannedGrasp {
-                start: seed.start.to_homogeneous(),
+                start: seed.start,
                 outcome: seed.outcome,
                 node,
                 level,

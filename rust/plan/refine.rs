@@ -10,11 +10,12 @@
 //! Every move of a round is simulated in one parallel batch and chosen in a fixed order, so the
 //! result is the same with any number of threads.
 
-use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion};
+use nalgebra::{Isometry3, Matrix4, Point3, Translation3, Unit, UnitQuaternion};
 use rayon::prelude::*;
 
 use super::pipeline::{epsilon, Progress, Stage};
-use crate::error::{input_err, Result};
+use crate::error::{input_err, Error, Result};
+use crate::geometry::isometry_from_matrix;
 use crate::grasp::{simulate_grasp, GraspOutcome, HandGeometry, Scene, SimulateOptions};
 use crate::hand::{HandModel, JointKind};
 
@@ -83,8 +84,10 @@ impl RefineOptions {
 /// A grasp being refined: where it starts, its preshape and what it gave.
 #[derive(Debug, Clone)]
 pub struct RefineSeed {
-    /// The candidate's palm start pose.
-    pub start: Isometry3<f64>,
+    /// The palm start pose as a 4×4 matrix, as a caller holding it passes it: the grasp is
+    /// simulated from its rigid transform, so re-simulating from the matrix repeats the grasp
+    /// bit for bit (a matrix made from an isometry does not give that isometry back exactly).
+    pub start: Matrix4<f64>,
     /// The preshape it closed from.
     pub preshape: Vec<f64>,
     /// Its simulated grasp (status ok, ε > 0).
@@ -96,8 +99,8 @@ pub struct RefineSeed {
 }
 
 impl RefineSeed {
-    /// A seed from a simulated grasp.
-    pub fn new(start: Isometry3<f64>, preshape: Vec<f64>, outcome: GraspOutcome) -> Self {
+    /// A seed from a grasp simulated from the rigid transform of `start`.
+    pub fn new(start: Matrix4<f64>, preshape: Vec<f64>, outcome: GraspOutcome) -> Self {
         RefineSeed {
             start,
             preshape,
@@ -133,7 +136,7 @@ pub fn refine(
     let mut simulated = 0;
     let preshapes = ctx.hand.preshapes();
     for round in 0..opts.rounds {
-        let moves: Vec<(usize, Isometry3<f64>, Vec<f64>)> = seeds
+        let moves: Vec<(usize, Matrix4<f64>, Vec<f64>)> = seeds
             .iter()
             .enumerate()
             .flat_map(|(i, s)| {
@@ -148,11 +151,13 @@ pub fn refine(
             .par_iter()
             .map(|(_, start, preshape)| {
                 crate::interrupt::check()?;
+                let start = isometry_from_matrix(start)
+                    .ok_or_else(|| Error::Plan("internal: a refined pose is not rigid".into()))?;
                 simulate_grasp(
                     ctx.hand,
                     ctx.geometry,
                     ctx.scene,
-                    start,
+                    &start,
                     preshape,
                     ctx.simulate,
                 )
@@ -189,9 +194,10 @@ fn moves(
     hand: &HandModel,
     seed: &RefineSeed,
     opts: &RefineOptions,
-) -> Vec<(Isometry3<f64>, Vec<f64>)> {
+) -> Vec<(Matrix4<f64>, Vec<f64>)> {
     let frame = hand.grasp_frame();
-    let rot = seed.start.rotation;
+    let start = seed.outcome.start_pose;
+    let rot = start.rotation;
     let a = rot * frame.approach.normalize();
     let t = rot * (frame.thumb - frame.approach * frame.approach.dot(&frame.thumb)).normalize();
     let b = a.cross(&t);
@@ -199,13 +205,14 @@ fn moves(
     let pivot = Point3::from(seed.outcome.pose.translation.vector);
     let mut out = Vec::new();
     for dir in [t, -t, b, -b] {
-        let moved = Translation3::from(dir * step) * seed.start;
-        out.push((moved, seed.preshape.clone()));
+        let moved = Translation3::from(dir * step) * start;
+        out.push((moved.to_homogeneous(), seed.preshape.clone()));
     }
     for axis in [a, t, b] {
         for sign in [1.0, -1.0] {
             let turn = UnitQuaternion::from_axis_angle(&Unit::new_unchecked(axis), sign * angle);
-            out.push((turned(&seed.start, &pivot, &turn), seed.preshape.clone()));
+            let moved = turned(&start, &pivot, &turn);
+            out.push((moved.to_homogeneous(), seed.preshape.clone()));
         }
     }
     for (d, dof) in hand.dofs().iter().enumerate() {
@@ -235,8 +242,8 @@ fn other_preshapes(
     hand: &HandModel,
     seed: &RefineSeed,
     preshapes: &[Vec<f64>],
-) -> Vec<(Isometry3<f64>, Vec<f64>)> {
-    let mut out: Vec<(Isometry3<f64>, Vec<f64>)> = Vec::new();
+) -> Vec<(Matrix4<f64>, Vec<f64>)> {
+    let mut out: Vec<(Matrix4<f64>, Vec<f64>)> = Vec::new();
     for p in preshapes {
         let mut q = seed.preshape.clone();
         for (d, dof) in hand.dofs().iter().enumerate() {
