@@ -60,7 +60,6 @@ def test_refinement_adds_only_better_grasps_to_the_papers(plans):
     assert top(default) > top(paper)
 
 
-
 def test_a_refined_grasp_resimulates_from_its_start_pose_bit_for_bit(plans, barrett, bottle):
     """What a user holds (the 4×4 start pose and the preshape) repeats a refined grasp
     exactly, as it does a first-pass one."""
@@ -72,6 +71,7 @@ def test_a_refined_grasp_resimulates_from_its_start_pose_bit_for_bit(plans, barr
         assert again.epsilon == g.epsilon
         np.testing.assert_array_equal(again.pose, g.pose)
         np.testing.assert_array_equal(again.dofs, g.dofs)
+
 
 def test_preshapes_close_every_candidate_from_each_of_the_hands_spreads(barrett, bottle):
     spreads = barrett.dofs[0].preshapes
