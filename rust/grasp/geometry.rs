@@ -832,6 +832,28 @@ pub(super) mod tests {
         (centre, pose)
     }
 
+    /// parry's own cast of a posed piece moving at `vel` against a shape at rest at the
+    /// origin: the time it comes within the target distance, if it does.
+    pub(in crate::grasp) fn parrys_cast(
+        pose: &Pose,
+        vel: Vector,
+        piece: &ConvexPiece,
+        target: &dyn Shape,
+        options: parry::query::ShapeCastOptions,
+    ) -> Option<f64> {
+        parry::query::cast_shapes(
+            pose,
+            vel,
+            piece.shape(),
+            &Pose::IDENTITY,
+            Vector::ZERO,
+            target,
+            options,
+        )
+        .unwrap()
+        .map(|hit| hit.time_of_impact)
+    }
+
     #[test]
     fn mesh_closest_points_match_parry() {
         let pieces = pieces_of_every_kind();
@@ -933,43 +955,26 @@ pub(super) mod tests {
                         compute_impact_geometry_on_penetration: false,
                     };
                     let time = scene.hull_cast(&pose, vel, piece, options);
-                    let theirs = parry::query::cast_shapes(
+                    let theirs = parrys_cast(
                         &pose,
                         vel,
-                        piece.shape(),
-                        &Pose::IDENTITY,
-                        Vector::ZERO,
+                        piece,
                         &bound.coarse,
                         parry::query::ShapeCastOptions {
                             target_distance: options.target_distance + bound.margin,
                             ..options
                         },
-                    )
-                    .unwrap()
-                    .map(|hit| hit.time_of_impact);
+                    );
                     match (time, theirs) {
                         (Some(a), Some(b)) => assert!((a - b).abs() <= 1e-6, "{a} vs {b}"),
                         (None, None) => {}
                         other => panic!("{other:?}"),
                     }
-                    let on_mesh = parry::query::cast_shapes(
-                        &pose,
-                        vel,
-                        piece.shape(),
-                        &Pose::IDENTITY,
-                        Vector::ZERO,
-                        &scene.object,
-                        options,
-                    )
-                    .unwrap();
+                    let on_mesh = parrys_cast(&pose, vel, piece, &scene.object, options);
                     if let Some(hit) = on_mesh {
                         hits += 1;
                         let t = time.expect("what meets the mesh meets its outer bound");
-                        assert!(
-                            t <= hit.time_of_impact + 1e-9,
-                            "{t} > {}",
-                            hit.time_of_impact
-                        );
+                        assert!(t <= hit + 1e-9, "{t} > {hit}");
                     }
                 }
             }

@@ -224,7 +224,9 @@ pub(crate) fn mesh_cast(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::grasp::geometry::tests::{curved_and_boxy, pieces_of_every_kind, random_pose};
+    use crate::grasp::geometry::tests::{
+        curved_and_boxy, parrys_cast, pieces_of_every_kind, random_pose,
+    };
     use crate::grasp::geometry::trimesh;
     use nalgebra::{Isometry3, UnitQuaternion, Vector3};
     use rand::{Rng, SeedableRng};
@@ -267,17 +269,7 @@ mod tests {
                         compute_impact_geometry_on_penetration: false,
                     };
                     let ours = mesh_cast(&mesh, &pose, vel, piece, options);
-                    let theirs = parry::query::cast_shapes(
-                        &pose,
-                        vel,
-                        piece.shape(),
-                        &Pose::IDENTITY,
-                        Vector::ZERO,
-                        &mesh,
-                        options,
-                    )
-                    .unwrap()
-                    .map(|h| h.time_of_impact);
+                    let theirs = parrys_cast(&pose, vel, piece, &mesh, options);
                     match (ours, theirs) {
                         (Some(a), Some(b)) => {
                             assert!((a - b).abs() * vel.length() <= TIE, "{a} vs {b}");
