@@ -110,6 +110,11 @@ class DecompositionTree(_core.DecompositionTree):
             "split_regions": self.split_regions,
         }
 
+    def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]:
+        """Pickles (and copies) as the file does: through :meth:`to_dict` and :meth:`from_dict`,
+        which keep every float."""
+        return (type(self).from_dict, (self.to_dict(),))
+
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> DecompositionTree:
         if not isinstance(data, dict) or data.get("format") != TREE_FORMAT:

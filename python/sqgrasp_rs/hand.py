@@ -617,6 +617,20 @@ class Hand:
         except HandError as exc:
             raise HandError(f"{source}: {exc}") from None
 
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickles the hand's description; the core's model is built again from it on loading
+        (so a hand crosses to worker processes as its files did not need to)."""
+        state = self.__dict__.copy()
+        del state["_model"]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._model = self._build_model(
+            {name: i for i, name in enumerate(self.link_names)},
+            {name: i for i, name in enumerate(self.joint_names)},
+        )
+
     def _build_model(self, link_index: dict[str, int], joint_index: dict[str, int]) -> Any:
         specs = self.joint_specs
         return _core.HandModel(

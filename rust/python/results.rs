@@ -1,12 +1,13 @@
 //! Typed results: `GraspQuality`, `Validation` and `Grasp` as frozen pyclasses with getters,
-//! each built `From` its core type.
+//! each built `From` its core type. Each pickles (and copies) through its constructor, whose
+//! arguments are its own getters, so a rebuilt result passes the same checks as a new one.
 
 use std::sync::{Arc, OnceLock};
 
 use nalgebra::{Matrix4, Point3, Vector3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 
 use super::convert::{matrix4_to_py, points_to_py, py_bool, py_option, vectors_to_py};
 use super::errors::{guarded, to_py_err};
@@ -172,6 +173,14 @@ impl PyGraspQuality {
     fn stable(&self) -> bool {
         self.inner.epsilon >= STABLE_EPSILON
     }
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        reduce_through_new(
+            slf.as_any(),
+            &["epsilon", "volume", "status", "reason", "wrenches"],
+        )
+    }
     fn __repr__(&self) -> String {
         format!(
             "GraspQuality(epsilon={:.4}, volume={}, status={:?})",
@@ -180,6 +189,22 @@ impl PyGraspQuality {
             closure_name(&self.inner.closure)
         )
     }
+}
+
+/// `__reduce__` of a result: its class and the values of `fields`, the constructor's arguments
+/// in order, each read through the getter of the same name (a deferred volume is computed).
+fn reduce_through_new<'py>(
+    result: &Bound<'py, PyAny>,
+    fields: &[&str],
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+    let values = fields
+        .iter()
+        .map(|f| result.getattr(*f))
+        .collect::<PyResult<Vec<_>>>()?;
+    Ok((
+        result.get_type().into_any(),
+        PyTuple::new(result.py(), values)?,
+    ))
 }
 
 fn closure_name(c: &Closure) -> &'static str {
@@ -202,7 +227,25 @@ fn closure_name(c: &Closure) -> &'static str {
 pub struct PyValidation {
     pub(crate) inner: ShakeResult,
     /// The no-load control of the same grasp, when it was run.
-    pub(crate) control: Option<ShakeResult>,
+    pub(crate) control: Option<NoLoadControl>,
+}
+
+/// What a validation keeps of its no-load control: the verdict, slip and rotation.
+#[derive(Clone, PartialEq)]
+pub(crate) struct NoLoadControl {
+    held: bool,
+    slip: f64,
+    rotation: f64,
+}
+
+impl From<&ShakeResult> for NoLoadControl {
+    fn from(r: &ShakeResult) -> Self {
+        NoLoadControl {
+            held: r.held,
+            slip: r.slip,
+            rotation: r.rotation,
+        }
+    }
 }
 
 impl From<ShakeResult> for PyValidation {
@@ -244,13 +287,10 @@ impl PyValidation {
         control_rotation: Option<f64>,
     ) -> PyResult<Self> {
         let control = match (control_held, control_slip, control_rotation) {
-            (Some(held), Some(slip), Some(rotation)) => Some(ShakeResult {
+            (Some(held), Some(slip), Some(rotation)) => Some(NoLoadControl {
                 held,
                 slip,
                 rotation,
-                time_held: 0.0,
-                lost_in: None,
-                duration: 0.0,
             }),
             (None, None, None) => None,
             _ => {
@@ -316,6 +356,24 @@ impl PyValidation {
     #[getter]
     fn control_rotation(&self) -> Option<f64> {
         self.control.as_ref().map(|c| c.rotation)
+    }
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        reduce_through_new(
+            slf.as_any(),
+            &[
+                "held",
+                "slip",
+                "rotation",
+                "time_held",
+                "lost_in",
+                "duration",
+                "control_held",
+                "control_slip",
+                "control_rotation",
+            ],
+        )
     }
     /// The fields as a dict (for JSON files).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
@@ -718,6 +776,29 @@ impl PyGrasp {
     ) -> PyResult<Bound<'py, PyAny>> {
         let export = slf.py().import("sqgrasp_rs.export")?;
         export.call_method1("grasp_to_mjcf", (slf, hand, mesh, path, mass))
+    }
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        reduce_through_new(
+            slf.as_any(),
+            &[
+                "start_pose",
+                "pose",
+                "dofs",
+                "joints",
+                "contact_points",
+                "contact_normals",
+                "contact_links",
+                "status",
+                "quality",
+                "node",
+                "level",
+                "validation",
+                "preshape",
+                "refined",
+            ],
+        )
     }
     fn __repr__(&self) -> String {
         format!(

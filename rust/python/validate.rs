@@ -12,7 +12,7 @@ use super::convert::poses_from;
 use super::errors::{guarded, interruptible, to_py_err};
 use super::grasp::PyScene;
 use super::hand::PyHandModel;
-use super::results::PyValidation;
+use super::results::{NoLoadControl, PyValidation};
 use crate::error::input_err;
 use crate::validate::{self, DynamicObject, ShakeOptions, SolverSettings};
 
@@ -267,7 +267,7 @@ pub fn validate_grasps<'py>(
         .enumerate()
         .map(|(i, r)| PyValidation {
             inner: r,
-            control: controls.as_ref().map(|c| c[i].clone()),
+            control: controls.as_ref().map(|c| NoLoadControl::from(&c[i])),
         })
         .collect())
 }

@@ -1,0 +1,128 @@
+"""Results, hands and trees pickle: to a worker process and back, every float kept."""
+
+from __future__ import annotations
+
+import copy
+import multiprocessing
+import pickle
+
+import numpy as np
+import pytest
+
+import sqgrasp_rs as sg
+
+#: Every field a grasp's constructor takes, in its order (what a pickle must carry).
+GRASP_FIELDS = (
+    "start_pose",
+    "pose",
+    "dofs",
+    "joints",
+    "contact_points",
+    "contact_normals",
+    "contact_links",
+    "status",
+    "quality",
+    "node",
+    "level",
+    "validation",
+    "preshape",
+    "refined",
+)
+
+
+def assert_same_grasp(a: sg.Grasp, b: sg.Grasp) -> None:
+    for name in GRASP_FIELDS:
+        x, y = getattr(a, name), getattr(b, name)
+        if isinstance(x, np.ndarray):
+            assert x.dtype == y.dtype and np.array_equal(x, y), name
+        else:
+            assert x == y, name
+    assert a.epsilon == b.epsilon and a.volume == b.volume
+
+
+@pytest.fixture(scope="module")
+def mug():
+    return sg.sample_object("mug")
+
+
+@pytest.fixture(scope="module")
+def validated_plan(barrett, mug):
+    """A small plan with shake tests and their no-load controls on some grasps."""
+    plan = sg.plan_grasps(mug, barrett, n=2, seed=0)
+    grasps = plan.grasps[:4]
+    checked = sg.validate_grasps(barrett, mug, grasps, control=True)
+    grasps = [g.replace(validation=v) for g, v in zip(grasps, checked, strict=True)]
+    return plan, grasps + plan.grasps[4:]
+
+
+def test_a_grasp_pickles_and_copies_with_every_field(validated_plan):
+    _, grasps = validated_plan
+    assert grasps[0].validation.control_held is not None
+    assert any(g.preshape is not None for g in grasps)
+    for g in grasps:
+        for again in (pickle.loads(pickle.dumps(g)), copy.deepcopy(g), copy.copy(g)):
+            assert_same_grasp(g, again)
+        assert pickle.loads(pickle.dumps(g.quality)) == g.quality
+    v = grasps[0].validation
+    assert pickle.loads(pickle.dumps(v)) == v
+
+
+def test_a_pickled_grasp_goes_through_the_constructors_checks(validated_plan):
+    """The pickle rebuilds through the constructor: a corrupted field is refused with the
+    package's error, not loaded."""
+    _, grasps = validated_plan
+    blob = pickle.dumps(grasps[0]).replace(b"\x8c\x02ok", b"\x8c\x02no")
+    with pytest.raises(sg.InputError, match="status"):
+        pickle.loads(blob)
+
+
+def test_a_deferred_volume_pickles_as_computed(barrett, mug):
+    plan = sg.plan_grasps(mug, barrett, n=2, seed=0)
+    fresh = sg.plan_grasps(mug, barrett, n=2, seed=0)
+    g = next(g for g in plan.grasps if g.quality.force_closure)
+    again = pickle.loads(pickle.dumps(g))  # before anything read the volume
+    assert again.volume == fresh.grasps[plan.grasps.index(g)].volume > 0.0
+
+
+def test_a_pickled_hand_simulates_bit_for_bit(barrett, mug, validated_plan):
+    plan, _ = validated_plan
+    hand = pickle.loads(pickle.dumps(barrett))
+    assert hand.name == barrett.name and hand.dof_names == barrett.dof_names
+    starts = [g.start_pose for g in plan.grasps[:20]]
+    for start in starts:
+        assert_same_grasp(
+            sg.simulate_grasp(hand, mug, start), sg.simulate_grasp(barrett, mug, start)
+        )
+
+
+def test_a_tree_pickles_with_every_node(mug):
+    tree = sg.decompose(mug, n=4, seed=1)
+    again = pickle.loads(pickle.dumps(tree))
+    assert type(again) is type(tree) and len(again) == len(tree)
+    assert np.array_equal(again.points, tree.points)
+    for a, b in zip(tree.nodes, again.nodes, strict=True):
+        assert (a.id, a.parent, a.children, a.fit_error) == (
+            b.id,
+            b.parent,
+            b.children,
+            b.fit_error,
+        )
+        assert np.array_equal(a.point_indices, b.point_indices)
+        assert a.superquadric.to_dict() == b.superquadric.to_dict()
+
+
+def _plan_in_worker(hand: sg.Hand, mesh) -> sg.GraspPlan:
+    return sg.plan_grasps(mesh, hand, n=2, seed=0)
+
+
+def test_a_worker_process_plans_what_this_one_plans(barrett, mug):
+    """A spawned worker gets the hand and mesh by pickle and sends the plan back the same way:
+    the same grasps, bit for bit, and the same tree."""
+    here = sg.plan_grasps(mug, barrett, n=2, seed=0)
+    with multiprocessing.get_context("spawn").Pool(1) as pool:
+        there = pool.apply(_plan_in_worker, (barrett, mug))
+    assert len(there.grasps) == len(here.grasps) > 0
+    for a, b in zip(here.grasps, there.grasps, strict=True):
+        assert_same_grasp(a, b)
+    assert there.stats["candidates"] == here.stats["candidates"]
+    assert there.tree.to_dict() == here.tree.to_dict()
