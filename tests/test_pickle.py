@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import inspect
 import multiprocessing
 import pickle
 
@@ -12,25 +13,11 @@ import pytest
 import sqgrasp_rs as sg
 
 #: Every field a grasp's constructor takes, in its order (what a pickle must carry).
-GRASP_FIELDS = (
-    "start_pose",
-    "pose",
-    "dofs",
-    "joints",
-    "contact_points",
-    "contact_normals",
-    "contact_links",
-    "status",
-    "quality",
-    "node",
-    "level",
-    "validation",
-    "preshape",
-    "refined",
-)
+GRASP_FIELDS = tuple(inspect.signature(sg.Grasp).parameters)
 
 
 def assert_same_grasp(a: sg.Grasp, b: sg.Grasp) -> None:
+    assert "refined" in GRASP_FIELDS and "start_pose" in GRASP_FIELDS
     for name in GRASP_FIELDS:
         x, y = getattr(a, name), getattr(b, name)
         if isinstance(x, np.ndarray):
