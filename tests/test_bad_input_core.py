@@ -45,6 +45,10 @@ CASES = {
     "DecomposeOptions split_threshold='a'": lambda: sg.DecomposeOptions(split_threshold="a"),
     "SimulateOptions friction='a'": lambda: sg.SimulateOptions(friction="a"),
     "ShakeOptions solver=5": lambda: sg.validate.ShakeOptions(solver=5),
+    # a plan's shake test takes the plan's friction, so a friction of its own is refused
+    "PlanOptions shake friction": lambda: sg.PlanOptions(
+        shake=sg.validate.ShakeOptions(friction=0.5)
+    ),
     # the shake mass in PlanOptions (ShakeOptions refuses it; PlanOptions accepts it today)
     "PlanOptions mass=-1": lambda: sg.PlanOptions(mass=-1.0),
     "PlanOptions mass=NaN": lambda: sg.PlanOptions(mass=NAN),

@@ -174,3 +174,13 @@ def test_two_sided_fits_stay_on_the_flask():
     a, b = _outside_share(mesh, paper), _outside_share(mesh, two)
     assert a > 0.01, f"the paper's fit is expected to overshoot here ({a:.3f})"
     assert b <= 0.5 * a, f"outside share: paper {a:.3f}, two-sided {b:.3f}"
+
+
+def test_decompose_options_replace_overlays_a_copy_and_checks_it():
+    base = sg.DecomposeOptions(n=4, seed=2, two_sided=False)
+    changed = base.replace(k=5)
+    assert changed == sg.DecomposeOptions(n=4, seed=2, two_sided=False, k=5) != base
+    assert base.k == sg.DecomposeOptions().k  # the original is unchanged
+    assert "two_sided=False" in repr(changed) and "surface_weight=" in repr(changed)
+    with pytest.raises(sg.InputError, match="k"):
+        base.replace(k=0)

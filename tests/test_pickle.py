@@ -1,8 +1,9 @@
-"""Results, hands and trees pickle: to a worker process and back, every float kept."""
+"""Results, options, hands and trees pickle: to a worker process and back, every float kept."""
 
 from __future__ import annotations
 
 import copy
+import copyreg
 import inspect
 import multiprocessing
 import pickle
@@ -98,16 +99,94 @@ def test_a_tree_pickles_with_every_node(mug):
         assert a.superquadric.to_dict() == b.superquadric.to_dict()
 
 
-def _plan_in_worker(hand: sg.Hand, mesh) -> sg.GraspPlan:
-    return sg.plan_grasps(mesh, hand, n=2, seed=0)
+def _options_far_from_defaults() -> list:
+    """Each options class with most of its fields away from the defaults (and the presets)."""
+    shake_fields = dict(
+        seed=7,
+        gravity=(0.0, -4.0, -5.0),
+        solver={"pgs_iterations": 2, "contact_clustering": False, "contact_frequency": 45.5},
+        mass=0.35,
+        timestep=1.0 / 480.0,
+        slip_tolerance=0.02,
+    )
+    shake = sg.validate.ShakeOptions(friction=0.6, **shake_fields)
+    simulate = sg.SimulateOptions(
+        contact_threshold=2e-4, max_approach=0.5, friction=0.7, volume=True, self_collision=False
+    )
+    return [
+        sg.SimulateOptions(),
+        simulate,
+        sg.validate.ShakeOptions(),
+        shake,
+        sg.FitOptions(),
+        sg.FitOptions(
+            seed=3, max_points=500, max_iterations=40, two_sided=True, surface_weight=0.3
+        ),
+        sg.DecomposeOptions(),
+        sg.DecomposeOptions(
+            n=4, k=5, seed=9, max_regions=10, two_sided=False, split_threshold=0.02
+        ),
+        sg.PlanOptions(),
+        sg.PlanOptions.paper(),
+        sg.PlanOptions(
+            n=3,
+            strategy="level",
+            level=2,
+            spacing=0.02,
+            spread=0.5,
+            thumbs=6,
+            refine=4,
+            refine_rotation=0.1,
+            seed=2**63 + 5,
+            simulate=simulate,
+            shake=sg.validate.ShakeOptions(**shake_fields),
+            friction=0.8,
+            mass=0.3,
+        ),
+    ]
+
+
+@pytest.mark.parametrize("options", _options_far_from_defaults(), ids=repr)
+def test_options_pickle_and_copy_with_every_field(options):
+    cls = type(options)
+    _, keywords = options.__getnewargs_ex__()
+    assert set(keywords) == set(inspect.signature(cls).parameters)
+    for again in (pickle.loads(pickle.dumps(options)), copy.copy(options), copy.deepcopy(options)):
+        assert type(again) is cls and again == options and repr(again) == repr(options)
+        for name in keywords:
+            assert getattr(again, name) == getattr(options, name), name
+
+
+def test_pickled_options_go_through_the_constructors_checks():
+    """A pickle of options is a call of the constructor with their keywords, so a bad value in
+    one is refused with the package's error, not loaded."""
+    options = sg.PlanOptions(n=3, spacing=0.02)
+    rebuild, (cls, args, keywords), *_ = options.__reduce_ex__(pickle.HIGHEST_PROTOCOL)
+    assert rebuild is copyreg.__newobj_ex__ and cls is sg.PlanOptions and args == ()
+    assert keywords["spacing"] == 0.02
+    with pytest.raises(sg.InputError, match="spacing"):
+        rebuild(cls, args, {**keywords, "spacing": -1.0})
+
+
+def test_the_shake_solver_settings_read_back_as_solver_takes_them():
+    default = sg.validate.ShakeOptions()
+    assert sg.validate.ShakeOptions(solver=default.solver) == default
+    changed = default.replace(solver={"iterations": 6, "warmstart": 0.5})
+    assert changed.solver == {**default.solver, "iterations": 6, "warmstart": 0.5}
+    assert changed != default
+
+
+def _plan_in_worker(hand: sg.Hand, mesh, options: sg.PlanOptions) -> sg.GraspPlan:
+    return sg.plan_grasps(mesh, hand, options=options)
 
 
 def test_a_worker_process_plans_what_this_one_plans(barrett, mug):
-    """A spawned worker gets the hand and mesh by pickle and sends the plan back the same way:
-    the same grasps, bit for bit, and the same tree."""
-    here = sg.plan_grasps(mug, barrett, n=2, seed=0)
+    """A spawned worker gets the hand, mesh and options by pickle and sends the plan back the
+    same way: the same grasps, bit for bit, and the same tree."""
+    options = sg.PlanOptions(n=2, seed=0)
+    here = sg.plan_grasps(mug, barrett, options=options)
     with multiprocessing.get_context("spawn").Pool(1) as pool:
-        there = pool.apply(_plan_in_worker, (barrett, mug))
+        there = pool.apply(_plan_in_worker, (barrett, mug, options))
     assert len(there.grasps) == len(here.grasps) > 0
     for a, b in zip(here.grasps, there.grasps, strict=True):
         assert_same_grasp(a, b)

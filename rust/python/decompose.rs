@@ -3,12 +3,13 @@
 
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
 
 use super::convert::optional_real;
 
 use super::convert::{points_from, points_to_py};
 use super::errors::{guarded, interruptible, to_py_err};
-use super::options::{count_from, seed_from};
+use super::options::{count_from, keyword_options_methods, seed_from};
 use super::superquadric::PySuperquadric;
 use crate::decompose::{self as core_decompose, DecomposeOptions, DecompositionTree, TreeNode};
 use crate::error::{input_err, Result};
@@ -29,60 +30,50 @@ pub struct PyDecomposeOptions {
     pub(crate) inner: DecomposeOptions,
 }
 
-#[pymethods]
-impl PyDecomposeOptions {
-    #[new]
-    #[pyo3(signature = (*, n=None, k=None, seed=None, split_threshold=None,
-                        min_region_points=None, max_regions=None, region_fit_points=None,
-                        two_sided=None, surface_weight=None))]
-    #[allow(clippy::too_many_arguments)]
-    fn new(
-        n: Option<Bound<'_, PyAny>>,
-        k: Option<Bound<'_, PyAny>>,
-        seed: Option<Bound<'_, PyAny>>,
-        #[pyo3(from_py_with = optional_real)] split_threshold: Option<f64>,
-        min_region_points: Option<Bound<'_, PyAny>>,
-        max_regions: Option<Bound<'_, PyAny>>,
-        region_fit_points: Option<Bound<'_, PyAny>>,
-        two_sided: Option<bool>,
-        #[pyo3(from_py_with = optional_real)] surface_weight: Option<f64>,
-    ) -> PyResult<Self> {
-        let build = || -> Result<DecomposeOptions> {
-            let mut o = DecomposeOptions::default();
-            if let Some(v) = &n {
-                o.leaves = count_from(v, "n")?;
-            }
-            if let Some(v) = &k {
-                o.neighbours = count_from(v, "k")?;
-            }
-            if let Some(v) = &seed {
-                o.seed = seed_from(v)?;
-            }
-            if let Some(v) = split_threshold {
-                o.split_threshold = v;
-            }
-            if let Some(v) = &min_region_points {
-                o.min_region_points = count_from(v, "min_region_points")?;
-            }
-            if let Some(v) = &max_regions {
-                o.max_regions = Some(count_from(v, "max_regions")?);
-            }
-            if let Some(v) = &region_fit_points {
-                o.region_fit_points = count_from(v, "region_fit_points")?;
-            }
-            if let Some(v) = two_sided {
-                o.two_sided = v;
-            }
-            if let Some(v) = surface_weight {
-                o.surface_weight = v;
-            }
-            o.check()?;
-            Ok(o)
-        };
-        build()
-            .map(|inner| PyDecomposeOptions { inner })
-            .map_err(to_py_err)
+/// `o` with the given keywords overlaid, checked.
+fn overlay(mut o: DecomposeOptions, a: DecomposeArgs<'_>) -> Result<DecomposeOptions> {
+    if let Some(v) = &a.n {
+        o.leaves = count_from(v, "n")?;
     }
+    if let Some(v) = &a.k {
+        o.neighbours = count_from(v, "k")?;
+    }
+    if let Some(v) = &a.seed {
+        o.seed = seed_from(v)?;
+    }
+    if let Some(v) = a.split_threshold {
+        o.split_threshold = v;
+    }
+    if let Some(v) = &a.min_region_points {
+        o.min_region_points = count_from(v, "min_region_points")?;
+    }
+    if let Some(v) = &a.max_regions {
+        o.max_regions = Some(count_from(v, "max_regions")?);
+    }
+    if let Some(v) = &a.region_fit_points {
+        o.region_fit_points = count_from(v, "region_fit_points")?;
+    }
+    if let Some(v) = a.two_sided {
+        o.two_sided = v;
+    }
+    if let Some(v) = a.surface_weight {
+        o.surface_weight = v;
+    }
+    o.check()?;
+    Ok(o)
+}
+
+keyword_options_methods!(
+    PyDecomposeOptions(DecomposeOptions), DecomposeArgs, overlay;
+    n: Option<Bound<'py, PyAny>>,
+    k: Option<Bound<'py, PyAny>>,
+    seed: Option<Bound<'py, PyAny>>,
+    #[pyo3(from_py_with = optional_real)] split_threshold: Option<f64>,
+    min_region_points: Option<Bound<'py, PyAny>>,
+    max_regions: Option<Bound<'py, PyAny>>,
+    region_fit_points: Option<Bound<'py, PyAny>>,
+    two_sided: Option<bool>,
+    #[pyo3(from_py_with = optional_real)] surface_weight: Option<f64>;
 
     /// n: leaves of the tree.
     #[getter]
@@ -133,17 +124,19 @@ impl PyDecomposeOptions {
         let o = &self.inner;
         format!(
             "DecomposeOptions(n={}, k={}, seed={}, split_threshold={}, min_region_points={}, \
-             max_regions={}, region_fit_points={})",
+             max_regions={}, region_fit_points={}, two_sided={}, surface_weight={})",
             o.leaves,
             o.neighbours,
             o.seed,
             o.split_threshold,
             o.min_region_points,
             super::convert::py_option(o.max_regions),
-            o.region_fit_points
+            o.region_fit_points,
+            super::convert::py_bool(o.two_sided),
+            o.surface_weight
         )
     }
-}
+);
 
 /// One superquadric of a decomposition tree. `level` is the smallest m for which the node is
 /// part of `tree.cut(m)` (the root has level 1); `depth` counts edges from the root;

@@ -2,6 +2,7 @@
 //! default (`Default` of the Rust struct), and `replace(...)` overrides those of a copy.
 
 use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
 
 use super::convert::optional_real;
 use super::convert::{py_bool, py_option};
@@ -31,6 +32,70 @@ pub(crate) fn count_from(value: &Bound<'_, PyAny>, name: &str) -> Result<usize> 
         .map_err(|_| input_err!("{name} must be a non-negative integer, got {value}"))
 }
 
+/// `__getnewargs_ex__` of an options class: no positional arguments and, as keywords, each of
+/// `fields` (the constructor's keywords) read through the getter of the same name, so that a
+/// pickle or copy rebuilds through the constructor and its checks.
+pub(crate) fn keywords_from_getters<'py>(
+    options: &Bound<'py, PyAny>,
+    fields: &[&str],
+) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyDict>)> {
+    let keywords = PyDict::new(options.py());
+    for field in fields {
+        keywords.set_item(*field, options.getattr(*field)?)?;
+    }
+    Ok((PyTuple::empty(options.py()), keywords))
+}
+
+/// The keyword arguments of an options class's constructor and of its `replace(...)`, written
+/// once: the macro defines the struct `$args` of them and gives both methods the same
+/// signature (each keyword `None` by default), `__getnewargs_ex__` (pickle and copy rebuild
+/// through the constructor), then the rest of the `#[pymethods]` block. `$overlay(core, args)`
+/// returns the core options with the given keywords overlaid and checked.
+macro_rules! keyword_options_methods {
+    ($class:ident($core:ty), $args:ident, $overlay:path;
+     $($(#[$attr:meta])* $field:ident: $ty:ty),* $(,)?; $($methods:tt)*) => {
+        struct $args<'py> {
+            $($field: $ty,)*
+            _borrows: std::marker::PhantomData<&'py ()>,
+        }
+
+        #[pymethods]
+        impl $class {
+            #[new]
+            #[pyo3(signature = (*, $($field=None),*))]
+            #[allow(clippy::too_many_arguments, clippy::extra_unused_lifetimes)]
+            fn new<'py>($($(#[$attr])* $field: $ty),*) -> PyResult<Self> {
+                $overlay(<$core>::default(), $args { $($field,)* _borrows: std::marker::PhantomData })
+                    .map(|inner| $class { inner })
+                    .map_err(to_py_err)
+            }
+
+            /// A copy with the given fields replaced.
+            #[pyo3(signature = (*, $($field=None),*))]
+            #[allow(clippy::too_many_arguments, clippy::extra_unused_lifetimes)]
+            fn replace<'py>(&self, $($(#[$attr])* $field: $ty),*) -> PyResult<Self> {
+                $overlay(self.inner.clone(), $args { $($field,)* _borrows: std::marker::PhantomData })
+                    .map(|inner| $class { inner })
+                    .map_err(to_py_err)
+            }
+
+            /// The constructor's keywords that rebuild these options (pickle and copy use them).
+            #[allow(clippy::type_complexity)]
+            fn __getnewargs_ex__<'py>(
+                slf: &Bound<'py, Self>,
+            ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyDict>)> {
+                $crate::python::options::keywords_from_getters(
+                    slf.as_any(),
+                    &[$(stringify!($field)),*],
+                )
+            }
+
+            $($methods)*
+        }
+    };
+}
+pub(crate) use keyword_options_methods;
+
 /// How one grasp is simulated (GraspIt!'s autoGrasp): contact threshold (m), longest approach
 /// (m), friction for ε (`None`: the hand's), whether to compute the GWS volume, and whether
 /// closing fingers stop on the rest of the hand.
@@ -46,77 +111,34 @@ pub struct PySimulateOptions {
     pub(crate) inner: SimulateOptions,
 }
 
-impl PySimulateOptions {
-    fn overlay(
-        mut o: SimulateOptions,
-        contact_threshold: Option<f64>,
-        max_approach: Option<f64>,
-        friction: Option<f64>,
-        volume: Option<bool>,
-        self_collision: Option<bool>,
-    ) -> PyResult<Self> {
-        if let Some(v) = contact_threshold {
-            o.contact_threshold = v;
-        }
-        if let Some(v) = max_approach {
-            o.max_approach = v;
-        }
-        if friction.is_some() {
-            o.friction = friction;
-        }
-        if let Some(v) = volume {
-            o.volume = v;
-        }
-        if let Some(v) = self_collision {
-            o.self_collision = v;
-        }
-        o.check().map_err(to_py_err)?;
-        Ok(PySimulateOptions { inner: o })
+/// `o` with the given keywords overlaid, checked.
+fn overlay_simulate(mut o: SimulateOptions, a: SimulateArgs<'_>) -> Result<SimulateOptions> {
+    if let Some(v) = a.contact_threshold {
+        o.contact_threshold = v;
     }
+    if let Some(v) = a.max_approach {
+        o.max_approach = v;
+    }
+    if a.friction.is_some() {
+        o.friction = a.friction;
+    }
+    if let Some(v) = a.volume {
+        o.volume = v;
+    }
+    if let Some(v) = a.self_collision {
+        o.self_collision = v;
+    }
+    o.check()?;
+    Ok(o)
 }
 
-#[pymethods]
-impl PySimulateOptions {
-    #[new]
-    #[pyo3(signature = (*, contact_threshold=None, max_approach=None, friction=None, volume=None,
-                        self_collision=None))]
-    fn new(
-        #[pyo3(from_py_with = optional_real)] contact_threshold: Option<f64>,
-        #[pyo3(from_py_with = optional_real)] max_approach: Option<f64>,
-        #[pyo3(from_py_with = optional_real)] friction: Option<f64>,
-        volume: Option<bool>,
-        self_collision: Option<bool>,
-    ) -> PyResult<Self> {
-        Self::overlay(
-            SimulateOptions::default(),
-            contact_threshold,
-            max_approach,
-            friction,
-            volume,
-            self_collision,
-        )
-    }
-
-    /// A copy with the given fields replaced.
-    #[pyo3(signature = (*, contact_threshold=None, max_approach=None, friction=None, volume=None,
-                        self_collision=None))]
-    fn replace(
-        &self,
-        #[pyo3(from_py_with = optional_real)] contact_threshold: Option<f64>,
-        #[pyo3(from_py_with = optional_real)] max_approach: Option<f64>,
-        #[pyo3(from_py_with = optional_real)] friction: Option<f64>,
-        volume: Option<bool>,
-        self_collision: Option<bool>,
-    ) -> PyResult<Self> {
-        Self::overlay(
-            self.inner.clone(),
-            contact_threshold,
-            max_approach,
-            friction,
-            volume,
-            self_collision,
-        )
-    }
+keyword_options_methods!(
+    PySimulateOptions(SimulateOptions), SimulateArgs, overlay_simulate;
+    #[pyo3(from_py_with = optional_real)] contact_threshold: Option<f64>,
+    #[pyo3(from_py_with = optional_real)] max_approach: Option<f64>,
+    #[pyo3(from_py_with = optional_real)] friction: Option<f64>,
+    volume: Option<bool>,
+    self_collision: Option<bool>;
 
     /// Bodies closer than this touch (m).
     #[getter]
@@ -155,7 +177,7 @@ impl PySimulateOptions {
             py_bool(o.self_collision)
         )
     }
-}
+);
 
 /// Every knob of the planner (see `sqgrasp_rs.plan_grasps`); the defaults are the paper's.
 #[pyclass(
@@ -170,38 +192,8 @@ pub struct PyPlanOptions {
     pub(crate) inner: PlanOptions,
 }
 
-/// The keyword arguments of `PlanOptions(...)` and `PlanOptions.replace(...)`, written once:
-/// the macro defines `PlanArgs` and gives both methods the same signature, then the rest of the
-/// `#[pymethods]` block.
-macro_rules! plan_options_methods {
-    ($($(#[$attr:meta])* $field:ident: $ty:ty),* $(,)?; $($methods:tt)*) => {
-        struct PlanArgs<'py> {
-            $($field: $ty),*
-        }
-
-        #[pymethods]
-        impl PyPlanOptions {
-            #[new]
-            #[pyo3(signature = (*, $($field=None),*))]
-            #[allow(clippy::too_many_arguments)]
-            fn new<'py>($($(#[$attr])* $field: $ty),*) -> PyResult<Self> {
-                Self::overlay(PlanOptions::default(), PlanArgs { $($field),* }).map_err(to_py_err)
-            }
-
-            /// A copy with the given fields replaced.
-            #[pyo3(signature = (*, $($field=None),*))]
-            #[allow(clippy::too_many_arguments)]
-            fn replace<'py>(&self, $($(#[$attr])* $field: $ty),*) -> PyResult<Self> {
-                Self::overlay(self.inner.clone(), PlanArgs { $($field),* }).map_err(to_py_err)
-            }
-
-            $($methods)*
-        }
-    };
-}
-
 impl PyPlanOptions {
-    fn overlay(mut o: PlanOptions, a: PlanArgs<'_>) -> Result<Self> {
+    fn overlay(mut o: PlanOptions, a: PlanArgs<'_>) -> Result<PlanOptions> {
         if let Some(n) = &a.n {
             o.leaves = count_from(n, "n")?;
         }
@@ -227,6 +219,12 @@ impl PyPlanOptions {
             o.simulate = s.inner;
         }
         if let Some(s) = a.shake {
+            if s.friction.is_some() {
+                return Err(input_err!(
+                    "a plan's shake test uses the plan's friction: give PlanOptions(friction=...), \
+                     not ShakeOptions(friction=...)"
+                ));
+            }
             o.shake = s.inner;
         }
         macro_rules! set {
@@ -258,11 +256,12 @@ impl PyPlanOptions {
             o.refine.rounds = count_from(r, "refine_rounds")?;
         }
         o.check()?;
-        Ok(PyPlanOptions { inner: o })
+        Ok(o)
     }
 }
 
-plan_options_methods!(
+keyword_options_methods!(
+    PyPlanOptions(PlanOptions), PlanArgs, PyPlanOptions::overlay;
     n: Option<Bound<'py, PyAny>>,
     strategy: Option<String>,
     level: Option<Bound<'py, PyAny>>,
@@ -402,6 +401,14 @@ plan_options_methods!(
     fn simulate(&self) -> PySimulateOptions {
         PySimulateOptions {
             inner: self.inner.simulate.clone(),
+        }
+    }
+    /// How the grasps are shake-tested with `validate=True` (its friction and seed are the plan's).
+    #[getter]
+    fn shake(&self) -> PyShakeOptions {
+        PyShakeOptions {
+            inner: self.inner.shake.clone(),
+            friction: None,
         }
     }
     fn __repr__(&self) -> String {

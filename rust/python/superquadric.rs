@@ -4,6 +4,7 @@ use nalgebra::{Isometry3, Matrix4, Point3, Vector3};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
 
 use super::convert::{
     count_arg, faces_from, finite_points_from, in_place, matrix4_to_py, points_from, points_to_py,
@@ -241,6 +242,17 @@ macro_rules! fit_options_methods {
                 -> PyResult<Self>
             {
                 self.clone().overlay(seed, $($field),*)
+            }
+
+            /// The constructor's keywords that rebuild these options (pickle and copy use them).
+            #[allow(clippy::type_complexity)]
+            fn __getnewargs_ex__<'py>(
+                slf: &Bound<'py, Self>,
+            ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyDict>)> {
+                super::options::keywords_from_getters(
+                    slf.as_any(),
+                    &["seed", $(stringify!($field)),*],
+                )
             }
 
             /// Seed of the subsampling.

@@ -6,7 +6,7 @@ use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::prelude::*;
 
 use super::convert::{optional_dict, optional_real};
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 
 use super::convert::poses_from;
 use super::errors::{guarded, interruptible, to_py_err};
@@ -172,10 +172,26 @@ macro_rules! shake_options_methods {
                 }
             )*
 
+            /// The constructor's keywords that rebuild these options (pickle and copy use them).
+            #[allow(clippy::type_complexity)]
+            fn __getnewargs_ex__<'py>(
+                slf: &Bound<'py, Self>,
+            ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyDict>)> {
+                super::options::keywords_from_getters(
+                    slf.as_any(),
+                    &["friction", "seed", "gravity", "solver", $(stringify!($field)),*],
+                )
+            }
+
             /// Finger friction (`None`: the hand's).
             #[getter]
             fn friction(&self) -> Option<f64> {
                 self.friction
+            }
+            /// Every rapier setting, as a dict that `solver=` takes.
+            #[getter]
+            fn solver<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+                solver_dict(py, &self.inner.solver)
             }
             /// Seed of the rotational shake's axis.
             #[getter]
@@ -278,38 +294,53 @@ pub fn shake_axis(seed: u64) -> [f64; 3] {
     validate::shake_axis(seed).into_inner().into()
 }
 
-/// `base` with a dict of overrides (keys: the fields of `SolverSettings`).
-fn solver_settings(base: SolverSettings, d: &Bound<'_, PyDict>) -> PyResult<SolverSettings> {
-    let mut s = base;
-    let bad = |key: &str| {
-        super::errors::to_py_err(input_err!("solver setting {key:?} has the wrong type"))
-    };
-    for (k, v) in d.iter() {
-        let key: String = k.extract()?;
-        let f = || v.extract::<f64>().map_err(|_| bad(&key));
-        let n = || v.extract::<usize>().map_err(|_| bad(&key));
-        let b = || v.extract::<bool>().map_err(|_| bad(&key));
-        match key.as_str() {
-            "iterations" => s.iterations = n()?,
-            "pgs_iterations" => s.pgs_iterations = n()?,
-            "stabilization_iterations" => s.stabilization_iterations = n()?,
-            "contact_frequency" => s.contact_frequency = f()?,
-            "contact_damping_ratio" => s.contact_damping_ratio = f()?,
-            "warmstart" => s.warmstart = f()?,
-            "allowed_linear_error" => s.allowed_linear_error = f()?,
-            "prediction_distance" => s.prediction_distance = f()?,
-            "contact_recycle_distance" => s.contact_recycle_distance = f()?,
-            "contact_clustering" => s.contact_clustering = b()?,
-            "friction_in_bias_pass" => s.friction_in_bias_pass = b()?,
-            "motor_damping_time" => s.motor_damping_time = f()?,
-            "link_density" => s.link_density = f()?,
-            "motor_saturation" => s.motor_saturation = f()?,
-            _ => {
-                return Err(super::errors::to_py_err(input_err!(
-                    "unknown solver setting {key:?}"
-                )))
+/// The rapier settings a `solver=` dict may name (the fields of `SolverSettings`), each written
+/// once with the type its value takes: the macro defines the overlay of such a dict and the
+/// dict of all of them.
+macro_rules! solver_setting_fields {
+    ($($key:ident: $ty:ty),* $(,)?) => {
+        /// `base` with a dict of overrides (keys: the fields of `SolverSettings`).
+        fn solver_settings(base: SolverSettings, d: &Bound<'_, PyDict>) -> PyResult<SolverSettings> {
+            let mut s = base;
+            for (k, v) in d.iter() {
+                let key: String = k.extract()?;
+                let bad = || {
+                    super::errors::to_py_err(input_err!("solver setting {key:?} has the wrong type"))
+                };
+                match key.as_str() {
+                    $(stringify!($key) => s.$key = v.extract::<$ty>().map_err(|_| bad())?,)*
+                    _ => {
+                        return Err(super::errors::to_py_err(input_err!(
+                            "unknown solver setting {key:?}"
+                        )))
+                    }
+                }
             }
+            Ok(s)
         }
-    }
-    Ok(s)
+
+        /// Every solver setting as a dict (what `solver=` takes).
+        fn solver_dict<'py>(py: Python<'py>, s: &SolverSettings) -> PyResult<Bound<'py, PyDict>> {
+            let d = PyDict::new(py);
+            $(d.set_item(stringify!($key), s.$key)?;)*
+            Ok(d)
+        }
+    };
 }
+
+solver_setting_fields!(
+    iterations: usize,
+    pgs_iterations: usize,
+    stabilization_iterations: usize,
+    contact_frequency: f64,
+    contact_damping_ratio: f64,
+    warmstart: f64,
+    allowed_linear_error: f64,
+    prediction_distance: f64,
+    contact_recycle_distance: f64,
+    contact_clustering: bool,
+    friction_in_bias_pass: bool,
+    motor_damping_time: f64,
+    link_density: f64,
+    motor_saturation: f64,
+);
