@@ -32,13 +32,16 @@ pub(crate) fn count_from(value: &Bound<'_, PyAny>, name: &str) -> Result<usize> 
         .map_err(|_| input_err!("{name} must be a non-negative integer, got {value}"))
 }
 
+/// What `__getnewargs_ex__` returns: positional arguments and keywords of the constructor.
+pub(crate) type NewArgs<'py> = (Bound<'py, PyTuple>, Bound<'py, PyDict>);
+
 /// `__getnewargs_ex__` of an options class: no positional arguments and, as keywords, each of
 /// `fields` (the constructor's keywords) read through the getter of the same name, so that a
 /// pickle or copy rebuilds through the constructor and its checks.
 pub(crate) fn keywords_from_getters<'py>(
     options: &Bound<'py, PyAny>,
     fields: &[&str],
-) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyDict>)> {
+) -> PyResult<NewArgs<'py>> {
     let keywords = PyDict::new(options.py());
     for field in fields {
         keywords.set_item(*field, options.getattr(*field)?)?;
@@ -80,10 +83,9 @@ macro_rules! keyword_options_methods {
             }
 
             /// The constructor's keywords that rebuild these options (pickle and copy use them).
-            #[allow(clippy::type_complexity)]
             fn __getnewargs_ex__<'py>(
                 slf: &Bound<'py, Self>,
-            ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyDict>)> {
+            ) -> PyResult<$crate::python::options::NewArgs<'py>> {
                 $crate::python::options::keywords_from_getters(
                     slf.as_any(),
                     &[$(stringify!($field)),*],

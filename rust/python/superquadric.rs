@@ -4,7 +4,6 @@ use nalgebra::{Isometry3, Matrix4, Point3, Vector3};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
 
 use super::convert::{
     count_arg, faces_from, finite_points_from, in_place, matrix4_to_py, points_from, points_to_py,
@@ -245,10 +244,9 @@ macro_rules! fit_options_methods {
             }
 
             /// The constructor's keywords that rebuild these options (pickle and copy use them).
-            #[allow(clippy::type_complexity)]
             fn __getnewargs_ex__<'py>(
                 slf: &Bound<'py, Self>,
-            ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyDict>)> {
+            ) -> PyResult<super::options::NewArgs<'py>> {
                 super::options::keywords_from_getters(
                     slf.as_any(),
                     &["seed", $(stringify!($field)),*],

@@ -6,7 +6,7 @@ use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::prelude::*;
 
 use super::convert::{optional_dict, optional_real};
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::PyDict;
 
 use super::convert::poses_from;
 use super::errors::{guarded, interruptible, to_py_err};
@@ -173,10 +173,9 @@ macro_rules! shake_options_methods {
             )*
 
             /// The constructor's keywords that rebuild these options (pickle and copy use them).
-            #[allow(clippy::type_complexity)]
             fn __getnewargs_ex__<'py>(
                 slf: &Bound<'py, Self>,
-            ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyDict>)> {
+            ) -> PyResult<super::options::NewArgs<'py>> {
                 super::options::keywords_from_getters(
                     slf.as_any(),
                     &["friction", "seed", "gravity", "solver", $(stringify!($field)),*],
