@@ -24,6 +24,7 @@ import yourdfpy
 from scipy.spatial.transform import Rotation
 
 from sqgrasp_rs.hand import BARRETT_URDF
+from sqgrasp_rs.validate import ShakeOptions
 
 #: The oracle's own verdicts converge here: over the 32 planned grasps of the tests, 31 keep
 #: their verdict at 0.125 ms (median slip change 0.2 mm), against 30 between 0.5 and 0.25 ms
@@ -34,8 +35,12 @@ TIMESTEP = 2.5e-4
 SQUEEZE_TIME, GRAVITY_TIME = 0.25, 0.5
 AMPLITUDE, FREQUENCY, TURN = 0.02, 2.0, 0.25
 SLIP_TOLERANCE, ROTATION_TOLERANCE = 0.02, 0.35
-OVERSHOOT, SATURATION, DAMPING_TIME = 0.1, 0.5, 0.02
-LINK_DENSITY = 1000.0
+OVERSHOOT = 0.1
+#: The hand's motor and mass settings of the rapier test, read from its options so that the
+#: two scenes stay the same.
+_SOLVER = ShakeOptions().solver
+SATURATION, DAMPING_TIME = _SOLVER["motor_saturation"], _SOLVER["motor_damping_time"]
+LINK_DENSITY = _SOLVER["link_density"]
 #: The servos' damping (kv, against light finger links) integrated implicitly, as MuJoCo advises
 #: for velocity-dependent actuators. With the default explicit Euler the verdicts were not
 #: converged in the step: at 0.25 ms, 2 of 5 disputed squeeze-only runs changed (0 of 5 with

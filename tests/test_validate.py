@@ -144,10 +144,11 @@ def test_no_load_control_is_the_squeeze_alone(barrett, planned_set):
 
 def test_the_verdict_is_converged_in_the_time_step(barrett, planned_set):
     """Default step against half of it: the same verdict for ≥ 97 % of the planned grasps;
-    where both hold, slip within 1.5 mm for 90 % of them, rotation within 1° for half and 3°
-    for 90 % (the 1° of issue 15 is not reached for all: the object settles a little
-    differently in the fingers). Measured: 0.82 mm on the planned set before contact normals
-    at sharp mesh edges came from the contact offset, 1.24 mm on the set planned since."""
+    where both hold, slip within issue 15's 1 mm for all of them, rotation within 0.5° for
+    half, 1.5° for 90 % and 3° for all (its 1° is not reached for all: the object settles a
+    little differently in the fingers). Measured with the shared meshes: 63 of 64 verdicts,
+    slip 0.80 mm at most, rotation 0.16° / 0.82° / 1.92° (median, p90, max); with the light
+    links and 30 Hz contacts of before, slip 5.6 mm at most (p90 0.94 mm)."""
     full = _run(barrett, planned_set)
     half = _run(barrett, planned_set, timestep=0.5 / 240.0)
     same = np.mean([a.held == b.held for a, b in zip(full, half, strict=True)])
@@ -155,8 +156,9 @@ def test_the_verdict_is_converged_in_the_time_step(barrett, planned_set):
     both = [(a, b) for a, b in zip(full, half, strict=True) if a.held and b.held]
     dslip = np.array([abs(a.slip - b.slip) for a, b in both])
     drot = np.array([abs(a.rotation - b.rotation) for a, b in both])
-    assert np.quantile(dslip, 0.9) < 1.5e-3
-    assert np.median(drot) < np.radians(1.0) and np.quantile(drot, 0.9) < np.radians(3.0)
+    assert dslip.max() < 1e-3, f"slip changed by {dslip.max() * 1e3:.2f} mm"
+    assert np.median(drot) < np.radians(0.5) and np.quantile(drot, 0.9) < np.radians(1.5)
+    assert drot.max() < np.radians(3.0)
 
 
 @pytest.fixture(scope="module")
@@ -189,7 +191,8 @@ def test_mujoco_agrees_on_the_clear_cases(barrett, ball, ball_body, fingertip_gr
 def test_mujoco_agrees_on_planned_grasps(barrett, planned_set, mujoco_shake):
     """The same protocol in MuJoCo (0.25 ms, Newton, elliptic cones, impratio 10, implicitfast)
     gives the same verdict on at least 90 % of the planned grasps (issue 15): measured 31 of 32
-    with the shared meshes (0.5 ms: 29; 0.125 ms: 30). The one disagreement, a grasp of the
+    with the shared meshes (0.5 ms: 29; 0.125 ms: 30), and 31 of 32 again with the aluminium
+    links and 60 Hz contacts of today's default (in both simulators). The one disagreement, a grasp of the
     flask, rapier loses under the squeeze alone as well. Before the harness's contact margin was
     fixed (it held the object 4 mm off the fingers), 28 of 32."""
     axis = sg.validate.shake_axis(0)

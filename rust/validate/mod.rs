@@ -38,9 +38,16 @@ use crate::hand::HandModel;
 pub use object::{DynamicObject, DECOMPOSITION_RESOLUTION, MAX_CONVEX_PIECES};
 use scene::ShakeScene;
 
-/// Density of the finger links (kg/m³): solid plastic. The Barrett's hull pieces then weigh
-/// about 0.05 kg per finger link, the order of the real hand (1.18 kg with its palm).
-pub const LINK_DENSITY: f64 = 1000.0;
+/// Density of the finger links (kg/m³): aluminium, the Barrett's finger material. The hull
+/// pieces are solid where the real links are shells, so a link weighs about 0.13 kg, more than
+/// the real hand's (1.18 kg with its palm). The mass sets how far the solver's residual moves a
+/// link: at 1000 kg/m³ with [`CONTACT_FREQUENCY`] 30 Hz, 59 of the validation report's 390
+/// ε ≥ 0.1 grasps changed their slip by over 1 mm at half the step; with these two, 18
+/// (docs/experiments/shake_diagnostics.md).
+pub const LINK_DENSITY: f64 = 2700.0;
+/// Natural frequency of the contact constraints (Hz; rapier's default is 30). Stiffer contacts
+/// settle the object in the fingers the same way at either step (with [`LINK_DENSITY`]).
+pub const CONTACT_FREQUENCY: f64 = 60.0;
 /// Motor damping as a time constant (s): damping = this × stiffness. The torque limit, not the
 /// gain, sets how hard a finger presses.
 pub const MOTOR_DAMPING_TIME: f64 = 0.02;
@@ -132,7 +139,7 @@ impl Default for SolverSettings {
             iterations: SOLVER_ITERATIONS,
             pgs_iterations: PGS_ITERATIONS,
             stabilization_iterations: 1,
-            contact_frequency: 30.0,
+            contact_frequency: CONTACT_FREQUENCY,
             contact_damping_ratio: 10.0,
             warmstart: 1.0,
             allowed_linear_error: 0.005,
