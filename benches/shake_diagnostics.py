@@ -46,14 +46,20 @@ SETTINGS: dict[str, tuple[float, dict[str, Any]]] = {
     "no contact recycling": (DT, {"contact_recycle_distance": 0.0}),
     "no clustering": (DT, {"contact_clustering": False}),
     "friction in bias pass": (DT, {"friction_in_bias_pass": True}),
-    "contact 120 Hz ζ 10": (DT, {"contact_frequency": 120.0}),
-    "contact 30 Hz ζ 1": (DT, {"contact_damping_ratio": 1.0}),
+    "contact 30 Hz": (DT, {"contact_frequency": 30.0}),
+    "contact 120 Hz": (DT, {"contact_frequency": 120.0}),
+    "contact ζ 1": (DT, {"contact_damping_ratio": 1.0}),
     "allowed error 0.001": (DT, {"allowed_linear_error": 0.001}),
     "prediction 0.005": (DT, {"prediction_distance": 0.005}),
     "motor damping 0.005 s": (DT, {"motor_damping_time": 0.005}),
     "motor damping 0.1 s": (DT, {"motor_damping_time": 0.1}),
     "motor saturation 1": (DT, {"motor_saturation": 1.0}),
-    "links 5x denser": (DT, {"link_density": 5000.0}),
+    "links 1000 kg/m³": (DT, {"link_density": 1000.0}),
+    "links 5000 kg/m³": (DT, {"link_density": 5000.0}),
+    "before 2026-12-23 (1000 kg/m³, 30 Hz)": (
+        DT,
+        {"link_density": 1000.0, "contact_frequency": 30.0},
+    ),
 }
 
 
