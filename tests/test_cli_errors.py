@@ -187,7 +187,9 @@ PACKAGE_IMPORTED = re.compile(r"^import time:.*\|\s*sqgrasp_rs$")
 
 
 def test_ctrl_c_inside_a_long_core_call(bottle, tmp_path):
-    # Sampling 150 000 points runs for seconds in the core, which does not look at signals;
+    # Sampling a million points (the most allowed) runs for seconds in the core (3–7 s on the
+    # 2-core VM; 150 000 took 0.7 s on a fast day, and finished before the Ctrl-C), which does
+    # not look at signals;
     # the watcher thread leaves with 130 a second after the Ctrl-C.
     def a_second_after_the_imports(line: str) -> bool:
         if PACKAGE_IMPORTED.match(line):
@@ -196,7 +198,7 @@ def test_ctrl_c_inside_a_long_core_call(bottle, tmp_path):
         return False
 
     status, err, seconds = _interrupt_when(
-        ["decompose", str(bottle), "--points", "150000", "--out", "tree.json"],
+        ["decompose", str(bottle), "--points", "1000000", "--out", "tree.json"],
         tmp_path,
         a_second_after_the_imports,
         python_flags=("-X", "importtime"),

@@ -27,11 +27,13 @@ pd = pytest.importorskip("pandas")
 #: Coarse plan options for fast batches.
 FAST = {"strategy": "uniform", "spacing": 0.06, "seed": 0}
 FAST_ARGS = ["--strategy", "uniform", "--spacing", "0.06", "--seed", "0"]
-#: The flask scaled to 2.4 m (the largest graspable extent): about 150 times the candidates of
-#: the flask, a minute or more of planning, against about a second for each sample.
-GIANT_SCALE = 12.0
+#: The giant: a 5 × 5 × 5 grid of 30 cm cubes filling 2.4 m (the largest graspable extent),
+#: 56 000 candidates with these options: 9.4 s of planning on both cores of a fast day's 2-core
+#: VM, against 0.2–0.25 s for each sample. (The flask scaled to 2.4 m, the giant before, took
+#: a minute when this test was written and 2.5 s on 2026-12-23, inside the limit.)
+GIANT_GRID, GIANT_CUBE, GIANT_EXTENT = 5, 0.3, 2.4
 #: Per-object limit for the batch with the giant: far above a sample, far below the giant.
-GIANT_TIMEOUT = 10.0
+GIANT_TIMEOUT = 4.0
 SAMPLE_FILES = {"flask": "flask.stl", "bottle": "bottle.obj", "hourglass": "hourglass.ply"}
 SAMPLE_FILES["mug"] = "mug.stl"
 #: Columns of the grasps table that hold planning results (all of them: none is a timing).
@@ -58,6 +60,13 @@ def read(out: Path, table: str):
     return pq.read_table(out / f"{table}.parquet").to_pandas()
 
 
+def giant_object() -> trimesh.Trimesh:
+    pitch = (GIANT_EXTENT - GIANT_CUBE) / (GIANT_GRID - 1)
+    cube = trimesh.creation.box([GIANT_CUBE] * 3)
+    cells = np.stack(np.meshgrid(*[np.arange(GIANT_GRID)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    return trimesh.util.concatenate([cube.copy().apply_translation(c * pitch) for c in cells])
+
+
 @pytest.fixture(scope="module")
 def samples(tmp_path_factory) -> list[Path]:
     return write_samples(tmp_path_factory.mktemp("samples"))
@@ -70,9 +79,7 @@ def test_failures_become_rows_and_the_batch_goes_on(tmp_path, samples, capsys):
     (bad / "corrupt.stl").write_bytes(stl[: len(stl) // 2])  # a truncated binary STL
     cloud = trimesh.PointCloud(np.random.default_rng(0).uniform(0, 0.1, (200, 3)))
     cloud.export(bad / "points.ply")  # vertices, no faces: not a mesh
-    giant = sg.sample_object("flask")
-    giant.apply_scale(GIANT_SCALE)
-    giant.export(bad / "giant.stl")
+    giant_object().export(bad / "giant.stl")
     listed = [*samples, bad / "corrupt.stl", bad / "points.ply", bad / "giant.stl"]
     listed.append(bad / "missing.obj")
     mesh_list = write_list(tmp_path / "meshes.txt", listed)
