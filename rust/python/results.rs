@@ -173,9 +173,7 @@ impl PyGraspQuality {
     fn stable(&self) -> bool {
         self.inner.epsilon >= STABLE_EPSILON
     }
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
         reduce_through_new(
             slf.as_any(),
             &["epsilon", "volume", "status", "reason", "wrenches"],
@@ -191,12 +189,12 @@ impl PyGraspQuality {
     }
 }
 
+/// What `__reduce__` returns: the callable that rebuilds and its arguments.
+type Reduced<'py> = (Bound<'py, PyAny>, Bound<'py, PyTuple>);
+
 /// `__reduce__` of a result: its class and the values of `fields`, the constructor's arguments
 /// in order, each read through the getter of the same name (a deferred volume is computed).
-fn reduce_through_new<'py>(
-    result: &Bound<'py, PyAny>,
-    fields: &[&str],
-) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+fn reduce_through_new<'py>(result: &Bound<'py, PyAny>, fields: &[&str]) -> PyResult<Reduced<'py>> {
     let values = fields
         .iter()
         .map(|f| result.getattr(*f))
@@ -357,9 +355,7 @@ impl PyValidation {
     fn control_rotation(&self) -> Option<f64> {
         self.control.as_ref().map(|c| c.rotation)
     }
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
         reduce_through_new(
             slf.as_any(),
             &[
@@ -777,9 +773,7 @@ impl PyGrasp {
         let export = slf.py().import("sqgrasp_rs.export")?;
         export.call_method1("grasp_to_mjcf", (slf, hand, mesh, path, mass))
     }
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
         reduce_through_new(
             slf.as_any(),
             &[
