@@ -126,17 +126,46 @@ def _run(barrett, planned_set, **kw):
     ]
 
 
+def test_no_load_options_turn_off_gravity_and_shake_only():
+    o = sg.validate.ShakeOptions(mass=0.5, friction=0.7, shake_frequency=3.0, seed=4)
+    n = o.no_load()
+    assert n.gravity == [0.0, 0.0, 0.0]
+    assert (n.shake_amplitude, n.shake_rotation) == (0.0, 0.0)
+    kept = (
+        "mass",
+        "friction",
+        "seed",
+        "timestep",
+        "squeeze_time",
+        "gravity_time",
+        "squeeze_overshoot",
+        "shake_frequency",
+        "slip_tolerance",
+        "rotation_tolerance",
+        "solver",
+    )
+    assert {k: getattr(n, k) for k in kept} == {k: getattr(o, k) for k in kept}
+    assert o.gravity == [0.0, 0.0, -9.81]  # the original is untouched (frozen)
+
+
 def test_no_load_control_is_the_squeeze_alone(barrett, planned_set):
-    """The control equals a run without gravity and shake; planned grasps are rarely lost
-    there (a loss is the simulation's, not the grasp's): 2.8 % of 390 in the validation report,
-    25 % before the solver took four Gauss–Seidel sweeps per substep."""
+    """The control equals a run without gravity and shake (by hand or `no_load()`); planned
+    grasps are rarely lost there: 1.6 % of all 4 451 ε ≥ 0.1 grasps of the validation report's
+    plans (2.6 % of its sample of 30 an object, which weights the P-51's 43 grasps as much as a
+    mug's 695), 25 % before the solver took four Gauss–Seidel sweeps per substep. Nearly all
+    of those losses MuJoCo's harness loses too: the fingers' own torques squeeze the object
+    out (docs/experiments/shake_diagnostics.md)."""
     _, mesh, body, grasps = planned_set[0]
     with_control = validate_grasps(barrett, mesh, grasps, obj=body, control=True)
     bare = validate_grasps(
         barrett, mesh, grasps, obj=body, gravity=(0, 0, 0), shake_amplitude=0, shake_rotation=0
     )
-    for v, b in zip(with_control, bare, strict=True):
+    no_load = validate_grasps(
+        barrett, mesh, grasps, obj=body, options=sg.validate.ShakeOptions().no_load()
+    )
+    for v, b, n in zip(with_control, bare, no_load, strict=True):
         assert (v.control_held, v.control_slip, v.control_rotation) == (b.held, b.slip, b.rotation)
+        assert (n.held, n.slip, n.rotation) == (b.held, b.slip, b.rotation)
     controls = _run(barrett, planned_set, control=True)
     lost = sum(not v.control_held for v in controls)
     assert lost <= 0.05 * len(controls), f"{lost} of {len(controls)} lost without load"

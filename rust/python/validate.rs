@@ -165,6 +165,12 @@ macro_rules! shake_options_methods {
                 self.clone().overlay(friction, seed, gravity, solver, $($field),*)
             }
 
+            /// The no-load control of these options: gravity off and no shake, the squeeze
+            /// alone for the whole test (`control=True` runs it beside each test).
+            fn no_load(&self) -> Self {
+                PyShakeOptions { inner: self.inner.no_load(), friction: self.friction }
+            }
+
             $(
                 #[getter]
                 fn $field(&self) -> $ty {
