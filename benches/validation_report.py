@@ -172,11 +172,7 @@ def summary(rows: list[Row], pooled: list[tuple[float, bool, bool]], args) -> st
         f"of {n} ({(~control[stable]).mean():.1%}) with ε ≥ 0.1."
     )
     if args.oracle:
-        alone = sum(r.kept_by_oracle for r in rows)
-        text += (
-            f" Of those, the MuJoCo harness keeps {alone}: the losses that are rapier's alone "
-            f"are {alone} of {n} ({alone / n:.1%})."
-        )
+        text += " Of those, " + rapiers_alone(sum(r.kept_by_oracle for r in rows), n)
     if args.all:
         total = sum(r.stable for r in rows)
         lost = sum(r.lost_all for r in rows)
@@ -187,12 +183,16 @@ def summary(rows: list[Row], pooled: list[tuple[float, bool, bool]], args) -> st
             f"{per_object:.1%})."
         )
         if args.oracle:
-            alone = sum(r.kept_all for r in rows)
-            text += (
-                f" MuJoCo keeps {alone} of them: the losses that are rapier's alone are {alone} "
-                f"of {total} ({alone / total:.1%})."
-            )
+            text += " Of them, " + rapiers_alone(sum(r.kept_all for r in rows), total)
     return text
+
+
+def rapiers_alone(kept: int, total: int) -> str:
+    """The sentence on the losses MuJoCo keeps, out of ``total`` ε ≥ 0.1 grasps."""
+    return (
+        f"the MuJoCo harness keeps {kept}: the losses that are rapier's alone are {kept} of "
+        f"{total} ({kept / total:.1%})."
+    )
 
 
 def main() -> None:
