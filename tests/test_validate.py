@@ -152,9 +152,9 @@ def test_no_load_control_is_the_squeeze_alone(barrett, planned_set):
     """The control equals a run without gravity and shake (by hand or `no_load()`); planned
     grasps are rarely lost there: 1.6 % of all 4 451 ε ≥ 0.1 grasps of the validation report's
     plans (2.6 % of its sample of 30 an object, which weights the P-51's 43 grasps as much as a
-    mug's 695), 25 % before the solver took four Gauss–Seidel sweeps per substep. Nearly all
-    of those losses MuJoCo's harness loses too: the fingers' own torques squeeze the object
-    out (docs/experiments/shake_diagnostics.md)."""
+    mug's 695), 25 % before the solver took four Gauss–Seidel sweeps per substep. MuJoCo's
+    harness loses 59 of those 70 too: the fingers' own torques squeeze the object out
+    (docs/experiments/shake_diagnostics.md)."""
     _, mesh, body, grasps = planned_set[0]
     with_control = validate_grasps(barrett, mesh, grasps, obj=body, control=True)
     bare = validate_grasps(
