@@ -90,17 +90,17 @@ def report_object(name, mesh, hand, rng, args) -> tuple[Row, list[tuple[float, b
     """Validates one object's sample; returns its row and (ε, held, held without load) per
     validated grasp."""
     plan = sg.plan_grasps(mesh, hand, n=6, seed=0, paper=args.planner == "paper")
-    stable = [g for g in plan.grasps if g.epsilon >= 0.1]
-    weak = [g for g in plan.grasps if g.epsilon < 0.1]
+    stable = [g for g in plan.grasps if g.epsilon >= sg.STABLE_EPSILON]
+    weak = [g for g in plan.grasps if g.epsilon < sg.STABLE_EPSILON]
     chosen = pick(stable, args.cap, rng) + pick(weak, args.cap, rng)
     t = time.perf_counter()
     body = dynamic_object(mesh)
     results = validate_grasps(hand, mesh, chosen, obj=body, control=True)
     seconds = time.perf_counter() - t
     pairs = list(zip(chosen, results, strict=True))
-    held_stable = [v.held for g, v in pairs if g.epsilon >= 0.1]
-    held_weak = [v.held for g, v in pairs if g.epsilon < 0.1]
-    lost = [g for g, v in pairs if g.epsilon >= 0.1 and not v.control_held]
+    held_stable = [v.held for g, v in pairs if g.epsilon >= sg.STABLE_EPSILON]
+    held_weak = [v.held for g, v in pairs if g.epsilon < sg.STABLE_EPSILON]
+    lost = [g for g, v in pairs if g.epsilon >= sg.STABLE_EPSILON and not v.control_held]
     row = Row(
         name,
         len(stable),
@@ -147,8 +147,13 @@ def object_table(rows: list[Row], args) -> list[str]:
     return lines
 
 
+def columns(pooled: list[tuple[float, bool, bool]]) -> tuple[np.ndarray, ...]:
+    """ε, held and held without load of the validated grasps, as arrays."""
+    return tuple(np.array(column) for column in zip(*pooled, strict=True))
+
+
 def epsilon_bins(pooled: list[tuple[float, bool, bool]]) -> list[str]:
-    eps, held, control = (np.array(column) for column in zip(*pooled, strict=True))
+    eps, held, control = columns(pooled)
     lines = ["Held against ε (all validated grasps pooled):", ""]
     lines += ["| ε | grasps | held | held without load |", "|---|---:|---:|---:|"]
     for lo, hi, label in zip(BINS[:-1], BINS[1:], BIN_NAMES, strict=True):
@@ -162,8 +167,8 @@ def epsilon_bins(pooled: list[tuple[float, bool, bool]]) -> list[str]:
 
 
 def summary(rows: list[Row], pooled: list[tuple[float, bool, bool]], args) -> str:
-    eps, held, control = (np.array(column) for column in zip(*pooled, strict=True))
-    stable = eps >= 0.1
+    eps, held, control = columns(pooled)
+    stable = eps >= sg.STABLE_EPSILON
     n = int(stable.sum())
     text = (
         f"Of the validated grasps with ε ≥ 0.1, **{held[stable].mean():.0%}** held "
