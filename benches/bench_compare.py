@@ -52,7 +52,7 @@ def held(plan: sg.GraspPlan, mesh, hand: sg.Hand) -> int:
 
 
 def total_simulated(plan: sg.GraspPlan) -> int:
-    return plan.stats["simulated"] + plan.stats.get("refine_simulated", 0)
+    return plan.stats.simulated + (plan.stats.refine_simulated or 0)
 
 
 def uniform_at_count(mesh, hand, count: int, options: sg.PlanOptions) -> sg.GraspPlan:
@@ -66,7 +66,7 @@ def uniform_at_time(mesh, hand, seconds: float, options: sg.PlanOptions) -> sg.G
     spacing = options.spacing
     for _ in range(3):
         plan = sg.plan_grasps(mesh, hand, options=options.replace(spacing=spacing))
-        ratio = plan.stats["seconds"] / seconds
+        ratio = plan.stats.seconds / seconds
         if abs(ratio - 1) < 0.15:
             break
         spacing *= math.sqrt(ratio)
@@ -103,7 +103,7 @@ def main() -> None:
         if only and not any(o in name for o in only):
             continue
         tree = sg.plan_grasps(mesh, hand)
-        t = tree.stats["seconds"]
+        t = tree.stats.seconds
         plans = {
             "tree": tree,
             "paper": sg.plan_grasps(mesh, hand, options=paper),
@@ -119,7 +119,7 @@ def main() -> None:
             h = held(p, mesh, hand)
             held_counts[c].append(h)
             row.append(eps10(p))
-            cells.append(f"{eps10(p):.3f} / {p.stats['seconds']:.1f} s / {h}")
+            cells.append(f"{eps10(p):.3f} / {p.stats.seconds:.1f} s / {h}")
         rows.append(row)
         print(f"| {name} | " + " | ".join(cells) + " |", flush=True)
     if not rows:
@@ -190,8 +190,8 @@ def best_epsilon(plan: sg.GraspPlan) -> float:
 
 def screened_share(plan: sg.GraspPlan) -> float:
     """Share of the candidates the screen dropped (0 without a screen)."""
-    dropped = plan.stats.get("screened_out", 0)
-    return dropped / max(1, dropped + plan.stats["simulated"])
+    dropped = plan.stats.screened_out or 0
+    return dropped / max(1, dropped + plan.stats.simulated)
 
 
 def sweep(meshes: Path, only: list[str], options: dict[str, sg.PlanOptions]) -> None:
@@ -205,7 +205,7 @@ def sweep(meshes: Path, only: list[str], options: dict[str, sg.PlanOptions]) -> 
         cells = []
         for label, opts in options.items():
             plan = sg.plan_grasps(mesh, hand, options=opts)
-            row = (eps10(plan), best_epsilon(plan), plan.stats["seconds"], screened_share(plan))
+            row = (eps10(plan), best_epsilon(plan), plan.stats.seconds, screened_share(plan))
             found[label].append(row)
             cells.append(f"{row[0]:.3f} / {row[2]:.1f} s")
         print(f"| {name} | " + " | ".join(cells) + " |", flush=True)

@@ -78,7 +78,7 @@ def main() -> None:
             best = plan.grasps[0].epsilon if plan.grasps else 0.0
             print(
                 f"| {label} | {name} | {len(mesh.faces)} | {1e3 * dt:.2f} ms | {seconds:.1f} s "
-                f"| {plan.stats['candidates']} | {plan.stats['force_closed']} | {best:.3f} "
+                f"| {plan.stats.candidates} | {plan.stats.force_closed} | {best:.3f} "
                 f"| {held_of_best(hand, mesh, plan)} |",
                 flush=True,
             )

@@ -44,12 +44,12 @@ def main() -> None:
         if not name.startswith("sample:"):
             shared.append((yld(tree), yld(screened), yld(uniform)))
         print(
-            f"| {name} | {len(mesh.faces)} | {tree.stats['seconds']:.2f} s "
+            f"| {name} | {len(mesh.faces)} | {tree.stats.seconds:.2f} s "
             f"| {1e3 * outside(tree):.0f} ms "
-            f"| {tree.stats['candidates']} | {yld(tree):.1f} | {best(tree):.3f} "
-            f"| {screened.stats['seconds']:.2f} s | {screened.stats['simulated']} "
+            f"| {tree.stats.candidates} | {yld(tree):.1f} | {best(tree):.3f} "
+            f"| {screened.stats.seconds:.2f} s | {screened.stats.simulated} "
             f"| {yld(screened):.1f} | {best(screened):.3f} "
-            f"| {greedy.stats['seconds']:.2f} s | {uniform.stats['seconds']:.2f} s "
+            f"| {greedy.stats.seconds:.2f} s | {uniform.stats.seconds:.2f} s "
             f"| {yld(uniform):.1f} |"
         )
     if shared:
@@ -69,12 +69,12 @@ def main() -> None:
 
 def yld(plan: sg.GraspPlan) -> float:
     """Stable grasps per 100 candidates simulated on the mesh."""
-    return 100.0 * plan.stats["stable"] / max(1, plan.stats["simulated"])
+    return 100.0 * plan.stats.stable / max(1, plan.stats.simulated)
 
 
 def outside(plan: sg.GraspPlan) -> float:
     """Seconds of the plan outside its timed stages."""
-    return plan.stats["seconds"] - sum(plan.stats["stage_seconds"].values())
+    return plan.stats.seconds - sum(plan.stats.stage_seconds.values())
 
 
 def best(plan: sg.GraspPlan) -> float:

@@ -72,7 +72,7 @@ def main() -> None:
             t = time.perf_counter()
             result = sg.plan_grasps(mesh)
             plan = f"{time.perf_counter() - t:.1f} s"
-            stages = ", ".join(f"{k} {v:.1f}" for k, v in result.stats["stage_seconds"].items())
+            stages = ", ".join(f"{k} {v:.1f}" for k, v in result.stats.stage_seconds.items())
         print(f"| {len(mesh.faces):,} | {scene:.2f} s | {plan} | {stages} |", flush=True)
 
 

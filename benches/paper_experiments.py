@@ -73,12 +73,12 @@ def yield_row(name: str, mesh, hand, n: int, tree: sg.GraspPlan) -> str:
     screened = sg.plan_grasps(mesh, hand, n=n, strategy="tree", screen=True, paper=True)
 
     def yld(p: sg.GraspPlan) -> float:
-        return 100.0 * p.stats["stable"] / max(1, p.stats["simulated"])
+        return 100.0 * p.stats.stable / max(1, p.stats.simulated)
 
     return (
-        f"| {name} | {yld(tree):.1f} ({tree.stats['simulated']}) | "
-        f"{yld(screened):.1f} ({screened.stats['simulated']}) | "
-        f"{yld(uniform):.1f} ({uniform.stats['simulated']}) |"
+        f"| {name} | {yld(tree):.1f} ({tree.stats.simulated}) | "
+        f"{yld(screened):.1f} ({screened.stats.simulated}) | "
+        f"{yld(uniform):.1f} ({uniform.stats.simulated}) |"
     )
 
 

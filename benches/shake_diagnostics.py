@@ -82,7 +82,7 @@ def grasp_set(mesh_dir: Path, per_object: int, only: str, cache: Path | None):
                 stable = [stable[i] for i in sorted(rng.choice(len(stable), per_object, False))]
             if path is not None:
                 cache.mkdir(parents=True, exist_ok=True)
-                sg.GraspPlan(stable, dict(plan.stats), plan.hand_name).save(path)
+                sg.GraspPlan(stable, plan.stats, plan.hand_name).save(path)
         sets.append((name, mesh, dynamic_object(mesh), stable))
         print(f"{name}: {len(stable)} grasps", flush=True)
     return sets

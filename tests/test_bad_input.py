@@ -110,7 +110,7 @@ CASES = {
     "simulate hand=b'barrett'": lambda: sg.simulate_grasp(b"barrett", _bottle(), _pose()),
     "validate_grasps hand=b'barrett'": lambda: sg.validate_grasps(b"barrett", _bottle(), []),
     "plan hand=3": lambda: sg.plan_grasps(_bottle(), hand=3),
-    "render hand=b'barrett'": lambda: sg.GraspPlan([], {}).render("x.png", _bottle(), b"barrett"),
+    "render hand=b'barrett'": lambda: sg.GraspPlan([]).render("x.png", _bottle(), b"barrett"),
     # counts that do not fit the core's integers
     "to_trimesh(-1)": lambda: sg.Superquadric((0.05,) * 3, (1, 1)).to_trimesh(-1),
     "to_trimesh(2**70)": lambda: sg.Superquadric((0.05,) * 3, (1, 1)).to_trimesh(2**70),
@@ -128,7 +128,7 @@ CASES = {
         CONTACTS, INWARD, (0, 0, 0), 0.05, 0.1, cone_edges=-1
     ),
     "load_mesh max_faces=-1": lambda: sg.load_mesh("any.obj", max_faces=-1),
-    "distinct(-1)": lambda: sg.GraspPlan([], {}).distinct(-1),
+    "distinct(-1)": lambda: sg.GraspPlan([]).distinct(-1),
     # seeds outside 0..2**64
     "fit seed=2**70": lambda: sg.fit_superquadric(POINTS, seed=2**70),
     "decompose seed=-1": lambda: sg.decompose(POINTS, seed=-1),
@@ -198,7 +198,7 @@ def test_single_triangle_mesh(tmp_path):
     centre, radius = sg.object_frame(mesh)  # the vertex mean, no hull needed
     assert np.allclose(centre, [0.05 / 3, 0.05 / 3, 0]) and radius > 0
     plan = sg.plan_grasps(mesh, strategy="uniform")  # the documented way to plan on a sheet
-    assert plan.stats["candidates"] > 0
+    assert plan.stats.candidates > 0
 
 
 def test_fewer_leaves_than_asked_is_a_visible_warning(monkeypatch):

@@ -87,8 +87,8 @@ def test_plan_command_refines_unless_paper(tmp_path, capsys):
     out = tmp_path / "plan.json"
     assert main(["plan", str(mesh_path), "--n", "2", "--refine", "3", "--out", str(out)]) == 0
     assert "refined" in capsys.readouterr().out
-    refined = sg.load_plan(out).stats["refined"]
+    refined = sg.load_plan(out).stats.refined
     assert 1 <= refined <= 3
     assert main(["plan", str(mesh_path), "--n", "2", "--paper", "--out", str(out)]) == 0
     assert "refined" not in capsys.readouterr().out
-    assert "refined" not in sg.load_plan(out).stats
+    assert sg.load_plan(out).stats.refined is None

@@ -67,9 +67,9 @@ def test_glb_checks_its_input(tmp_path, plan, bottle):
     with pytest.raises(sg.InputError, match="k must be"):
         plan.export_gltf(tmp_path / "grasps.glb", bottle, k=0)
     with pytest.raises(sg.PlanError):
-        sg.GraspPlan([], {}, plan.hand_name).export_gltf(tmp_path / "grasps.glb", bottle)
+        sg.GraspPlan([], hand_name=plan.hand_name).export_gltf(tmp_path / "grasps.glb", bottle)
     with pytest.raises(sg.HandError, match="made with hand"):
-        sg.GraspPlan(plan.grasps, {}, "another hand").export_gltf(tmp_path / "g.glb", bottle)
+        sg.GraspPlan(plan.grasps, hand_name="another hand").export_gltf(tmp_path / "g.glb", bottle)
     with pytest.raises(sg.InputError, match="does not exist"):
         plan.export_gltf(tmp_path / "missing" / "grasps.glb", bottle)
     # Writing over an existing file replaces it whole.

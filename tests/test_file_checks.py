@@ -53,6 +53,18 @@ JSON_CASES = {
     "grasp a list": lambda d: d.__setitem__("grasps", [[1, 2]]),
     "grasps an object": lambda d: d.__setitem__("grasps", {"a": 1}),
     "stats a list": lambda d: d.__setitem__("stats", []),
+    "stats missing": lambda d: d.pop("stats"),
+    "stats candidates text": lambda d: d["stats"].__setitem__("candidates", "12"),
+    "stats stable negative": lambda d: d["stats"].__setitem__("stable", -1),
+    "stats held true": lambda d: d["stats"].__setitem__("held", True),
+    "stats rejected a list": lambda d: d["stats"].__setitem__("rejected", [0, 0]),
+    "stats no_contact a float": lambda d: d["stats"]["rejected"].__setitem__("no_contact", 1.5),
+    "stats threshold text": lambda d: d["stats"].__setitem__("threshold", "0.1"),
+    "stats strategy a number": lambda d: d["stats"].__setitem__("strategy", 3),
+    "stats reason a list": lambda d: d["stats"].__setitem__("reason", ["x"]),
+    "stats stage_seconds a list": lambda d: d["stats"].__setitem__("stage_seconds", [1.0]),
+    "stats unknown stage": lambda d: d["stats"]["stage_seconds"].__setitem__("nap", 1.0),
+    "stats stage seconds text": lambda d: d["stats"]["stage_seconds"].__setitem__("scene", "1"),
     "hand an object": lambda d: d.__setitem__("hand", {}),
     "version 1.0": lambda d: d.__setitem__("version", 1.0),
     "version true": lambda d: d.__setitem__("version", True),
@@ -117,6 +129,51 @@ def test_valid_files_still_load(tmp_path):
         back = sg.load_plan(plan.save(tmp_path / name))
         assert len(back.grasps) == len(plan.grasps)
         assert np.array_equal(back.grasps[0].pose, plan.grasps[0].pose)
+        assert back.stats == plan.stats
+
+
+def test_plan_stats_keep_every_field_through_a_file(tmp_path):
+    """Every field of PlanStats set (the optional counts too) survives JSON and NPZ; a plan
+    file written before a field existed loads with that field's default."""
+    stats = sg.PlanStats(
+        strategy="greedy",
+        threshold=0.05,
+        candidates=40,
+        simulated=30,
+        touched=20,
+        start_collision=4,
+        no_contact=6,
+        force_closed=15,
+        stable=9,
+        screened_out=10,
+        refine_simulated=77,
+        refined=2,
+        levels_planned=3,
+        validated=22,
+        held=18,
+        stable_held=8,
+        stage_seconds={"scene": 0.01, "simulate": 0.5},
+        seconds=0.75,
+        reason=None,
+    )
+    plan = sg.GraspPlan(_plan().grasps[:2], stats, _plan().hand_name)
+    for name in ("all.json", "all.npz"):
+        assert sg.load_plan(plan.save(tmp_path / name)).stats == stats
+    doc = plan.to_dict()
+    assert doc["stats"]["rejected"] == {"start_collision": 4, "no_contact": 6}
+    for key in ("screened_out", "refined", "seconds", "stage_seconds"):
+        doc["stats"].pop(key)
+    path = tmp_path / "older.json"
+    path.write_text(json.dumps(doc))
+    old = sg.load_plan(path).stats
+    assert old.screened_out is None and old.refined is None and old.seconds is None
+    assert old.stage_seconds == {} and old.held == 18 and old.strategy == "greedy"
+
+
+def test_a_plan_takes_only_plan_stats():
+    with pytest.raises(sg.InputError, match="PlanStats"):
+        sg.GraspPlan([], {"candidates": 1})
+    assert sg.GraspPlan([]).stats == sg.PlanStats()
 
 
 TREE_CASES = {

@@ -453,10 +453,10 @@ def test_a_box_wider_than_the_stroke_gives_no_grasp(name):
     inside = sg.simulate_grasp(hand, box, palm_down(side / 2 + 0.01))
     assert inside.status == "start_collision"
     plan = sg.plan_grasps(box, hand, n=1, seed=0)
-    assert plan.stats["force_closed"] == 0, plan.stats
+    assert plan.stats.force_closed == 0, plan.stats
     # No candidate fits the opening, and the plan says so.
-    assert plan.stats["candidates"] == 0
-    assert "no candidate fits the gripper" in plan.stats["reason"], plan.stats["reason"]
+    assert plan.stats.candidates == 0
+    assert "no candidate fits the gripper" in plan.stats.reason, plan.stats.reason
 
 
 # ------------------------------------------------------------ every stage with a gripper
@@ -506,7 +506,7 @@ def test_a_gripper_plan_saves_loads_renders_and_exports_with_its_own_hand(tmp_pa
     assert main(argv) == 0
     assert "Franka Hand" in capsys.readouterr().out
     plan = sg.load_plan(out)
-    assert plan.hand_name == "Franka Hand" and plan.stats["force_closed"] > 0
+    assert plan.hand_name == "Franka Hand" and plan.stats.force_closed > 0
     # Without a hand the saved plan's shipped hand is used (not the Barrett).
     picture = plan.render(tmp_path / "plan.png", box, k=1)
     assert colour_share(picture, HAND_PICTURE_COLOUR) > 0.005

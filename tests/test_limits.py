@@ -99,7 +99,7 @@ def test_superquadric_queries_reject_non_finite_points(method: str, bad: float) 
 
 def test_plan_stats_time_the_scene_build() -> None:
     plan = sg.plan_grasps(sg.sample_object("flask"), strategy="greedy")
-    stages = plan.stats["stage_seconds"]
+    stages = plan.stats.stage_seconds
     assert next(iter(stages)) == "scene" and stages["scene"] >= 0.0
 
 

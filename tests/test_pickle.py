@@ -190,5 +190,5 @@ def test_a_worker_process_plans_what_this_one_plans(barrett, mug):
     assert len(there.grasps) == len(here.grasps) > 0
     for a, b in zip(here.grasps, there.grasps, strict=True):
         assert_same_grasp(a, b)
-    assert there.stats["candidates"] == here.stats["candidates"]
+    assert there.stats.candidates == here.stats.candidates
     assert there.tree.to_dict() == here.tree.to_dict()

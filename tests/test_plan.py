@@ -26,15 +26,15 @@ def test_plan_finds_stable_grasps_with_their_tree_origin(bottle_plan):
     eps = [g.epsilon for g in plan.grasps]
     assert eps == sorted(eps, reverse=True)
     st = plan.stats
-    assert st["simulated"] == st["candidates"] > 0
+    assert st.simulated == st.candidates > 0
     # Refinement adds one grasp per improved seed, outside the counts of the candidates' pass.
-    assert 1 <= st["refined"] <= 10 and st["refine_simulated"] > 0
-    assert st["touched"] + st["refined"] == len(plan.grasps)
-    assert st["touched"] + sum(st["rejected"].values()) == st["simulated"]
+    assert 1 <= st.refined <= 10 and st.refine_simulated > 0
+    assert st.touched + st.refined == len(plan.grasps)
+    assert st.touched + st.start_collision + st.no_contact == st.simulated
     # The candidates' pass counts its own stable grasps; refined ones come on top.
-    assert st["stable"] == sum(g.epsilon >= st["threshold"] for g in plan.grasps if not g.refined)
+    assert st.stable == sum(g.epsilon >= st.threshold for g in plan.grasps if not g.refined)
     assert all(g.node is not None and 1 <= g.level <= 4 for g in plan.grasps)
-    assert {"decompose", "candidates", "simulate"} <= set(st["stage_seconds"])
+    assert {"decompose", "candidates", "simulate"} <= set(st.stage_seconds)
 
 
 def test_returned_grasps_resimulate_to_the_same_epsilon(barrett, bottle_plan):
@@ -101,7 +101,7 @@ def test_save_and_load(bottle_plan, tmp_path, suffix):
             b.contact_links,
             b.status,
         )
-    assert sum(g.refined for g in back.grasps) == bottle_plan.stats["refined"] > 0
+    assert sum(g.refined for g in back.grasps) == bottle_plan.stats.refined > 0
     # A plan written before grasps carried their preshape and refined flag still loads,
     # without the one and with every flag false.
     if suffix == ".json":
@@ -143,15 +143,15 @@ def test_validated_plan_records_the_shake_test(barrett, tmp_path):
         progress=lambda stage, done, total: calls.append((stage, done, total)),
     )
     st = plan.stats
-    assert st["validated"] == len(plan.grasps) > 0
+    assert st.validated == len(plan.grasps) > 0
     assert all(g.validation is not None for g in plan.grasps)
-    assert st["held"] == sum(g.validation.held for g in plan.grasps)
-    stable = sum(g.epsilon >= st["threshold"] for g in plan.grasps)  # refined ones included
-    assert st["stable_held"] == sum(
-        g.validation.held and g.epsilon >= st["threshold"] for g in plan.grasps
+    assert st.held == sum(g.validation.held for g in plan.grasps)
+    stable = sum(g.epsilon >= st.threshold for g in plan.grasps)  # refined ones included
+    assert st.stable_held == sum(
+        g.validation.held and g.epsilon >= st.threshold for g in plan.grasps
     )
-    assert st["stable_held"] <= min(stable, st["held"])
-    assert "validate" in st["stage_seconds"]
+    assert st.stable_held <= min(stable, st.held)
+    assert "validate" in st.stage_seconds
     assert calls[-1][0] == "validate" and calls[-1][1] == calls[-1][2] == len(plan.grasps)
     assert any(stage == "simulate" for stage, _, _ in calls)
     # The same grasp validated again on its own gives the same verdict.
@@ -167,7 +167,7 @@ def test_strategies(barrett):
     greedy = sg.plan_grasps(mesh, barrett, n=4, strategy="greedy")
     level = sg.plan_grasps(mesh, barrett, n=4, strategy="level", level=2)
     uniform = sg.plan_grasps(mesh, barrett, strategy="uniform")
-    assert greedy.stats["levels_planned"] >= 1 and greedy.grasps[0].epsilon >= 0.1
+    assert greedy.stats.levels_planned >= 1 and greedy.grasps[0].epsilon >= 0.1
     assert {g.level for g in level.grasps} == {2}
     assert uniform.grasps and all(g.node is None for g in uniform.grasps)
 
@@ -238,7 +238,7 @@ def test_shared_meshes_have_a_stable_grasp(shared_meshes, barrett, capsys):
         plan = sg.plan_grasps(mesh, barrett, n=6, strategy="greedy")
         best = plan.grasps[0].epsilon if plan.grasps else 0.0
         rows.append(
-            f"{path.name}: best eps {best:.3f}, {plan.stats['candidates']} candidates, {plan.stats['seconds']:.1f} s"
+            f"{path.name}: best eps {best:.3f}, {plan.stats.candidates} candidates, {plan.stats.seconds:.1f} s"
         )
         assert best >= 0.1, rows[-1]
     with capsys.disabled():
@@ -289,8 +289,8 @@ def test_plan_command(tmp_path, capsys):
 def test_a_hand_that_cannot_reach_around_the_object_gives_a_reason(barrett):
     crate = trimesh.creation.box(extents=(1.6, 1.6, 1.6))
     plan = sg.plan_grasps(crate, barrett, n=1, spacing=0.5)
-    assert plan.stats["stable"] == 0
-    assert "reach around" in plan.stats["reason"]
+    assert plan.stats.stable == 0
+    assert "reach around" in plan.stats.reason
 
 
 def test_screening_keeps_only_candidates_stable_on_their_superquadric(barrett):
@@ -300,10 +300,10 @@ def test_screening_keeps_only_candidates_stable_on_their_superquadric(barrett):
     # The paper's bar: stable (ε ≥ threshold) on the superquadric.
     screened = sg.plan_grasps(mesh, barrett, n=2, screen=True, screen_threshold=0.1, refine=0)
     st = screened.stats
-    assert st["candidates"] == plain.stats["candidates"]
-    assert 0 < st["simulated"] < st["candidates"]
-    assert st["simulated"] + st["screened_out"] == st["candidates"]
-    assert "screen" in st["stage_seconds"]
+    assert st.candidates == plain.stats.candidates
+    assert 0 < st.simulated < st.candidates
+    assert st.simulated + st.screened_out == st.candidates
+    assert "screen" in st.stage_seconds
     # Screening only removes candidates: each remaining grasp is the unscreened plan's grasp.
     by_start = {g.start_pose.tobytes(): g.epsilon for g in plain.grasps}
     assert all(by_start[g.start_pose.tobytes()] == g.epsilon for g in screened.grasps)
@@ -315,7 +315,7 @@ def test_screening_keeps_only_candidates_stable_on_their_superquadric(barrett):
         shape = tree[g.node].superquadric.to_trimesh(48)
         assert _epsilon_on(barrett, shape, g.start_pose, mesh) >= 0.1
     # The screen yields more stable grasps per simulation on the mesh.
-    yield_of = lambda p: p.stats["stable"] / p.stats["simulated"]  # noqa: E731
+    yield_of = lambda p: p.stats.stable / p.stats.simulated  # noqa: E731
     assert yield_of(screened) > yield_of(plain)
 
 
@@ -333,7 +333,7 @@ def test_screen_threshold_sets_the_epsilon_a_candidate_must_reach_on_its_superqu
     # The keyword of plan_grasps is the option.
     keyword = sg.plan_grasps(mesh, barrett, n=2, screen=True, refine=0, screen_threshold=0.1)
     assert [g.epsilon for g in keyword.grasps] == [g.epsilon for g in plans[0.1].grasps]
-    dropped = [plans[t].stats["screened_out"] for t in (0.0, 0.02, 0.1)]
+    dropped = [plans[t].stats.screened_out for t in (0.0, 0.02, 0.1)]
     assert dropped[0] <= dropped[1] < dropped[2], dropped
     # A lower bar keeps a superset; what it adds reaches the lower bar but not the higher one.
     starts = lambda p: {g.start_pose.tobytes(): g for g in p.grasps}  # noqa: E731
@@ -435,7 +435,7 @@ def test_options_carry_the_core_defaults():
     plan = sg.plan_grasps(
         sg.sample_object("mug"), options=sg.PlanOptions(n=2, spacing=0.05), seed=1
     )
-    assert plan.stats["strategy"] == "tree" and plan.tree is not None and plan.tree.n == 2
+    assert plan.stats.strategy == "tree" and plan.tree is not None and plan.tree.n == 2
 
 
 def test_save_is_atomic_and_keeps_the_usual_mode(bottle_plan, tmp_path, monkeypatch):

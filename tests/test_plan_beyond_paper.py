@@ -37,17 +37,17 @@ def test_the_paper_preset_is_the_papers_heuristic():
 
 def test_refinement_adds_only_better_grasps_to_the_papers(plans):
     paper, default = plans
-    assert "refined" not in paper.stats
+    assert paper.stats.refined is None
     st = default.stats
-    assert st["candidates"] == paper.stats["candidates"]
-    assert "refine" in st["stage_seconds"]
+    assert st.candidates == paper.stats.candidates
+    assert "refine" in st.stage_seconds
     # Every grasp of the paper's plan is in the default plan, unchanged; the rest are the
     # refined ones (a refined grasp may start where its seed did, from another spread).
     key = lambda g: (g.start_pose.tobytes(), g.dofs.tobytes(), g.epsilon)  # noqa: E731
     mine = {key(g) for g in paper.grasps}
     assert mine <= {key(g) for g in default.grasps}
     refined = [g for g in default.grasps if key(g) not in mine]
-    assert len(refined) == len(default.grasps) - len(paper.grasps) == st["refined"] >= 1
+    assert len(refined) == len(default.grasps) - len(paper.grasps) == st.refined >= 1
     # ... and exactly those carry the flag, with their seed's node and level.
     assert [g for g in default.grasps if g.refined] == refined
     assert not any(g.refined for g in paper.grasps)
@@ -80,17 +80,17 @@ def test_preshapes_close_every_candidate_from_each_of_the_hands_spreads(barrett,
     every = sg.plan_grasps(
         bottle, barrett, options=sg.PlanOptions.paper().replace(n=1, preshapes=True)
     )
-    assert every.stats["candidates"] == 4 * one.stats["candidates"]
+    assert every.stats.candidates == 4 * one.stats.candidates
     got = {round(float(g.dofs[0]), 9) for g in every.grasps}
     assert got <= {round(s, 9) for s in spreads} and len(got) >= 3
     # A spread given explicitly wins over the list.
     fixed = sg.plan_grasps(
         bottle, barrett, options=sg.PlanOptions.paper().replace(n=1, preshapes=True, spread=0.5)
     )
-    assert fixed.stats["candidates"] == one.stats["candidates"]
+    assert fixed.stats.candidates == one.stats.candidates
     assert all(g.dofs[0] == pytest.approx(0.5) for g in fixed.grasps)
     six = sg.plan_grasps(bottle, barrett, options=sg.PlanOptions.paper().replace(n=1, thumbs=6))
-    assert six.stats["candidates"] == 2 * one.stats["candidates"]
+    assert six.stats.candidates == 2 * one.stats.candidates
 
 
 def test_a_preshape_list_is_checked_against_the_limits(tmp_path):

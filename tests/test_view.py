@@ -127,7 +127,7 @@ def test_viewer_refuses_what_it_cannot_draw(bottle, plan):
         Viewer(trimesh.Trimesh(), port=0)
     alien = plan.grasps[0].replace(joints={"elbow": 0.0})
     with pytest.raises(sg.HandError, match="another hand"):
-        Viewer(bottle, sg.GraspPlan([alien], {}), port=0)
+        Viewer(bottle, sg.GraspPlan([alien]), port=0)
 
 
 def test_friction_cones_open_out_of_the_object():

@@ -40,7 +40,7 @@ with _deferred_sigint():
         load_mesh,
         sample_surface,
     )
-    from .plan import GraspPlan, PlanOptions, load_plan, plan_grasps
+    from .plan import GraspPlan, PlanOptions, PlanStats, load_plan, plan_grasps
     from .quality import (
         STABLE_EPSILON,
         GraspQuality,
@@ -78,6 +78,7 @@ __all__ = [
     "MeshError",
     "PlanError",
     "PlanOptions",
+    "PlanStats",
     "Plane",
     "SimulateOptions",
     "SqgraspError",

@@ -121,19 +121,19 @@ def _plan(args: argparse.Namespace) -> int:
     )
     bar.close()
     st = plan.stats
-    extra = f" ({st['screened_out']} screened out)" if "screened_out" in st else ""
-    if st.get("refined"):
-        extra += f", {st['refined']} refined"
+    extra = "" if st.screened_out is None else f" ({st.screened_out} screened out)"
+    if st.refined:
+        extra += f", {st.refined} refined"
     print(
-        f"plan     {st['candidates']} candidates{extra}, {st['touched']} touched, "
-        f"{st['force_closed']} force-closed, {st['stable']} with eps >= {st['threshold']}, "
-        f"{st['seconds']:.2f} s"
+        f"plan     {st.candidates} candidates{extra}, {st.touched} touched, "
+        f"{st.force_closed} force-closed, {st.stable} with eps >= {st.threshold}, "
+        f"{st.seconds or 0.0:.2f} s"
     )
     if args.validate:
         print(
-            f"shake    {st['held']} of {st['validated']} grasps held ({args.mass} kg); "
-            f"{st['stable_held']} of {st['stable']} with eps >= {st['threshold']}, "
-            f"{st['stage_seconds']['validate']:.2f} s"
+            f"shake    {st.held} of {st.validated} grasps held ({args.mass} kg); "
+            f"{st.stable_held} of {st.stable} with eps >= {st.threshold}, "
+            f"{st.stage_seconds['validate']:.2f} s"
         )
     print(
         "rank  eps     volume     level  node  contacts" + ("  held  slip" if args.validate else "")

@@ -510,7 +510,7 @@ def _plan_rows(task: dict[str, Any]) -> dict[str, Any]:
         "faces": len(mesh.faces),
         "columns": columns,
         "npz": npz,
-        "stats": {k: st.get(k) for k in ("candidates", "simulated", "stable", "seconds")},
+        "stats": {k: getattr(st, k) for k in ("candidates", "simulated", "stable", "seconds")},
     }
 
 

@@ -22,9 +22,18 @@ from .grasp import Grasp, make_scene
 from .hand import Hand, as_hand, plan_hand
 from .mesh import sample_surface
 from .plan_io import MAX_PLAN_BYTES, plan_document, read_plan, save_plan
+from .plan_stats import STAGES, PlanStats
 from .quality import is_flat
 
-__all__ = ["STRATEGIES", "GraspPlan", "PlanOptions", "load_plan", "plan_grasps"]
+__all__ = [
+    "STAGES",
+    "STRATEGIES",
+    "GraspPlan",
+    "PlanOptions",
+    "PlanStats",
+    "load_plan",
+    "plan_grasps",
+]
 
 #: Every knob of the planner, with the core's defaults (see :func:`plan_grasps`).
 PlanOptions = _core.PlanOptions
@@ -34,8 +43,6 @@ STRATEGIES: tuple[str, ...] = _core.STRATEGIES
 DISTINCT_POSITION: float = _core.DISTINCT_POSITION
 #: ... and their approach directions differ by less than this (radians, 20 degrees).
 DISTINCT_ANGLE: float = _core.DISTINCT_ANGLE
-#: Stages in the order the planner runs them (the order of ``stats["stage_seconds"]``).
-STAGES = ("scene", "decompose", "candidates", "screen", "simulate", "refine", "validate")
 
 
 @dataclass
@@ -43,12 +50,19 @@ class GraspPlan:
     """Grasps that touched the object, best ε first, with where in the tree each came from."""
 
     grasps: list[Grasp]
-    stats: dict[str, Any]
+    stats: PlanStats = field(default_factory=PlanStats)
     hand_name: str = ""
     tree: DecompositionTree | None = field(default=None, repr=False)
     #: The hand's palm-frame approach direction (set by plan_grasps; a loaded plan takes it
     #: from the hand passed to :meth:`distinct`, or the shipped hand of ``hand_name``).
     approach: np.ndarray | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.stats, PlanStats):
+            raise InputError(
+                f"stats must be a PlanStats (sg.PlanStats() for none), got "
+                f"{type(self.stats).__name__}"
+            )
 
     def distinct(
         self,
@@ -208,8 +222,8 @@ def plan_grasps(
     ``refine=k`` runs a deterministic local search around the k best distinct grasps (palm
     steps across the approach, roll, tilts about the palm, the spread; each move simulated
     on the mesh, improvements kept, steps halved when none helps) and adds each improved grasp
-    (``stats["refined"]``; its simulations are ``stats["refine_simulated"]``, not counted in
-    ``stats["simulated"]`` or the yield).
+    (``stats.refined``; its simulations are ``stats.refine_simulated``, not counted in
+    ``stats.simulated`` or the yield).
 
     Strategies: ``"tree"`` plans on all 2n − 1 nodes of the decomposition tree; ``"greedy"``
     goes top-down and stops at the first level holding a grasp with ε ≥ ``threshold``;
@@ -232,7 +246,7 @@ def plan_grasps(
     to the mesh (default {screen_threshold}, calibrated so that the best grasps are kept). With
     ``screen_threshold`` equal to ``threshold`` the plan samples the paper's subspace G, the
     union of the nodes' stable grasps, rather than the superset the approach heuristic
-    generates. ``stats["screened_out"]`` counts the candidates dropped, ``stats["simulated"]``
+    generates. ``stats.screened_out`` counts the candidates dropped, ``stats.simulated``
     those simulated on the mesh.
 
     Bad arguments raise :class:`InputError`; an empty or mis-scaled mesh :class:`MeshError`.
@@ -280,11 +294,7 @@ def plan_grasps(
     source = _candidate_source(mesh, opts, timings)
     grasps, core_stats = _core.plan(hand._model, scene, opts, progress=progress, **source)
     grasps.sort(key=lambda g: -g.epsilon)
-    stats = core_stats.to_dict()
-    for stage, seconds in stats["stage_seconds"].items():
-        timings[stage] = timings.get(stage, 0.0) + seconds
-    stats["stage_seconds"] = {s: timings[s] for s in STAGES if s in timings}
-    stats["seconds"] = time.perf_counter() - t_start
+    stats = PlanStats.from_core(core_stats, timings, time.perf_counter() - t_start)
     return GraspPlan(grasps, stats, hand.name, source.get("tree"), np.asarray(hand.approach))
 
 

@@ -11,7 +11,8 @@ refinement found the grasp; optional, all false where absent), ``joints`` (N, J)
 ``contact_points``/``contact_normals`` (M, 3) and ``contact_links`` (M,) with grasp g's rows in
 ``contact_offsets[g]:contact_offsets[g+1]``, ``validated``, ``held``, ``slip``, ``rotation``,
 ``time_held``, ``lost_in``, ``duration``, and ``meta`` (a JSON string with format, version, hand
-and stats).
+and stats: the fields of :class:`~sqgrasp_rs.plan_stats.PlanStats`, the rejected candidates under
+``"rejected"``).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ import numpy as np
 
 from . import _core
 from .errors import PlanError
+from .plan_stats import PlanStats
 
 PLAN_FORMAT = "sqgrasp_rs.grasp_plan"
 PLAN_VERSION = 1
@@ -175,11 +177,16 @@ def _preshape(d: dict[str, Any]) -> np.ndarray | None:
     return None if p.size and np.isnan(p).all() else p
 
 
-def _meta(hand: str, stats: dict[str, Any]) -> dict[str, Any]:
-    return {"format": PLAN_FORMAT, "version": PLAN_VERSION, "hand": hand, "stats": stats}
+def _meta(hand: str, stats: PlanStats) -> dict[str, Any]:
+    return {
+        "format": PLAN_FORMAT,
+        "version": PLAN_VERSION,
+        "hand": hand,
+        "stats": stats.to_dict(),
+    }
 
 
-def plan_arrays(grasps: list[_core.Grasp], hand: str, stats: dict[str, Any]) -> dict[str, Any]:
+def plan_arrays(grasps: list[_core.Grasp], hand: str, stats: PlanStats) -> dict[str, Any]:
     """The NPZ members of a plan (see the module doc)."""
     gs = grasps
     names = list(gs[0].joints) if gs else []
@@ -226,15 +233,13 @@ def plan_arrays(grasps: list[_core.Grasp], hand: str, stats: dict[str, Any]) -> 
     }
 
 
-def plan_document(grasps: list[_core.Grasp], hand: str, stats: dict[str, Any]) -> dict[str, Any]:
+def plan_document(grasps: list[_core.Grasp], hand: str, stats: PlanStats) -> dict[str, Any]:
     """The JSON document of a plan (see the module doc)."""
     _core.grasp_volumes(grasps)  # the deferred volumes, in parallel
     return {**_meta(hand, stats), "grasps": [_grasp_to_dict(g) for g in grasps]}
 
 
-def save_plan(
-    path: str | Path, grasps: list[_core.Grasp], hand: str, stats: dict[str, Any]
-) -> Path:
+def save_plan(path: str | Path, grasps: list[_core.Grasp], hand: str, stats: PlanStats) -> Path:
     """Write a plan atomically: NPZ for a ``.npz`` suffix (any case), JSON otherwise."""
     path = Path(path)
     if not path.parent.is_dir():
@@ -420,7 +425,7 @@ def _read_document(path: Path, max_bytes: int) -> tuple[Any, Any]:
 
 def read_plan(
     path: str | Path, max_bytes: int = MAX_PLAN_BYTES
-) -> tuple[list[_core.Grasp], dict[str, Any], str]:
+) -> tuple[list[_core.Grasp], PlanStats, str]:
     """(grasps, stats, hand name) of a plan file written by :func:`save_plan`; a
     :class:`PlanError` for anything that is not a well-formed plan, or one larger than
     ``max_bytes`` (see :data:`MAX_PLAN_BYTES`)."""
@@ -438,8 +443,12 @@ def read_plan(
     version = data.get("version")
     if isinstance(version, bool) or not isinstance(version, int) or version > PLAN_VERSION:
         raise PlanError(f"{path}: plan format version {version!r} is not supported")
-    if not isinstance(data.get("stats"), dict) or not isinstance(grasp_dicts, list):
-        raise PlanError(f"{path}: malformed grasp plan (stats or grasps)")
+    if not isinstance(grasp_dicts, list):
+        raise PlanError(f"{path}: malformed grasp plan (grasps)")
+    try:
+        stats = PlanStats.from_dict(data.get("stats"))
+    except PlanError as exc:
+        raise PlanError(f"{path}: malformed grasp plan: {exc}") from None
     if not isinstance(data.get("hand", ""), str):
         raise PlanError(f"{path}: malformed grasp plan (the hand's name)")
     try:
@@ -448,4 +457,4 @@ def read_plan(
         raise PlanError(f"{path}: malformed grasp entry: {exc}") from None
     except Exception as exc:  # KeyError, TypeError, ValueError, OverflowError, InputError...
         raise PlanError(f"{path}: malformed grasp entry: {exc!r}") from None
-    return grasps, data["stats"], str(data.get("hand", ""))
+    return grasps, stats, str(data.get("hand", ""))

@@ -31,7 +31,11 @@ def main() -> None:
     opts: sg.SimulateOptions = sg.SimulateOptions(friction=0.5)
     again = sg.simulate_grasp(sg.Hand.barrett(), mesh, grasp.start_pose, options=opts)
     print(best_epsilon(plan), pose.shape, len(joints), eps, node, level, q.status, held)
+    stats: sg.PlanStats = plan.stats
+    screened: int | None = stats.screened_out
+    stage_seconds: dict[str, float] = stats.stage_seconds
     print(again.status, opts.friction, tree.cut_error(2))
+    print(stats.candidates + stats.stable, screened, sum(stage_seconds.values()), stats.reason)
 
 
 if __name__ == "__main__":
