@@ -134,7 +134,7 @@ def test_spec_offsets_and_torsion_are_checked(tmp_path):
     )
     cases = [
         ("", "offsets = { j9 = 0.1 }", "offsets names joint 'j9'"),
-        ("", 'offsets = { j1 = "a" }', "offset must be a finite number"),
+        ("", 'offsets = { j1 = "a" }', "offset must be a number"),
         ("", "offsets = 3", "offsets must be a table"),
         ("torsion = -0.01", "", "torsion must be a non-negative"),
     ]

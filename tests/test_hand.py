@@ -167,6 +167,24 @@ def _toy(tmp_path, finger_geometry="", extra="", joint="j1", ratio="1.0", spec=N
     return urdf, toml
 
 
+def test_a_spec_without_a_grasp_frame_takes_the_cores_defaults(tmp_path):
+    """approach, thumb, friction, torsion and force left out of the spec are the core's
+    defaults (palm +z, thumb +y, μ = DEFAULT_FRICTION, point contacts, DEFAULT_FINGER_FORCE);
+    a direction given at any length is kept as a unit vector."""
+    hand = sg.Hand.from_urdf(*_toy(tmp_path))
+    np.testing.assert_array_equal(hand.approach, [0, 0, 1])
+    np.testing.assert_array_equal(hand.thumb, [0, 1, 0])
+    assert hand.friction == sg.quality.DEFAULT_FRICTION == 1.0 and hand.torsion == 0.0
+    assert hand.dofs[0].force == sg.hand.DEFAULT_FINGER_FORCE == 20.0
+    spec = SPEC.format(joint="j1", ratio=1.0).replace(
+        "[[dof]]", "approach = [3, 0, 0]\nthumb = [0, 0, 0.5]\nfriction = 0.4\n[[dof]]"
+    )
+    hand = sg.Hand.from_urdf(*_toy(tmp_path, spec=spec))
+    np.testing.assert_array_equal(hand.approach, [1, 0, 0])
+    np.testing.assert_array_equal(hand.thumb, [0, 0, 1])
+    assert hand.friction == 0.4 and hand._model.friction == 0.4
+
+
 def test_a_toy_hand_loads(tmp_path):
     hand = sg.Hand.from_urdf(*_toy(tmp_path))
     poses = hand.link_poses(None, [1.0])
@@ -196,6 +214,51 @@ def test_a_toy_hand_loads(tmp_path):
         ({"spec": "[hand]\npalm_link = 'nope'\n[[dof]]\nname='a'\njoints={j1=1.0}"}, "nope"),
         ({"spec": SPEC.format(joint="j1", ratio=1.0) + 'closes = "x"\n'}, "closes must be true"),
         ({"spec": SPEC.format(joint="j1", ratio=1.0) + "breakaway = 1\n"}, "breakaway must be"),
+        # Range checks are the core's (one place for them), reached through the spec.
+        ({"ratio": "inf"}, "ratio"),
+        ({"ratio": '"a"'}, "ratio must be a number"),
+        ({"spec": SPEC.format(joint="j1", ratio=1.0) + "force = 0.0\n"}, "force 0 must be"),
+        ({"spec": SPEC.format(joint="j1", ratio=1.0) + "offsets = { j1 = inf }\n"}, "offset"),
+        (
+            {
+                "spec": SPEC.format(joint="j1", ratio=1.0).replace(
+                    "[[dof]]", "friction = -1\n[[dof]]"
+                )
+            },
+            "friction must be non-negative",
+        ),
+        (
+            {
+                "spec": SPEC.format(joint="j1", ratio=1.0).replace(
+                    "[[dof]]", "torsion = nan\n[[dof]]"
+                )
+            },
+            "torsion must be a non-negative",
+        ),
+        (
+            {
+                "spec": SPEC.format(joint="j1", ratio=1.0).replace(
+                    "[[dof]]", "approach = [0, 0, 0]\n[[dof]]"
+                )
+            },
+            "approach direction",
+        ),
+        (
+            {
+                "spec": SPEC.format(joint="j1", ratio=1.0).replace(
+                    "[[dof]]", "thumb = [0, 0, -2]\n[[dof]]"
+                )
+            },
+            "not parallel to the approach",
+        ),
+        (
+            {
+                "spec": SPEC.format(joint="j1", ratio=1.0).replace(
+                    "[[dof]]", "thumb = [1, 2]\n[[dof]]"
+                )
+            },
+            "thumb must be 3 numbers",
+        ),
     ],
     ids=[
         "unknown-joint",
@@ -206,6 +269,15 @@ def test_a_toy_hand_loads(tmp_path):
         "bad-palm",
         "closes-not-a-flag",
         "breakaway-not-a-flag",
+        "infinite-ratio",
+        "ratio-not-a-number",
+        "zero-force",
+        "infinite-offset",
+        "negative-friction",
+        "nan-torsion",
+        "zero-approach",
+        "thumb-along-the-approach",
+        "thumb-of-two",
     ],
 )
 def test_bad_hand_input_raises_hand_error(tmp_path, kwargs, match):

@@ -10,6 +10,7 @@ from typing_extensions import disjoint_base
 __all__ = [
     "CONTACT_THRESHOLD",
     "DEFAULT_CONE_EDGES",
+    "DEFAULT_FINGER_FORCE",
     "DEFAULT_FRICTION",
     "DEFAULT_SPACING",
     "DISTINCT_ANGLE",
@@ -65,6 +66,7 @@ __all__ = [
 __version__: str
 CONTACT_THRESHOLD: float
 DEFAULT_CONE_EDGES: int
+DEFAULT_FINGER_FORCE: float
 DEFAULT_FRICTION: float
 DISTINCT_ANGLE: float
 DISTINCT_POSITION: float

@@ -94,8 +94,8 @@ HAND_ALIASES = {"barrett": "barrett_bh8_280"}
 BARRETT_URDF = HANDS_DIR / "barrett_bh8_280.urdf"
 BARRETT_SPEC = HANDS_DIR / "barrett_bh8_280.toml"
 #: Fingertip force limit when a spec gives none: the Barrett's finger load limit (about 2 kg,
-#: 20 N per finger; reference/barrett-bh8-280.md).
-DEFAULT_FINGER_FORCE = 20.0
+#: 20 N per finger; reference/barrett-bh8-280.md), the core's constant.
+DEFAULT_FINGER_FORCE: float = _core.DEFAULT_FINGER_FORCE
 #: Joint types of a URDF and the core's kind for each.
 JOINT_KINDS = {
     "revolute": "revolute",
@@ -391,8 +391,8 @@ def _spec_offsets(d: dict[str, Any], where: str) -> dict[str, float]:
     for joint, value in offsets.items():
         if joint not in d["joints"]:
             raise HandError(f"{where}: offsets names joint {joint!r}, which is not in its joints")
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
-            raise HandError(f"{where}: joint {joint!r} offset must be a finite number")
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise HandError(f"{where}: joint {joint!r} offset must be a number, got {value!r}")
     return {str(j): float(v) for j, v in offsets.items()}
 
 
@@ -415,11 +415,8 @@ def _spec_dofs(entries: Any, source: str) -> list[DofSpec]:
         if not isinstance(d.get("name"), str) or not isinstance(d.get("joints"), dict):
             raise HandError(f"{where}: needs a name and a joints table")
         for joint, ratio in d["joints"].items():
-            if not isinstance(ratio, (int, float)) or ratio == 0 or not np.isfinite(ratio):
-                raise HandError(f"{where}: joint {joint!r} ratio must be a non-zero number")
-        force = _spec_number(d, "force", DEFAULT_FINGER_FORCE, where)
-        if not (np.isfinite(force) and force > 0):
-            raise HandError(f"{where}: force must be a positive number of newtons")
+            if isinstance(ratio, bool) or not isinstance(ratio, (int, float)):
+                raise HandError(f"{where}: joint {joint!r} ratio must be a number, got {ratio!r}")
         dofs.append(
             DofSpec(
                 name=d["name"],
@@ -427,7 +424,7 @@ def _spec_dofs(entries: Any, source: str) -> list[DofSpec]:
                 closes=_spec_flag(d, "closes", True, where),
                 breakaway=_spec_flag(d, "breakaway", False, where),
                 default=_spec_number(d, "default", 0.0, where),
-                force=force,
+                force=_spec_number(d, "force", DEFAULT_FINGER_FORCE, where),
                 offsets=_spec_offsets(d, where),
                 preshapes=_spec_preshapes(d, where),
             )
@@ -582,12 +579,14 @@ class Hand:
         parsed: _Parsed,
         dofs: list[DofSpec],
         palm_link: str,
-        approach: np.ndarray,
-        thumb: np.ndarray,
-        friction: float,
         source: str,
-        torsion: float = 0.0,
+        approach: np.ndarray | None = None,
+        thumb: np.ndarray | None = None,
+        friction: float | None = None,
+        torsion: float | None = None,
     ):
+        """The hand of a parsed URDF and its DOFs; the grasp frame's values left at ``None``
+        take the core's defaults, and the core checks them all (a :class:`HandError`)."""
         self.name = parsed.name
         self.link_names = list(parsed.links)
         self.joint_names = [j.name for j in parsed.joints]
@@ -617,6 +616,11 @@ class Hand:
             self._model = self._build_model(link_index, joint_index)
         except HandError as exc:
             raise HandError(f"{source}: {exc}") from None
+        # The grasp frame as the core holds it: the spec's values, or the core's defaults.
+        self.approach = np.array(self._model.approach)
+        self.thumb = np.array(self._model.thumb)
+        self.friction = self._model.friction
+        self.torsion = self._model.torsion
 
     def __getstate__(self) -> dict[str, Any]:
         """Pickles the hand's description; the core's model is built again from it on loading
@@ -661,11 +665,11 @@ class Hand:
                 for link, shapes in self.collision_shapes.items()
                 for shape in shapes
             ],
-            approach=tuple(float(x) for x in self.approach),
-            thumb=tuple(float(x) for x in self.thumb),
-            friction=float(self.friction),
+            approach=None if self.approach is None else tuple(float(x) for x in self.approach),
+            thumb=None if self.thumb is None else tuple(float(x) for x in self.thumb),
+            friction=self.friction,
             dof_offsets=[[d.offsets.get(j, 0.0) for j in d.joints] for d in self.dofs],
-            torsion=float(self.torsion),
+            torsion=self.torsion,
             dof_preshapes=[list(d.preshapes) for d in self.dofs],
         )
 
@@ -720,31 +724,29 @@ class Hand:
         if "name" in hand:
             parsed.name = str(hand["name"])
 
-        def vector(key: str, default: list[float]) -> np.ndarray:
+        def vector(key: str) -> np.ndarray | None:
+            """The spec's direction, made unit length where it can be (the core checks it)."""
+            if key not in hand:
+                return None
             try:
-                v = np.asarray(hand.get(key, default), dtype=float).reshape(3)
+                v = np.asarray(hand[key], dtype=float).reshape(3)
             except (TypeError, ValueError) as exc:
                 raise HandError(f"{source}: [hand].{key} must be 3 numbers") from exc
-            if not np.all(np.isfinite(v)) or np.linalg.norm(v) == 0:
-                raise HandError(f"{source}: [hand].{key} must be a non-zero finite vector")
-            return v / np.linalg.norm(v)
+            norm = np.linalg.norm(v)
+            return v / norm if np.isfinite(norm) and norm > 0 else v
 
-        dofs = _spec_dofs(data.get("dof", []), source)
-        friction = _spec_number(hand, "friction", _core.DEFAULT_FRICTION, f"{source}: [hand]")
-        if not (np.isfinite(friction) and friction >= 0):
-            raise HandError(f"{source}: [hand].friction must be a non-negative number")
-        torsion = _spec_number(hand, "torsion", 0.0, f"{source}: [hand]")
-        if not (np.isfinite(torsion) and torsion >= 0):
-            raise HandError(f"{source}: [hand].torsion must be a non-negative number of metres")
+        def number(key: str) -> float | None:
+            return _spec_number(hand, key, 0.0, f"{source}: [hand]") if key in hand else None
+
         return cls(
             parsed,
-            dofs,
+            _spec_dofs(data.get("dof", []), source),
             str(hand.get("palm_link", parsed.links[0] if parsed.links else "")),
-            vector("approach", [0.0, 0.0, 1.0]),
-            vector("thumb", [0.0, 1.0, 0.0]),
-            friction,
             source,
-            torsion,
+            approach=vector("approach"),
+            thumb=vector("thumb"),
+            friction=number("friction"),
+            torsion=number("torsion"),
         )
 
     @classmethod
@@ -754,7 +756,7 @@ class Hand:
         dofs, palm, approach, thumb = infer_spec(parsed, str(urdf))
         closing = ", ".join(d.name for d in dofs if d.closes)
         source = f"{urdf} (no spec; palm {palm}, closing {closing} inferred)"
-        return cls(parsed, dofs, palm, approach, thumb, _core.DEFAULT_FRICTION, source)
+        return cls(parsed, dofs, palm, source, approach=approach, thumb=thumb)
 
     # -- kinematics ----------------------------------------------------------------------------
     @property

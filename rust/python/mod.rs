@@ -48,6 +48,7 @@ mod _core {
         m.add("PRISMATIC_LEVER", crate::validate::PRISMATIC_LEVER)?;
         m.add("DEFAULT_FRICTION", crate::quality::DEFAULT_FRICTION)?;
         m.add("DEFAULT_CONE_EDGES", crate::quality::DEFAULT_CONE_EDGES)?;
+        m.add("DEFAULT_FINGER_FORCE", crate::hand::DEFAULT_FINGER_FORCE)?;
         m.add("GRASPABLE_EXTENT", crate::grasp::GRASPABLE_EXTENT)?;
         m.add("DISTINCT_POSITION", crate::plan::DISTINCT_POSITION)?;
         m.add("DISTINCT_ANGLE", crate::plan::DISTINCT_ANGLE)?;
