@@ -201,6 +201,32 @@ def test_single_triangle_mesh(tmp_path):
     assert plan.stats.candidates > 0
 
 
+def test_flatness_is_the_cores_one_test_on_any_plane():
+    """A mesh is flat exactly when the core's coplanarity test says so: a box squeezed to a
+    thickness below DEGENERATE_RATIO of its width (by the singular values of its centred
+    vertices, computed here) is flat in any orientation, and one just above it is not; a
+    plan on the flat one is a MeshError."""
+    from scipy.spatial.transform import Rotation
+
+    from sqgrasp_rs.quality import is_flat
+
+    ratio = sg._core.DEGENERATE_RATIO
+    for seed, factor in enumerate((0.3, 3.0) * 3):
+        box = trimesh.creation.box((0.1, 0.08, 0.1 * ratio * factor))
+        box.apply_transform(
+            trimesh.transformations.compose_matrix(
+                angles=Rotation.random(random_state=seed).as_euler("xyz"),
+                translate=[0.2, -0.1, 0.05],
+            )
+        )
+        s = np.linalg.svd(box.vertices - box.vertices.mean(axis=0), compute_uv=False)
+        assert (s[2] <= ratio * s[0]) == (factor < 1) == is_flat(box), (seed, factor, s)
+        if factor < 1:
+            with pytest.raises(sg.MeshError, match="flat"):
+                sg.plan_grasps(box, n=2)
+    assert is_flat(_triangle()) and not is_flat(trimesh.creation.icosphere(1))
+
+
 def test_fewer_leaves_than_asked_is_a_visible_warning(monkeypatch):
     real = sg.plan.decompose
     # A tree of 2 leaves standing for a cloud that allows fewer leaves than asked (n = 3):

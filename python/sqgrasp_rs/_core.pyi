@@ -13,6 +13,7 @@ __all__ = [
     "DEFAULT_FINGER_FORCE",
     "DEFAULT_FRICTION",
     "DEFAULT_SPACING",
+    "DEGENERATE_RATIO",
     "DISTINCT_ANGLE",
     "DISTINCT_POSITION",
     "GRASPABLE_EXTENT",
@@ -54,6 +55,7 @@ __all__ = [
     "grasp_quality",
     "grasp_volumes",
     "grasp_wrenches",
+    "is_flat",
     "plan",
     "screen_candidates",
     "shake_axis",
@@ -67,6 +69,7 @@ __version__: str
 CONTACT_THRESHOLD: float
 DEFAULT_CONE_EDGES: int
 DEFAULT_FINGER_FORCE: float
+DEGENERATE_RATIO: float
 DEFAULT_FRICTION: float
 DISTINCT_ANGLE: float
 DISTINCT_POSITION: float
@@ -236,6 +239,7 @@ def check_seed(seed: int) -> int: ...
 def farthest_point_sample(
     points: npt.NDArray[np.float64], count: int, first: int = 0
 ) -> npt.NDArray[np.int64]: ...
+def is_flat(points: npt.NDArray[np.float64]) -> bool: ...
 def even_surface_samples(
     vertices: npt.NDArray[np.float64],
     triangles: npt.NDArray[np.int64],

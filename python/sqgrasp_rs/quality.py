@@ -204,16 +204,8 @@ def object_frame(mesh: trimesh.Trimesh) -> tuple[np.ndarray, float]:
     return centre, radius
 
 
-#: A mesh is flat when its thinnest extent (the smallest singular value of its centred
-#: vertices) is below this fraction of its widest.
-FLAT_RATIO = 1e-9
-
-
 def is_flat(mesh: trimesh.Trimesh) -> bool:
     """Whether all the vertices lie in a plane (or on a line): the mesh encloses no volume and
-    has no 3-D convex hull."""
-    v = np.asarray(mesh.vertices, dtype=np.float64)
-    if len(v) < 4:
-        return True
-    s = np.linalg.svd(v - v.mean(axis=0), compute_uv=False)
-    return bool(s[2] <= FLAT_RATIO * s[0])
+    has no 3-D convex hull. The core's coplanarity test (``_core.is_flat``), the one a
+    decomposition's fit applies to the mesh's samples."""
+    return _core.is_flat(np.ascontiguousarray(mesh.vertices, dtype=np.float64))

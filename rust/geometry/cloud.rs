@@ -26,8 +26,21 @@ pub struct PrincipalAxes {
     pub variances: [f64; 3],
 }
 
-/// Relative spread below which a cloud counts as flat (coplanar) or thin (collinear).
-const DEGENERATE_RATIO: f64 = 1e-6;
+/// Relative spread below which a cloud counts as flat (coplanar) or thin (collinear): the
+/// spread along a principal axis (its standard deviation) at most this fraction of the widest.
+pub const DEGENERATE_RATIO: f64 = 1e-6;
+
+/// Whether the cloud spreads along principal axis `k` (0 widest, 2 thinnest).
+fn spreads_along(pa: &PrincipalAxes, k: usize) -> bool {
+    pa.variances[k].sqrt() > DEGENERATE_RATIO * pa.variances[0].sqrt()
+}
+
+/// Whether the points lie in a plane or on a line (the test of [`validate_cloud`] for
+/// [`Spread::Solid`]): fewer than four points, or a thinnest spread at most
+/// [`DEGENERATE_RATIO`] of the widest. A mesh whose vertices are flat encloses no volume.
+pub fn is_flat(points: &[Point3<f64>]) -> bool {
+    points.len() < 4 || !spreads_along(&principal_axes(points), 2)
+}
 
 /// Which degenerate spreads [`validate_cloud`] refuses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -72,13 +85,12 @@ pub fn validate_cloud(
         return Err(make_err("all points are identical".into()));
     }
     let pa = principal_axes(points);
-    let spread = pa.variances[0].sqrt();
-    if pa.variances[1].sqrt() <= DEGENERATE_RATIO * spread {
+    if !spreads_along(&pa, 1) {
         return Err(make_err(
             "the points are collinear: a 3-D shape needs spread in three directions".into(),
         ));
     }
-    if spread_needed == Spread::Solid && pa.variances[2].sqrt() <= DEGENERATE_RATIO * spread {
+    if spread_needed == Spread::Solid && !spreads_along(&pa, 2) {
         return Err(make_err(
             "the points are coplanar: a 3-D shape needs spread in three directions".into(),
         ));

@@ -11,7 +11,9 @@ mod kdtree;
 mod sampling;
 mod surface_draws;
 
-pub use cloud::{principal_axes, validate_cloud, CloudStats, PrincipalAxes, Spread};
+pub use cloud::{
+    is_flat, principal_axes, validate_cloud, CloudStats, PrincipalAxes, Spread, DEGENERATE_RATIO,
+};
 pub use free_space::FreeSpace;
 pub use kdtree::KdTree;
 pub use sampling::{

@@ -35,7 +35,7 @@ mod _core {
     #[pymodule_export]
     use super::superquadric::{
         check_sample_budget, even_surface_samples, farthest_point_sample, fit_superquadric,
-        PyFitOptions, PyFitReport, PySuperquadric,
+        is_flat, PyFitOptions, PyFitReport, PySuperquadric,
     };
     #[pymodule_export]
     use super::validate::{shake_axis, validate_grasps, PyDynamicObject, PyShakeOptions};
@@ -49,6 +49,7 @@ mod _core {
         m.add("DEFAULT_FRICTION", crate::quality::DEFAULT_FRICTION)?;
         m.add("DEFAULT_CONE_EDGES", crate::quality::DEFAULT_CONE_EDGES)?;
         m.add("DEFAULT_FINGER_FORCE", crate::hand::DEFAULT_FINGER_FORCE)?;
+        m.add("DEGENERATE_RATIO", crate::geometry::DEGENERATE_RATIO)?;
         m.add("GRASPABLE_EXTENT", crate::grasp::GRASPABLE_EXTENT)?;
         m.add("DISTINCT_POSITION", crate::plan::DISTINCT_POSITION)?;
         m.add("DISTINCT_ANGLE", crate::plan::DISTINCT_ANGLE)?;

@@ -464,6 +464,14 @@ pub fn even_surface_samples<'py>(
     Ok((faces.into_pyarray(py), points_to_py(py, &points)))
 }
 
+/// Whether the (N, 3) `points` lie in a plane or on a line: the core's coplanarity test, with
+/// its tolerance `DEGENERATE_RATIO` (the thinnest principal spread over the widest).
+#[pyfunction]
+pub fn is_flat(points: PyReadonlyArray2<'_, f64>) -> PyResult<bool> {
+    let pts = guarded(|| finite_points_from(&points, "points"))?;
+    Ok(crate::geometry::is_flat(&pts))
+}
+
 /// Indices of an even farthest-point subsample of `count` points, starting at index `first`.
 #[pyfunction]
 #[pyo3(signature = (points, count, first=0))]
