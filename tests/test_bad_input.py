@@ -164,7 +164,29 @@ CASES = {
         CONTACTS, INWARD, (0, 0, 0), 0.05, volume="no"
     ),
     "wrench_space_quality volume='no'": lambda: sg.wrench_space_quality(np.eye(7, 6), volume="no"),
+    # an option's name misspelt: the core's InputError, not Python's TypeError
+    "PlanOptions(spacng=)": lambda: sg.PlanOptions(spacng=0.02),
+    "PlanOptions.replace(bogus=)": lambda: sg.PlanOptions().replace(bogus=1),
+    "SimulateOptions(volum=)": lambda: sg.SimulateOptions(volum=False),
+    "DecomposeOptions(nn=)": lambda: sg.DecomposeOptions(nn=2),
+    "FitOptions(sed=)": lambda: sg.FitOptions(sed=1),
+    "FitOptions.replace(x=)": lambda: sg.FitOptions().replace(x=1),
+    "ShakeOptions(mas=)": lambda: sg.validate.ShakeOptions(mas=0.2),
+    "ShakeOptions.replace(x=)": lambda: sg.validate.ShakeOptions().replace(x=1),
 }
+
+
+def test_a_misspelt_option_names_the_nearest_one():
+    """The message of an unknown option suggests the option within two edits and lists them
+    all; a name far from every option gets no suggestion."""
+    with pytest.raises(sg.InputError, match=r'no option "spacng"; did you mean spacing\?'):
+        sg.PlanOptions(spacng=0.02)
+    with pytest.raises(sg.InputError, match="did you mean mass") as err:
+        sg.validate.ShakeOptions(mas=0.2)
+    assert "rotation_tolerance" in str(err.value)
+    with pytest.raises(sg.InputError) as err:
+        sg.SimulateOptions(colour="red")
+    assert "did you mean" not in str(err.value) and "self_collision" in str(err.value)
 
 
 @pytest.mark.parametrize("case", list(CASES), ids=list(CASES))

@@ -150,7 +150,9 @@ def _options_far_from_defaults() -> list:
 def test_options_pickle_and_copy_with_every_field(options):
     cls = type(options)
     _, keywords = options.__getnewargs_ex__()
-    assert set(keywords) == set(inspect.signature(cls).parameters)
+    parameters = inspect.signature(cls).parameters.values()
+    # Every option by name; the catch-all **unknown only refuses misspelt ones.
+    assert set(keywords) == {p.name for p in parameters if p.kind is not p.VAR_KEYWORD}
     for again in (pickle.loads(pickle.dumps(options)), copy.copy(options), copy.deepcopy(options)):
         assert type(again) is cls and again == options and repr(again) == repr(options)
         for name in keywords:

@@ -32,6 +32,46 @@ pub(crate) fn count_from(value: &Bound<'_, PyAny>, name: &str) -> Result<usize> 
         .map_err(|_| input_err!("{name} must be a non-negative integer, got {value}"))
 }
 
+/// An `InputError` naming the first of `unknown` (keywords an options constructor does not
+/// take) with the nearest of `known` when one is close, or `Ok` when there are none: a typo in
+/// an option's name is bad input, not Python's `TypeError`.
+pub(crate) fn reject_unknown(
+    class: &str,
+    known: &[&str],
+    unknown: Option<&Bound<'_, PyDict>>,
+) -> PyResult<()> {
+    let Some((key, _)) = unknown.and_then(|d| d.iter().next()) else {
+        return Ok(());
+    };
+    let key = key.to_string();
+    let nearest = known
+        .iter()
+        .map(|k| (edit_distance(k, &key), *k))
+        .min()
+        .filter(|(d, _)| *d <= 2)
+        .map_or(String::new(), |(_, k)| format!("; did you mean {k}?"));
+    Err(to_py_err(input_err!(
+        "{class} has no option {key:?}{nearest} (options: {})",
+        known.join(", ")
+    )))
+}
+
+/// Levenshtein distance between two names (for the suggestion of [`reject_unknown`]).
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let substitution = diagonal + usize::from(ca != cb);
+            diagonal = row[j + 1];
+            row[j + 1] = substitution.min(row[j] + 1).min(diagonal + 1);
+        }
+    }
+    row[b.len()]
+}
+
 /// What `__getnewargs_ex__` returns: positional arguments and keywords of the constructor.
 pub(crate) type NewArgs<'py> = (Bound<'py, PyTuple>, Bound<'py, PyDict>);
 
@@ -65,18 +105,35 @@ macro_rules! keyword_options_methods {
         #[pymethods]
         impl $class {
             #[new]
-            #[pyo3(signature = (*, $($field=None),*))]
+            #[pyo3(signature = (*, $($field=None,)* **unknown))]
             #[allow(clippy::too_many_arguments, clippy::extra_unused_lifetimes)]
-            fn new<'py>($($(#[$attr])* $field: $ty),*) -> PyResult<Self> {
+            fn new<'py>(
+                $($(#[$attr])* $field: $ty,)*
+                unknown: Option<&Bound<'_, pyo3::types::PyDict>>,
+            ) -> PyResult<Self> {
+                $crate::python::options::reject_unknown(
+                    stringify!($class).trim_start_matches("Py"),
+                    &[$(stringify!($field)),*],
+                    unknown,
+                )?;
                 $overlay(<$core>::default(), $args { $($field,)* _borrows: std::marker::PhantomData })
                     .map(|inner| $class { inner })
                     .map_err(to_py_err)
             }
 
             /// A copy with the given fields replaced.
-            #[pyo3(signature = (*, $($field=None),*))]
+            #[pyo3(signature = (*, $($field=None,)* **unknown))]
             #[allow(clippy::too_many_arguments, clippy::extra_unused_lifetimes)]
-            fn replace<'py>(&self, $($(#[$attr])* $field: $ty),*) -> PyResult<Self> {
+            fn replace<'py>(
+                &self,
+                $($(#[$attr])* $field: $ty,)*
+                unknown: Option<&Bound<'_, pyo3::types::PyDict>>,
+            ) -> PyResult<Self> {
+                $crate::python::options::reject_unknown(
+                    stringify!($class).trim_start_matches("Py"),
+                    &[$(stringify!($field)),*],
+                    unknown,
+                )?;
                 $overlay(self.inner.clone(), $args { $($field,)* _borrows: std::marker::PhantomData })
                     .map(|inner| $class { inner })
                     .map_err(to_py_err)

@@ -4,6 +4,7 @@ use nalgebra::{Isometry3, Matrix4, Point3, Vector3};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 use super::convert::{
     count_arg, faces_from, finite_points_from, in_place, matrix4_to_py, points_from, points_to_py,
@@ -210,6 +211,9 @@ impl PartialEq for PyFitOptions {
 
 macro_rules! fit_options_methods {
     ($($field:ident: $ty:ty => $arg:ty),* $(,)?) => {
+        /// The keywords of the constructor and of `replace(...)`.
+        const FIT_KEYWORDS: &[&str] = &["seed", $(stringify!($field)),*];
+
         impl PyFitOptions {
             #[allow(clippy::too_many_arguments)]
             fn overlay(mut self, seed: Option<Bound<'_, PyAny>>, $($field: Option<$arg>),*)
@@ -227,19 +231,28 @@ macro_rules! fit_options_methods {
         #[pymethods]
         impl PyFitOptions {
             #[new]
-            #[pyo3(signature = (*, seed=None, $($field=None),*))]
+            #[pyo3(signature = (*, seed=None, $($field=None,)* **unknown))]
             #[allow(clippy::too_many_arguments)]
-            fn new(seed: Option<Bound<'_, PyAny>>, $($field: Option<$arg>),*) -> PyResult<Self> {
+            fn new(
+                seed: Option<Bound<'_, PyAny>>,
+                $($field: Option<$arg>,)*
+                unknown: Option<&Bound<'_, PyDict>>,
+            ) -> PyResult<Self> {
+                super::options::reject_unknown("FitOptions", FIT_KEYWORDS, unknown)?;
                 PyFitOptions { inner: FitOptions { parallel: true, ..FitOptions::default() } }
                     .overlay(seed, $($field),*)
             }
 
             /// A copy with the given fields replaced.
-            #[pyo3(signature = (*, seed=None, $($field=None),*))]
+            #[pyo3(signature = (*, seed=None, $($field=None,)* **unknown))]
             #[allow(clippy::too_many_arguments)]
-            fn replace(&self, seed: Option<Bound<'_, PyAny>>, $($field: Option<$arg>),*)
-                -> PyResult<Self>
-            {
+            fn replace(
+                &self,
+                seed: Option<Bound<'_, PyAny>>,
+                $($field: Option<$arg>,)*
+                unknown: Option<&Bound<'_, PyDict>>,
+            ) -> PyResult<Self> {
+                super::options::reject_unknown("FitOptions", FIT_KEYWORDS, unknown)?;
                 self.clone().overlay(seed, $($field),*)
             }
 
@@ -249,7 +262,7 @@ macro_rules! fit_options_methods {
             ) -> PyResult<super::options::NewArgs<'py>> {
                 super::options::keywords_from_getters(
                     slf.as_any(),
-                    &["seed", $(stringify!($field)),*],
+                    FIT_KEYWORDS,
                 )
             }
 

@@ -102,6 +102,10 @@ impl PyShakeOptions {
 
 macro_rules! shake_options_methods {
     ($($field:ident: $ty:ty),* $(,)?) => {
+        /// The keywords of the constructor and of `replace(...)`.
+        const SHAKE_KEYWORDS: &[&str] =
+            &["friction", "seed", "gravity", "solver", $(stringify!($field)),*];
+
         impl PyShakeOptions {
             #[allow(clippy::too_many_arguments)]
             fn overlay(
@@ -137,22 +141,24 @@ macro_rules! shake_options_methods {
         impl PyShakeOptions {
             #[new]
             #[pyo3(signature = (*, friction=None, seed=None, gravity=None, solver=None,
-                                $($field=None),*))]
+                                $($field=None,)* **unknown))]
             #[allow(clippy::too_many_arguments)]
             fn new(
                 #[pyo3(from_py_with = optional_real)] friction: Option<f64>,
                 seed: Option<Bound<'_, PyAny>>,
                 gravity: Option<[f64; 3]>,
                 #[pyo3(from_py_with = optional_dict)] solver: Option<Bound<'_, PyDict>>,
-                $(#[pyo3(from_py_with = optional_real)] $field: Option<$ty>),*
+                $(#[pyo3(from_py_with = optional_real)] $field: Option<$ty>,)*
+                unknown: Option<&Bound<'_, PyDict>>,
             ) -> PyResult<Self> {
+                super::options::reject_unknown("ShakeOptions", SHAKE_KEYWORDS, unknown)?;
                 PyShakeOptions { inner: ShakeOptions::default(), friction: None }
                     .overlay(friction, seed, gravity, solver, $($field),*)
             }
 
             /// A copy with the given fields replaced.
             #[pyo3(signature = (*, friction=None, seed=None, gravity=None, solver=None,
-                                $($field=None),*))]
+                                $($field=None,)* **unknown))]
             #[allow(clippy::too_many_arguments)]
             fn replace(
                 &self,
@@ -160,8 +166,10 @@ macro_rules! shake_options_methods {
                 seed: Option<Bound<'_, PyAny>>,
                 gravity: Option<[f64; 3]>,
                 #[pyo3(from_py_with = optional_dict)] solver: Option<Bound<'_, PyDict>>,
-                $(#[pyo3(from_py_with = optional_real)] $field: Option<$ty>),*
+                $(#[pyo3(from_py_with = optional_real)] $field: Option<$ty>,)*
+                unknown: Option<&Bound<'_, PyDict>>,
             ) -> PyResult<Self> {
+                super::options::reject_unknown("ShakeOptions", SHAKE_KEYWORDS, unknown)?;
                 self.clone().overlay(friction, seed, gravity, solver, $($field),*)
             }
 
@@ -184,7 +192,7 @@ macro_rules! shake_options_methods {
             ) -> PyResult<super::options::NewArgs<'py>> {
                 super::options::keywords_from_getters(
                     slf.as_any(),
-                    &["friction", "seed", "gravity", "solver", $(stringify!($field)),*],
+                    SHAKE_KEYWORDS,
                 )
             }
 
