@@ -13,7 +13,7 @@ import traceback
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ._core import PlanOptions, ShakeOptions
+from ._core import DEFAULT_TREE_SAMPLES, DecomposeOptions, PlanOptions, ShakeOptions
 from ._interrupt import INTERRUPTED_STATUS, interrupted_exit
 from .dataset import DEFAULT_TIMEOUT
 from .errors import InputError, SqgraspError
@@ -343,7 +343,9 @@ def _plan_parser(sub: Any, common: argparse.ArgumentParser) -> None:
     plan.add_argument("mesh", type=Path)
     _tree_options(plan, sampling=False)
     _hand_options(plan)
-    plan.add_argument("--strategy", default="tree", help="tree, greedy, level or uniform")
+    plan.add_argument(
+        "--strategy", default=PlanOptions().strategy, help="tree, greedy, level or uniform"
+    )
     plan.add_argument("--level", type=int, default=None, help="the level for --strategy level")
     plan.add_argument("--top", type=_count, default=3, help="distinct grasps to list (0: none)")
     plan.add_argument("--out", type=Path, help="write the plan (.json, or .npz for NumPy)")
@@ -489,11 +491,18 @@ def _tree_options(parser: argparse.ArgumentParser, sampling: bool = True) -> Non
     """Options of the tree; ``sampling=False`` leaves out --k and --points (the planner
     samples and merges with the decomposition's defaults)."""
     parser.add_argument("--units", default="auto", help="m, cm, mm, in or auto")
-    parser.add_argument("--n", type=int, default=6, help="leaves of the tree (2n - 1 nodes)")
+    defaults = DecomposeOptions()
+    parser.add_argument(
+        "--n", type=int, default=defaults.n, help="leaves of the tree (2n - 1 nodes)"
+    )
     if sampling:
-        parser.add_argument("--k", type=int, default=7, help="nearest neighbours for merging")
-        parser.add_argument("--points", type=int, default=5000, help="surface samples")
-    parser.add_argument("--seed", type=int, default=0)
+        parser.add_argument(
+            "--k", type=int, default=defaults.k, help="nearest neighbours for merging"
+        )
+        parser.add_argument(
+            "--points", type=int, default=DEFAULT_TREE_SAMPLES, help="surface samples"
+        )
+    parser.add_argument("--seed", type=int, default=defaults.seed)
 
 
 def _count(text: str) -> int:

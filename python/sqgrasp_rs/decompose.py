@@ -204,7 +204,7 @@ def decompose(
     k: int | None = None,
     seed: int | None = None,
     *,
-    count: int = 5000,
+    count: int = _core.DEFAULT_TREE_SAMPLES,
     options: DecomposeOptions | None = None,
     split_threshold: float | None = None,
     min_region_points: int | None = None,

@@ -211,9 +211,9 @@ def load_mesh(
 
 def sample_surface(
     mesh: trimesh.Trimesh,
-    count: int = 4000,
+    count: int = _core.DEFAULT_SURFACE_SAMPLES,
     seed: int = 0,
-    oversample: int = 4,
+    oversample: int = _core.DRAWS_PER_SAMPLE,
     max_samples: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """``count`` surface points spread evenly over ``mesh`` and their outward face normals.

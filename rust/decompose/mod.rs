@@ -40,6 +40,9 @@ pub const DEFAULT_MIN_REGION_POINTS: usize = 40;
 pub const SPLIT_REGIONS_PER_LEAF: usize = 2;
 /// The default cap on split regions is never below this, whatever n.
 pub const MIN_SPLIT_REGIONS: usize = 12;
+/// Surface samples a mesh's tree is built from by default (`decompose`'s `count`, and so the
+/// planner's): the 5000-point tree of issue 13's 0.3 s budget.
+pub const DEFAULT_TREE_SAMPLES: usize = 5000;
 /// Points each region's fits run on (an even subsample); keeps a tree of 5000 points fast.
 pub const DEFAULT_REGION_FIT_POINTS: usize = 200;
 

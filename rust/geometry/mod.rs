@@ -17,7 +17,8 @@ pub use cloud::{
 pub use free_space::FreeSpace;
 pub use kdtree::KdTree;
 pub use sampling::{
-    check_sample_budget, farthest_point_sampling, StopRule, DRAWS_PER_SAMPLE, MAX_SURFACE_SAMPLES,
+    check_sample_budget, farthest_point_sampling, StopRule, DEFAULT_SURFACE_SAMPLES,
+    DRAWS_PER_SAMPLE, MAX_SURFACE_SAMPLES,
 };
 pub use surface_draws::{even_surface_samples, SurfaceDraws};
 

@@ -14,6 +14,10 @@ pub const MAX_SURFACE_SAMPLES: u64 = 1_000_000;
 /// (`sample_surface`'s `oversample`), so draws stay within this many times `max_samples`.
 pub const DRAWS_PER_SAMPLE: u64 = 4;
 
+/// Surface samples `sample_surface` returns by default: about 3 mm apart on a 15 cm object,
+/// ten times finer than the paper's 1-inch candidate spacing.
+pub const DEFAULT_SURFACE_SAMPLES: usize = 4000;
+
 /// Checks a sampling request: `count` samples thinned from `count × oversample` random draws,
 /// both at least 1, `count` at most `max_samples` (default [`MAX_SURFACE_SAMPLES`]) and the
 /// draws at most [`DRAWS_PER_SAMPLE`] × `max_samples`.

@@ -50,6 +50,15 @@ mod _core {
         m.add("DEFAULT_CONE_EDGES", crate::quality::DEFAULT_CONE_EDGES)?;
         m.add("DEFAULT_FINGER_FORCE", crate::hand::DEFAULT_FINGER_FORCE)?;
         m.add("DEGENERATE_RATIO", crate::geometry::DEGENERATE_RATIO)?;
+        m.add(
+            "DEFAULT_SURFACE_SAMPLES",
+            crate::geometry::DEFAULT_SURFACE_SAMPLES,
+        )?;
+        m.add("DRAWS_PER_SAMPLE", crate::geometry::DRAWS_PER_SAMPLE)?;
+        m.add(
+            "DEFAULT_TREE_SAMPLES",
+            crate::decompose::DEFAULT_TREE_SAMPLES,
+        )?;
         m.add("GRASPABLE_EXTENT", crate::grasp::GRASPABLE_EXTENT)?;
         m.add("DISTINCT_POSITION", crate::plan::DISTINCT_POSITION)?;
         m.add("DISTINCT_ANGLE", crate::plan::DISTINCT_ANGLE)?;
