@@ -159,6 +159,12 @@ joints = {{ {joint} = {ratio} }}
 """
 
 
+def _spec_with(hand_line="", dof_line=""):
+    """The toy spec with one more line in its [hand] table and/or its [[dof]] table."""
+    spec = SPEC.format(joint="j1", ratio=1.0)
+    return {"spec": spec.replace("[[dof]]", f"{hand_line}\n[[dof]]") + dof_line + "\n"}
+
+
 def _toy(tmp_path, finger_geometry="", extra="", joint="j1", ratio="1.0", spec=None):
     urdf = tmp_path / "toy.urdf"
     urdf.write_text(URDF.format(finger_geometry=finger_geometry, extra=extra))
@@ -176,10 +182,8 @@ def test_a_spec_without_a_grasp_frame_takes_the_cores_defaults(tmp_path):
     np.testing.assert_array_equal(hand.thumb, [0, 1, 0])
     assert hand.friction == sg.quality.DEFAULT_FRICTION == 1.0 and hand.torsion == 0.0
     assert hand.dofs[0].force == sg.hand.DEFAULT_FINGER_FORCE == 20.0
-    spec = SPEC.format(joint="j1", ratio=1.0).replace(
-        "[[dof]]", "approach = [3, 0, 0]\nthumb = [0, 0, 0.5]\nfriction = 0.4\n[[dof]]"
-    )
-    hand = sg.Hand.from_urdf(*_toy(tmp_path, spec=spec))
+    spec = _spec_with(hand_line="approach = [3, 0, 0]\nthumb = [0, 0, 0.5]\nfriction = 0.4")
+    hand = sg.Hand.from_urdf(*_toy(tmp_path, **spec))
     np.testing.assert_array_equal(hand.approach, [1, 0, 0])
     np.testing.assert_array_equal(hand.thumb, [0, 0, 1])
     assert hand.friction == 0.4 and hand._model.friction == 0.4
@@ -212,53 +216,18 @@ def test_a_toy_hand_loads(tmp_path):
         ),
         ({"spec": "[hand\npalm_link = 1"}, "TOML"),
         ({"spec": "[hand]\npalm_link = 'nope'\n[[dof]]\nname='a'\njoints={j1=1.0}"}, "nope"),
-        ({"spec": SPEC.format(joint="j1", ratio=1.0) + 'closes = "x"\n'}, "closes must be true"),
-        ({"spec": SPEC.format(joint="j1", ratio=1.0) + "breakaway = 1\n"}, "breakaway must be"),
+        (_spec_with(dof_line='closes = "x"'), "closes must be true"),
+        (_spec_with(dof_line="breakaway = 1"), "breakaway must be"),
         # Range checks are the core's (one place for them), reached through the spec.
         ({"ratio": "inf"}, "ratio"),
         ({"ratio": '"a"'}, "ratio must be a number"),
-        ({"spec": SPEC.format(joint="j1", ratio=1.0) + "force = 0.0\n"}, "force 0 must be"),
-        ({"spec": SPEC.format(joint="j1", ratio=1.0) + "offsets = { j1 = inf }\n"}, "offset"),
-        (
-            {
-                "spec": SPEC.format(joint="j1", ratio=1.0).replace(
-                    "[[dof]]", "friction = -1\n[[dof]]"
-                )
-            },
-            "friction must be non-negative",
-        ),
-        (
-            {
-                "spec": SPEC.format(joint="j1", ratio=1.0).replace(
-                    "[[dof]]", "torsion = nan\n[[dof]]"
-                )
-            },
-            "torsion must be a non-negative",
-        ),
-        (
-            {
-                "spec": SPEC.format(joint="j1", ratio=1.0).replace(
-                    "[[dof]]", "approach = [0, 0, 0]\n[[dof]]"
-                )
-            },
-            "approach direction",
-        ),
-        (
-            {
-                "spec": SPEC.format(joint="j1", ratio=1.0).replace(
-                    "[[dof]]", "thumb = [0, 0, -2]\n[[dof]]"
-                )
-            },
-            "not parallel to the approach",
-        ),
-        (
-            {
-                "spec": SPEC.format(joint="j1", ratio=1.0).replace(
-                    "[[dof]]", "thumb = [1, 2]\n[[dof]]"
-                )
-            },
-            "thumb must be 3 numbers",
-        ),
+        (_spec_with(dof_line="force = 0.0"), "force 0 must be"),
+        (_spec_with(dof_line="offsets = { j1 = inf }"), "offset"),
+        (_spec_with(hand_line="friction = -1"), "friction must be non-negative"),
+        (_spec_with(hand_line="torsion = nan"), "torsion must be a non-negative"),
+        (_spec_with(hand_line="approach = [0, 0, 0]"), "approach direction"),
+        (_spec_with(hand_line="thumb = [0, 0, -2]"), "not parallel to the approach"),
+        (_spec_with(hand_line="thumb = [1, 2]"), "thumb must be 3 numbers"),
     ],
     ids=[
         "unknown-joint",

@@ -102,6 +102,22 @@ macro_rules! keyword_options_methods {
             _borrows: std::marker::PhantomData<&'py ()>,
         }
 
+        impl $class {
+            /// The options the keywords make from `base`: none unknown, each overlaid, checked.
+            fn overlaid(
+                base: $core,
+                args: $args<'_>,
+                unknown: Option<&Bound<'_, pyo3::types::PyDict>>,
+            ) -> PyResult<Self> {
+                $crate::python::options::reject_unknown(
+                    stringify!($class).trim_start_matches("Py"),
+                    &[$(stringify!($field)),*],
+                    unknown,
+                )?;
+                $overlay(base, args).map(|inner| $class { inner }).map_err(to_py_err)
+            }
+        }
+
         #[pymethods]
         impl $class {
             #[new]
@@ -111,14 +127,8 @@ macro_rules! keyword_options_methods {
                 $($(#[$attr])* $field: $ty,)*
                 unknown: Option<&Bound<'_, pyo3::types::PyDict>>,
             ) -> PyResult<Self> {
-                $crate::python::options::reject_unknown(
-                    stringify!($class).trim_start_matches("Py"),
-                    &[$(stringify!($field)),*],
-                    unknown,
-                )?;
-                $overlay(<$core>::default(), $args { $($field,)* _borrows: std::marker::PhantomData })
-                    .map(|inner| $class { inner })
-                    .map_err(to_py_err)
+                let args = $args { $($field,)* _borrows: std::marker::PhantomData };
+                Self::overlaid(<$core>::default(), args, unknown)
             }
 
             /// A copy with the given fields replaced.
@@ -129,14 +139,8 @@ macro_rules! keyword_options_methods {
                 $($(#[$attr])* $field: $ty,)*
                 unknown: Option<&Bound<'_, pyo3::types::PyDict>>,
             ) -> PyResult<Self> {
-                $crate::python::options::reject_unknown(
-                    stringify!($class).trim_start_matches("Py"),
-                    &[$(stringify!($field)),*],
-                    unknown,
-                )?;
-                $overlay(self.inner.clone(), $args { $($field,)* _borrows: std::marker::PhantomData })
-                    .map(|inner| $class { inner })
-                    .map_err(to_py_err)
+                let args = $args { $($field,)* _borrows: std::marker::PhantomData };
+                Self::overlaid(self.inner.clone(), args, unknown)
             }
 
             /// The constructor's keywords that rebuild these options (pickle and copy use them).
