@@ -14,7 +14,7 @@ use super::convert::optional_real;
 use super::convert::pose_from;
 use super::convert::{points_from, poses_to_py};
 use super::errors::guarded;
-use crate::error::Error;
+use crate::error::{Error, Result};
 use crate::grasp::{self, ConvexPiece};
 use crate::hand::{Dof, GraspFrame, HandModel, Joint, JointKind};
 
@@ -30,6 +30,66 @@ pub struct PyHandModel {
     pub(crate) geometry: crate::grasp::HandGeometry,
     /// Joint names in URDF order, shared by the grasps of this hand.
     pub(crate) joint_names: Arc<Vec<String>>,
+}
+
+/// The DOF arguments of `HandModel(...)`, one list each, a row per DOF.
+struct DofColumns {
+    names: Vec<String>,
+    joints: Vec<Vec<(usize, f64)>>,
+    closes: Vec<bool>,
+    breakaway: Vec<bool>,
+    defaults: Vec<f64>,
+    forces: Vec<f64>,
+    offsets: Option<Vec<Vec<f64>>>,
+    preshapes: Option<Vec<Vec<f64>>>,
+}
+
+/// The DOFs of the columns (the core checks their values when the hand is built).
+fn dofs_from(c: DofColumns) -> Result<Vec<Dof>> {
+    let nd = c.names.len();
+    if c.joints.len() != nd
+        || c.closes.len() != nd
+        || c.breakaway.len() != nd
+        || c.defaults.len() != nd
+        || c.forces.len() != nd
+        || c.offsets.as_ref().is_some_and(|o| o.len() != nd)
+        || c.preshapes.as_ref().is_some_and(|o| o.len() != nd)
+    {
+        return Err(Error::Hand("dof arrays disagree in length".into()));
+    }
+    Ok((0..nd)
+        .map(|d| {
+            let plain = Dof::new(c.names[d].clone(), c.joints[d].clone());
+            Dof {
+                closes: c.closes[d],
+                breakaway: c.breakaway[d],
+                default: c.defaults[d],
+                force: c.forces[d],
+                offsets: c
+                    .offsets
+                    .as_ref()
+                    .map_or(plain.offsets.clone(), |o| o[d].clone()),
+                preshapes: c.preshapes.as_ref().map_or_else(Vec::new, |p| p[d].clone()),
+                ..plain
+            }
+        })
+        .collect())
+}
+
+/// The grasp frame of a spec: each value not given is the core's default, all checked.
+fn grasp_frame_from(
+    approach: Option<[f64; 3]>,
+    thumb: Option<[f64; 3]>,
+    friction: Option<f64>,
+    torsion: Option<f64>,
+) -> Result<GraspFrame> {
+    let defaults = GraspFrame::default();
+    GraspFrame::new(
+        approach.map_or(defaults.approach, Vector3::from),
+        thumb.map_or(defaults.thumb, Vector3::from),
+        friction.unwrap_or(defaults.friction),
+        torsion.unwrap_or(defaults.torsion),
+    )
 }
 
 #[pymethods]
@@ -74,43 +134,18 @@ impl PyHandModel {
                 &joint_axes,
                 &joint_limits,
             )?;
-            let nd = dof_names.len();
-            if dof_joints.len() != nd
-                || dof_closes.len() != nd
-                || dof_breakaway.len() != nd
-                || dof_defaults.len() != nd
-                || dof_forces.len() != nd
-                || dof_offsets.as_ref().is_some_and(|o| o.len() != nd)
-                || dof_preshapes.as_ref().is_some_and(|o| o.len() != nd)
-            {
-                return Err(Error::Hand("dof arrays disagree in length".into()));
-            }
-            let dofs = (0..nd)
-                .map(|d| {
-                    let plain = Dof::new(dof_names[d].clone(), dof_joints[d].clone());
-                    Dof {
-                        closes: dof_closes[d],
-                        breakaway: dof_breakaway[d],
-                        default: dof_defaults[d],
-                        force: dof_forces[d],
-                        offsets: dof_offsets
-                            .as_ref()
-                            .map_or(plain.offsets.clone(), |o| o[d].clone()),
-                        preshapes: dof_preshapes
-                            .as_ref()
-                            .map_or_else(Vec::new, |p| p[d].clone()),
-                        ..plain
-                    }
-                })
-                .collect();
+            let dofs = dofs_from(DofColumns {
+                names: dof_names,
+                joints: dof_joints,
+                closes: dof_closes,
+                breakaway: dof_breakaway,
+                defaults: dof_defaults,
+                forces: dof_forces,
+                offsets: dof_offsets,
+                preshapes: dof_preshapes,
+            })?;
             let links = link_names.len();
-            let defaults = GraspFrame::default();
-            let frame = GraspFrame::new(
-                approach.map_or(defaults.approach, Vector3::from),
-                thumb.map_or(defaults.thumb, Vector3::from),
-                friction.unwrap_or(defaults.friction),
-                torsion.unwrap_or(defaults.torsion),
-            )?;
+            let frame = grasp_frame_from(approach, thumb, friction, torsion)?;
             let names = Arc::new(joint_names.clone());
             let inner =
                 HandModel::new(name, link_names, joints, dofs, palm)?.with_grasp_frame(frame);
