@@ -8,10 +8,12 @@ use super::contacts::{collect_contacts, Contact};
 use super::geometry::{HandGeometry, Scene};
 use super::parallel_jaw::ParallelJaw;
 use super::{CONTACT_THRESHOLD, MAX_APPROACH};
-use crate::error::{input_err, Result};
+use crate::error::{input_err, Error, Result};
 use crate::geometry::glam::to_pose;
 use crate::hand::{Dof, HandModel};
-use crate::quality::{epsilon_at_least, grasp_quality, GraspQuality, QualityOptions};
+use crate::quality::{
+    epsilon_at_least, friction_problem, grasp_quality, GraspQuality, QualityOptions,
+};
 
 /// What happened to a candidate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -83,12 +85,8 @@ impl SimulateOptions {
                 self.max_approach
             ));
         }
-        if let Some(mu) = self.friction {
-            if !(mu.is_finite() && mu >= 0.0) {
-                return Err(input_err!(
-                    "friction must be non-negative and finite, got {mu}"
-                ));
-            }
+        if let Some(problem) = self.friction.and_then(friction_problem) {
+            return Err(Error::Input(problem));
         }
         Ok(())
     }

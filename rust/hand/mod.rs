@@ -11,6 +11,7 @@ mod kinematics;
 use nalgebra::{Isometry3, Unit, Vector3};
 
 use crate::error::{Error, Result};
+use crate::quality::{friction_problem, torsion_problem};
 pub use kinematics::HandKinematics;
 pub(crate) use kinematics::{free_axis, insert_hand, Assembly, HandParts, InsertedHand};
 
@@ -209,15 +210,8 @@ impl GraspFrame {
                 thumb.as_slice()
             )));
         }
-        if !(friction.is_finite() && friction >= 0.0) {
-            return Err(hand_err(format!(
-                "friction must be non-negative and finite, got {friction}"
-            )));
-        }
-        if !(torsion.is_finite() && torsion >= 0.0) {
-            return Err(hand_err(format!(
-                "torsion must be a non-negative radius in metres, got {torsion}"
-            )));
+        if let Some(problem) = friction_problem(friction).or_else(|| torsion_problem(torsion)) {
+            return Err(hand_err(problem));
         }
         Ok(GraspFrame {
             approach,

@@ -18,7 +18,7 @@ pub use hull::{
 };
 use wrench::{contact_wrenches, Wrench};
 
-use crate::error::{input_err, Result};
+use crate::error::{input_err, Error, Result};
 
 /// ε at or below this counts as "on the boundary", not force-closed. Wrenches are per unit
 /// normal force (dimensionless, of order 1), so this is rounding level.
@@ -220,14 +220,26 @@ fn minkowski_sum(per_contact: &[Vec<Wrench>]) -> Result<Vec<Wrench>> {
     }
 }
 
+/// Why `friction` is not a Coulomb friction coefficient (finite and ≥ 0), or `None`: the one
+/// rule for every friction the package takes (quality options, hand specs, simulation), each
+/// caller raising it as its own kind of error.
+pub fn friction_problem(friction: f64) -> Option<String> {
+    (!(friction.is_finite() && friction >= 0.0))
+        .then(|| format!("friction must be non-negative and finite, got {friction}"))
+}
+
+/// Why `torsion` is not a soft-finger torsional friction radius (finite and ≥ 0, metres), or
+/// `None` (the rule for quality options and hand specs alike).
+pub fn torsion_problem(torsion: f64) -> Option<String> {
+    (!(torsion.is_finite() && torsion >= 0.0))
+        .then(|| format!("torsion must be a non-negative radius in metres, got {torsion}"))
+}
+
 impl QualityOptions {
     /// Checks friction (≥ 0), the cone's edge count (3 to 64) and the torsion radius (≥ 0).
     pub fn check(&self) -> Result<()> {
-        if !(self.friction.is_finite() && self.friction >= 0.0) {
-            return Err(input_err!(
-                "friction must be non-negative and finite, got {}",
-                self.friction
-            ));
+        if let Some(problem) = friction_problem(self.friction) {
+            return Err(Error::Input(problem));
         }
         if !(3..=64).contains(&self.cone_edges) {
             return Err(input_err!(
@@ -235,11 +247,8 @@ impl QualityOptions {
                 self.cone_edges
             ));
         }
-        if !(self.torsion.is_finite() && self.torsion >= 0.0) {
-            return Err(input_err!(
-                "torsion must be non-negative, got {}",
-                self.torsion
-            ));
+        if let Some(problem) = torsion_problem(self.torsion) {
+            return Err(Error::Input(problem));
         }
         Ok(())
     }

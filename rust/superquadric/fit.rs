@@ -481,12 +481,7 @@ fn surface_term(opts: &FitOptions, fit_set: &[Point3<f64>]) -> Result<Option<Sur
     if !opts.two_sided {
         return Ok(None);
     }
-    if !(opts.surface_weight.is_finite() && opts.surface_weight >= 0.0) {
-        return Err(Error::Fit(format!(
-            "surface_weight must be finite and non-negative, got {}",
-            opts.surface_weight
-        )));
-    }
+    // The weight was checked with the other options (FitOptions::check).
     let free = match &opts.free_space {
         Some(free) => free.clone(),
         None => Arc::new(FreeSpace::new(fit_set)),

@@ -219,7 +219,7 @@ impl Default for ShakeOptions {
     fn default() -> Self {
         ShakeOptions {
             mass: 0.2,
-            friction: 1.0,
+            friction: crate::quality::DEFAULT_FRICTION,
             timestep: 1.0 / 240.0,
             squeeze_time: 0.25,
             gravity_time: 0.5,
@@ -251,8 +251,10 @@ impl ShakeOptions {
                 return Err(input_err!("{name} must be positive and finite, got {v}"));
             }
         }
+        if let Some(problem) = crate::quality::friction_problem(self.friction) {
+            return Err(crate::error::Error::Input(problem));
+        }
         let non_negative = [
-            ("friction", self.friction),
             ("squeeze time", self.squeeze_time),
             ("gravity time", self.gravity_time),
             ("squeeze overshoot", self.squeeze_overshoot),
