@@ -10,7 +10,7 @@ Grasp spec format (TOML)::
     approach = [0, 0, 1]        # approach direction in the palm frame (palm first)
     thumb = [0, 1, 0]           # thumb reference direction in the palm frame (a gripper's
                                 #   closing axis)
-    friction = 1.0              # contact friction of the fingers
+    friction = 1.0              # contact friction of the fingers (DEFAULT_FRICTION if absent)
     torsion = 0.0               # soft-finger torsional friction radius (m); 0: point contacts
 
     [packages]                  # optional: package:// names -> folders (relative to the spec)
@@ -25,7 +25,8 @@ Grasp spec format (TOML)::
     default = 0.0               # preshape / open value (clamped to the joint limits)
     preshapes = [0.0, 1.571]    # optional, a DOF that does not close: further preshape values
                                 #   the planner tries (PlanOptions.preshapes; within the limits)
-    force = 20.0                # fingertip force limit in newtons (the shake test's motors)
+    force = 20.0                # fingertip force limit in newtons (the shake test's motors;
+                                #   DEFAULT_FINGER_FORCE if absent)
 
 Joints are revolute, continuous, prismatic (limits in metres, moving along ``axis``) or fixed;
 revolute and prismatic joints need a ``<limit>``. Joint limits come from the URDF; negative
@@ -43,7 +44,8 @@ instead, with one :class:`HandWarning` per hand listing those links.
 
 With no spec, ``Hand.from_urdf(urdf)`` infers one (:func:`infer_spec`): the palm is the URDF's
 root link; every movable joint that is not a mimic is a DOF (with its mimic followers), friction
-1.0, no torsion, force the leader's ``<limit effort>`` (else 20 N); a revolute DOF holds 0
+``DEFAULT_FRICTION``, no torsion, force the leader's ``<limit effort>`` (else
+``DEFAULT_FINGER_FORCE``); a revolute DOF holds 0
 (clamped to its limits) and does not close; a prismatic DOF closes towards the end of its range
 where the collision pieces its joints move are closer together (pieces of different moving
 joints to each other; for a single moving joint, to the rest of the hand), measured by forward
@@ -591,10 +593,6 @@ class Hand:
         self.link_names = list(parsed.links)
         self.joint_names = [j.name for j in parsed.joints]
         self.palm_link = palm_link
-        self.approach = approach
-        self.thumb = thumb
-        self.friction = friction
-        self.torsion = torsion
         self.collision_shapes = parsed.shapes
         self.source = source
         #: The kinematic tree, joint by joint (for exports that rebuild the hand elsewhere).
@@ -612,15 +610,22 @@ class Hand:
                     )
         if palm_link not in link_index:
             raise HandError(f"{source}: palm_link {palm_link!r} is not a link of the URDF")
+        # As given, so that a pickled hand rebuilds the very same model.
+        self._frame_given = (approach, thumb, friction, torsion)
         try:
-            self._model = self._build_model(link_index, joint_index)
+            self._model = self._build_model(link_index, joint_index, self._frame_given)
         except HandError as exc:
             raise HandError(f"{source}: {exc}") from None
-        # The grasp frame as the core holds it: the spec's values, or the core's defaults.
-        self.approach = np.array(self._model.approach)
-        self.thumb = np.array(self._model.thumb)
-        self.friction = self._model.friction
-        self.torsion = self._model.torsion
+        # The grasp frame as the core holds it: the spec's values (directions made unit
+        # length), or the core's defaults.
+        #: Palm-frame approach direction (unit).
+        self.approach: np.ndarray = np.array(self._model.approach)
+        #: Palm-frame thumb reference direction (unit).
+        self.thumb: np.ndarray = np.array(self._model.thumb)
+        #: Contact friction of the fingers.
+        self.friction: float = self._model.friction
+        #: Soft-finger torsional friction radius (m).
+        self.torsion: float = self._model.torsion
 
     def __getstate__(self) -> dict[str, Any]:
         """Pickles the hand's description; the core's model is built again from it on loading
@@ -634,9 +639,15 @@ class Hand:
         self._model = self._build_model(
             {name: i for i, name in enumerate(self.link_names)},
             {name: i for i, name in enumerate(self.joint_names)},
+            self._frame_given,
         )
 
-    def _build_model(self, link_index: dict[str, int], joint_index: dict[str, int]) -> Any:
+    def _build_model(
+        self, link_index: dict[str, int], joint_index: dict[str, int], frame: tuple[Any, ...]
+    ) -> Any:
+        """The core's model of this hand; ``frame`` is (approach, thumb, friction, torsion),
+        each ``None`` for the core's default."""
+        approach, thumb, friction, torsion = frame
         specs = self.joint_specs
         return _core.HandModel(
             self.name,
@@ -665,11 +676,11 @@ class Hand:
                 for link, shapes in self.collision_shapes.items()
                 for shape in shapes
             ],
-            approach=None if self.approach is None else tuple(float(x) for x in self.approach),
-            thumb=None if self.thumb is None else tuple(float(x) for x in self.thumb),
-            friction=self.friction,
+            approach=None if approach is None else tuple(float(x) for x in approach),
+            thumb=None if thumb is None else tuple(float(x) for x in thumb),
+            friction=friction,
             dof_offsets=[[d.offsets.get(j, 0.0) for j in d.joints] for d in self.dofs],
-            torsion=self.torsion,
+            torsion=torsion,
             dof_preshapes=[list(d.preshapes) for d in self.dofs],
         )
 
@@ -725,15 +736,13 @@ class Hand:
             parsed.name = str(hand["name"])
 
         def vector(key: str) -> np.ndarray | None:
-            """The spec's direction, made unit length where it can be (the core checks it)."""
+            """The spec's direction as given (the core checks it and makes it unit length)."""
             if key not in hand:
                 return None
             try:
-                v = np.asarray(hand[key], dtype=float).reshape(3)
+                return np.asarray(hand[key], dtype=float).reshape(3)
             except (TypeError, ValueError) as exc:
                 raise HandError(f"{source}: [hand].{key} must be 3 numbers") from exc
-            norm = np.linalg.norm(v)
-            return v / norm if np.isfinite(norm) and norm > 0 else v
 
         def number(key: str) -> float | None:
             return _spec_number(hand, key, 0.0, f"{source}: [hand]") if key in hand else None

@@ -3,6 +3,7 @@ and the stages timed here, and read back from a plan file's ``"stats"`` object."
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -100,7 +101,8 @@ class PlanStats:
     @classmethod
     def from_dict(cls, d: Any) -> PlanStats:
         """The statistics of a plan file's ``"stats"`` object; :class:`PlanError` for a value
-        of the wrong kind (absent fields take their defaults)."""
+        of the wrong kind. Absent fields take their defaults, and keys this version does not
+        know are passed over (the file's version is checked by the reader)."""
         if not isinstance(d, dict):
             raise PlanError(f"stats must be an object, got {type(d).__name__}")
         rejected = d.get("rejected", {})
@@ -116,11 +118,11 @@ class PlanStats:
         if "threshold" in d:
             fields["threshold"] = _real(d, "threshold")
         if d.get("seconds") is not None:
-            fields["seconds"] = _real(d, "seconds")
+            fields["seconds"] = _real(d, "seconds", least=0.0)
         stages = d.get("stage_seconds", {})
         if not isinstance(stages, dict):
             raise PlanError(f"stats: stage_seconds must be an object, got {stages!r}")
-        fields["stage_seconds"] = {_stage(s): _real(stages, s) for s in stages}
+        fields["stage_seconds"] = {str(s): _real(stages, s, least=0.0) for s in stages}
         return cls(**fields)
 
 
@@ -131,11 +133,17 @@ def _count(d: dict[str, Any], key: str) -> int:
     return int(v)
 
 
-def _real(d: dict[str, Any], key: str) -> float:
+def _real(d: dict[str, Any], key: str, least: float = -math.inf) -> float:
     v = d[key]
-    if isinstance(v, bool) or not isinstance(v, int | float | np.number):
-        raise PlanError(f"stats: {key} must be a number, got {v!r}")
-    return float(v)
+    if not isinstance(v, bool) and isinstance(v, int | float | np.number):
+        try:
+            x = float(v)
+        except OverflowError:
+            x = math.nan
+        if math.isfinite(x) and x >= least:
+            return x
+    bound = "" if least == -math.inf else f" >= {least:g}"
+    raise PlanError(f"stats: {key} must be a finite number{bound}, got {v!r:.40}")
 
 
 def _text(d: dict[str, Any], key: str) -> str:
@@ -143,9 +151,3 @@ def _text(d: dict[str, Any], key: str) -> str:
     if not isinstance(v, str):
         raise PlanError(f"stats: {key} must be a string, got {v!r}")
     return v
-
-
-def _stage(name: Any) -> str:
-    if name not in STAGES:
-        raise PlanError(f"stats: unknown stage {name!r} (stages: {', '.join(STAGES)})")
-    return str(name)

@@ -160,8 +160,8 @@ pub struct HandModel {
 }
 
 /// How a hand meets an object: the palm-frame approach and thumb directions and the contact
-/// friction of its fingers (what the grasp spec adds to the URDF). The directions are kept as
-/// given (checked, not normalised): consumers normalise them where they use them.
+/// friction of its fingers (what the grasp spec adds to the URDF). The directions are unit
+/// vectors ([`GraspFrame::new`] normalises what it is given).
 #[derive(Debug, Clone, PartialEq)]
 pub struct GraspFrame {
     /// Palm-frame direction the palm moves in to approach the object.
@@ -189,7 +189,7 @@ impl Default for GraspFrame {
 
 impl GraspFrame {
     /// Checks an approach direction, a thumb direction, a friction coefficient and a torsion
-    /// radius.
+    /// radius, and keeps the directions at unit length.
     pub fn new(
         approach: Vector3<f64>,
         thumb: Vector3<f64>,
@@ -214,8 +214,8 @@ impl GraspFrame {
             return Err(hand_err(problem));
         }
         Ok(GraspFrame {
-            approach,
-            thumb,
+            approach: a,
+            thumb: thumb.normalize(),
             friction,
             torsion,
         })
