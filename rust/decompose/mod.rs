@@ -119,13 +119,10 @@ impl DecomposeOptions {
                 self.split_threshold
             ));
         }
-        if !(self.surface_weight.is_finite() && self.surface_weight >= 0.0) {
-            return Err(input_err!(
-                "surface_weight must be non-negative and finite, got {}",
-                self.surface_weight
-            ));
+        match crate::superquadric::surface_weight_problem(self.surface_weight) {
+            Some(problem) => Err(Error::Input(problem)),
+            None => Ok(()),
         }
-        Ok(())
     }
 }
 

@@ -53,6 +53,13 @@ const REFINE_TIE: f64 = 1.02;
 /// outside-share benchmark (benches/bench_outside.py).
 pub const DEFAULT_SURFACE_WEIGHT: f64 = 1.0;
 
+/// Why `weight` is not a two-sided fit's λ (finite and ≥ 0), or `None`: the one rule for the
+/// fit's and the decomposition's options.
+pub fn surface_weight_problem(weight: f64) -> Option<String> {
+    (!(weight.is_finite() && weight >= 0.0))
+        .then(|| format!("surface_weight must be non-negative and finite, got {weight}"))
+}
+
 type Mat11 = SMatrix<f64, 11, 11>;
 type Vec11 = SVector<f64, 11>;
 
@@ -147,13 +154,10 @@ impl FitOptions {
                 "max_iterations and screen_iterations must be at least 1"
             ));
         }
-        if !(self.surface_weight.is_finite() && self.surface_weight >= 0.0) {
-            return Err(crate::error::input_err!(
-                "surface_weight must be non-negative and finite, got {}",
-                self.surface_weight
-            ));
+        match surface_weight_problem(self.surface_weight) {
+            Some(problem) => Err(crate::error::Error::Input(problem)),
+            None => Ok(()),
         }
-        Ok(())
     }
 }
 

@@ -13,8 +13,8 @@ mod surface;
 mod two_sided;
 
 pub use fit::{
-    fit_superquadric, CutPlane, FitOptions, FitReport, StartKind, DEFAULT_SURFACE_WEIGHT,
-    FIT_SHAPE_MAX, FIT_SHAPE_MIN, MIN_FIT_POINTS,
+    fit_superquadric, surface_weight_problem, CutPlane, FitOptions, FitReport, StartKind,
+    DEFAULT_SURFACE_WEIGHT, FIT_SHAPE_MAX, FIT_SHAPE_MIN, MIN_FIT_POINTS,
 };
 pub use kernel::{ParamJacobian, RadialKernel};
 pub use model::{Superquadric, MAX_SHAPE, MIN_SHAPE};
