@@ -258,24 +258,30 @@ pub(crate) fn initial_simplex(points: &[V6], tol: f64) -> (usize, [usize; DIM + 
     (count - 1, chosen)
 }
 
+/// The largest coordinate magnitude of `points` (the scale of the tolerances), once they are
+/// known to be finite and between DIM + 1 and the hull's maximum in number.
+fn checked_scale(points: &[V6]) -> Result<f64, HullError> {
+    if points.iter().any(|p| p.iter().any(|c| !c.is_finite())) {
+        return Err(HullError::NotFinite);
+    }
+    if points.len() <= DIM {
+        return Err(HullError::TooFewPoints(points.len()));
+    }
+    if points.len() > super::hull::MAX_POINTS {
+        return Err(HullError::TooManyPoints(points.len()));
+    }
+    Ok(points
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, c| m.max(c.abs()))
+        .max(f64::MIN_POSITIVE))
+}
+
 impl Polytope {
     /// Starts from the initial simplex of `points`; with `lists`, every other point is put on
     /// the conflict list of each simplex facet it lies outside.
     pub(crate) fn start(&mut self, points: &[V6], lists: bool) -> Result<(), HullError> {
-        if points.iter().any(|p| p.iter().any(|c| !c.is_finite())) {
-            return Err(HullError::NotFinite);
-        }
-        if points.len() <= DIM {
-            return Err(HullError::TooFewPoints(points.len()));
-        }
-        if points.len() > super::hull::MAX_POINTS {
-            return Err(HullError::TooManyPoints(points.len()));
-        }
-        let scale = points
-            .iter()
-            .flatten()
-            .fold(0.0f64, |m, c| m.max(c.abs()))
-            .max(f64::MIN_POSITIVE);
+        let scale = checked_scale(points)?;
         self.tol = PLANE_TOLERANCE * scale;
         let (rank, simplex) = initial_simplex(points, RANK_TOLERANCE * scale);
         if rank < DIM {
@@ -321,26 +327,32 @@ impl Polytope {
         self.point_stamp.resize(points.len(), 0);
         self.point_generation = 0;
         if lists {
-            for f in 0..self.faces.len() {
-                let face = self.faces[f];
-                let start = self.pool.len();
-                let mut far = (NONE, f64::NEG_INFINITY);
-                for (i, p) in self.pts.iter().enumerate() {
-                    let h = dot(&face.n, p) - face.d;
-                    if h > self.tol && !simplex.contains(&i) {
-                        self.pool.push(i as u32);
-                        if h > far.1 {
-                            far = (i as u32, h);
-                        }
-                    }
-                }
-                let face = &mut self.faces[f];
-                face.out_start = start as u32;
-                face.out_len = (self.pool.len() - start) as u32;
-                face.far = far.0;
-            }
+            self.assign_outside(&simplex);
         }
         Ok(())
+    }
+
+    /// Puts every point but the simplex's on the conflict list of each starting facet it lies
+    /// outside, and notes each facet's farthest.
+    fn assign_outside(&mut self, simplex: &[usize]) {
+        for f in 0..self.faces.len() {
+            let face = self.faces[f];
+            let start = self.pool.len();
+            let mut far = (NONE, f64::NEG_INFINITY);
+            for (i, p) in self.pts.iter().enumerate() {
+                let h = dot(&face.n, p) - face.d;
+                if h > self.tol && !simplex.contains(&i) {
+                    self.pool.push(i as u32);
+                    if h > far.1 {
+                        far = (i as u32, h);
+                    }
+                }
+            }
+            let face = &mut self.faces[f];
+            face.out_start = start as u32;
+            face.out_len = (self.pool.len() - start) as u32;
+            face.far = far.0;
+        }
     }
 
     /// The facets seen from `p` (flood fill from `seed`, which must see it) and the horizon
