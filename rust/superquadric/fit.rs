@@ -50,7 +50,8 @@ const SCREEN_ITERATIONS: usize = 20;
 const REFINE_TIE: f64 = 1.02;
 /// λ of the two-sided fit: the mean squared excess distance of the surface samples outside the
 /// cloud counts this many times the mean squared radial error of the points. Chosen on the
-/// outside-share benchmark (benches/bench_outside.py).
+/// outside-share benchmark (benches/bench_outside.py): heavier terms (10, 100, 1000) pull the
+/// nodes further onto the object but double to quadruple the radial error (README).
 pub const DEFAULT_SURFACE_WEIGHT: f64 = 1.0;
 
 /// Why `weight` is not a two-sided fit's λ (finite and ≥ 0), or `None`: the one rule for the
