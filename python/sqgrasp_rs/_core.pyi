@@ -5,7 +5,7 @@ from typing import final
 
 import numpy as np
 import numpy.typing as npt
-from typing_extensions import disjoint_base
+from typing_extensions import Self, disjoint_base
 
 __all__ = [
     "CONTACT_THRESHOLD",
@@ -100,7 +100,7 @@ class Superquadric:
         scale: npt.NDArray[np.float64],
         shape: npt.NDArray[np.float64],
         pose: npt.NDArray[np.float64] | None = None,
-    ) -> Superquadric: ...
+    ) -> Self: ...
     @property
     def scale(self) -> npt.NDArray[np.float64]: ...
     @property

@@ -39,10 +39,17 @@ class DecompositionWarning(UserWarning):
     """The decomposition did something the caller should know (fewer leaves, bridged bodies)."""
 
 
+def node_superquadric(node: TreeNode) -> Superquadric:
+    """A node's superquadric as the package's class (a package tree holds them so already; a
+    node built from the core's class is wrapped)."""
+    sq = node.superquadric
+    return sq if isinstance(sq, Superquadric) else Superquadric._wrap(sq)
+
+
 def _node_to_dict(node: TreeNode) -> dict[str, Any]:
     return {
         "id": node.id,
-        "superquadric": node.superquadric.to_dict(),
+        "superquadric": node_superquadric(node).to_dict(),
         "parent": node.parent,
         "children": None if node.children is None else list(node.children),
         "point_indices": node.point_indices.tolist(),
@@ -96,7 +103,7 @@ class DecompositionTree(_core.DecompositionTree):
     def superquadrics(self, m: int | None = None) -> list[Superquadric]:
         """The superquadrics of ``cut(m)``, or of every node."""
         nodes = self.nodes if m is None else self.cut(m)
-        return [node.superquadric for node in nodes]
+        return [node_superquadric(node) for node in nodes]
 
     # -- persistence -------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
@@ -187,7 +194,7 @@ class DecompositionTree(_core.DecompositionTree):
         for m in range(1, levels + 1):
             items = []
             for node in self.cut(m):
-                items.append((node.superquadric.to_trimesh(48), colour_of[node.id], 1.0))
+                items.append((node_superquadric(node).to_trimesh(48), colour_of[node.id], 1.0))
             panels.append((f"{m} superquadric{'s' if m > 1 else ''}", items))
         return render_panels(panels, path)
 
@@ -234,7 +241,7 @@ def decompose(
     free space of the whole cloud, so that nodes stay nearer the object, at 2.4× the time;
     the default is the paper's one-sided fit. ``surface_weight`` (λ) weighs the surface term.
     """
-    given = dict(
+    given: dict[str, Any] = dict(
         n=n,
         k=k,
         seed=seed,

@@ -198,6 +198,14 @@ def _read_spec(spec: str | Path) -> dict[str, Any]:
         raise HandError(f"{path}: malformed TOML: {exc}") from exc
 
 
+def _triple(v: Any) -> tuple[float, float, float]:
+    """A palm-frame direction as the core takes it (three floats)."""
+    values = np.asarray(v, dtype=float).ravel()
+    if values.shape != (3,):
+        raise HandError(f"a palm-frame direction needs 3 numbers, got {values.size}")
+    return (float(values[0]), float(values[1]), float(values[2]))
+
+
 def _resolve(filename: str, urdf: Path, packages: dict[str, Path]) -> Path:
     if filename.startswith("package://"):
         package, _, rest = filename[len("package://") :].partition("/")
@@ -222,6 +230,8 @@ def _mesh_hull(g: Any, urdf: Path, packages: dict[str, Path], where: str) -> np.
         raise HandError(f"{urdf}: {where}: mesh file {path} not found")
     try:
         mesh = trimesh.load(str(path), force="mesh", process=False)
+        if not isinstance(mesh, trimesh.Trimesh):
+            raise TypeError(f"it holds a {type(mesh).__name__}, not a triangle mesh")
         scale = np.ones(3) if g.mesh.scale is None else np.broadcast_to(g.mesh.scale, 3)
         hull = trimesh.Trimesh(mesh.vertices * scale, mesh.faces).convex_hull
     except Exception as exc:
@@ -676,8 +686,8 @@ class Hand:
                 for link, shapes in self.collision_shapes.items()
                 for shape in shapes
             ],
-            approach=None if approach is None else tuple(float(x) for x in approach),
-            thumb=None if thumb is None else tuple(float(x) for x in thumb),
+            approach=None if approach is None else _triple(approach),
+            thumb=None if thumb is None else _triple(thumb),
             friction=friction,
             dof_offsets=[[d.offsets.get(j, 0.0) for j in d.joints] for d in self.dofs],
             torsion=torsion,

@@ -74,7 +74,9 @@ def _single_mesh(loaded: Any, path: Path, max_faces: int | None) -> trimesh.Trim
         meshes = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh) and len(g.faces)]
         if not meshes:
             raise MeshError(f"{path}: the file holds no triangle geometry")
-        return trimesh.util.concatenate(meshes)
+        joined = trimesh.util.concatenate(meshes)
+        assert isinstance(joined, trimesh.Trimesh)  # concatenating meshes gives a mesh
+        return joined
     if isinstance(loaded, trimesh.Trimesh):
         _check_faces(len(loaded.faces), max_faces, path)
         return loaded

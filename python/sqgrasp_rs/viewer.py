@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import trimesh
 
+from .decompose import node_superquadric
 from .errors import InputError, MeshError
 from .export import HAND_COLOUR, OBJECT_COLOUR, check_grasp, join, link_geometry
 from .hand import Hand, plan_hand
@@ -199,7 +200,7 @@ class Viewer:
         for node in tree.nodes:
             self._tree_nodes[node.id] = self._add_mesh(
                 f"/tree/node_{node.id}",
-                node.superquadric.to_trimesh(48),
+                node_superquadric(node).to_trimesh(48),
                 colours[node.id],
                 opacity=TREE_OPACITY,
                 visible=False,
