@@ -68,6 +68,32 @@ def test_json_round_trip(flask_tree, tmp_path):
         sg.DecompositionTree.load(tmp_path / "missing.json")
 
 
+def test_a_tree_of_core_superquadrics_saves_and_reads_as_the_packages(flask_tree, tmp_path):
+    """Nodes built with the core's superquadric class (not the package's) still save, load
+    and list as sg.Superquadric with the same parameters."""
+    _, tree = flask_tree
+    nodes = [
+        sg.TreeNode(
+            n.id,
+            sg._core.Superquadric(n.superquadric.scale, n.superquadric.shape, n.superquadric.pose),
+            n.parent,
+            n.children,
+            n.point_indices,
+            n.fit_error,
+            n.depth,
+            n.level,
+        )
+        for n in tree
+    ]
+    core_built = sg.DecompositionTree(nodes, tree.points)
+    assert not any(isinstance(n.superquadric, sg.Superquadric) for n in core_built)
+    listed = core_built.superquadrics()
+    assert all(type(sq) is sg.Superquadric for sq in listed)
+    back = sg.DecompositionTree.load(core_built.save(tmp_path / "core.json"))
+    for a, b in zip(tree, back, strict=True):
+        assert a.superquadric == b.superquadric
+
+
 def test_render_is_headless(flask_tree, tmp_path):
     mesh, tree = flask_tree
     out = tree.render(tmp_path / "tree.png", mesh=mesh)
