@@ -211,6 +211,14 @@ def _triangle():
     return trimesh.Trimesh([[0, 0, 0], [0.05, 0, 0], [0, 0.05, 0]], [[0, 1, 2]], process=False)
 
 
+def test_an_empty_mesh_is_called_empty_not_flat():
+    """An empty mesh has no vertices, so it also passes the coplanarity test; the plan names
+    what is wrong with it, for every strategy."""
+    for strategy in ("tree", "uniform"):
+        with pytest.raises(sg.MeshError, match="no faces"):
+            sg.plan_grasps(trimesh.Trimesh(), strategy=strategy)
+
+
 def test_single_triangle_mesh(tmp_path):
     path = tmp_path / "triangle.obj"
     _triangle().export(path)

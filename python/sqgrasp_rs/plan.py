@@ -283,14 +283,14 @@ def plan_grasps(
         ),
     )
     hand = as_hand(hand)
-    if opts.strategy != "uniform" and isinstance(mesh, trimesh.Trimesh) and is_flat(mesh):
+    t_scene = time.perf_counter()
+    scene = make_scene(mesh, obstacles)  # checks the mesh (an empty one is refused here)
+    timings: dict[str, float] = {"scene": time.perf_counter() - t_scene}
+    if opts.strategy != "uniform" and is_flat(mesh):
         raise MeshError(
             "the mesh is flat (all its vertices in a plane): a decomposition tree needs a 3-D "
             "object; strategy='uniform' plans on the surface itself"
         )
-    t_scene = time.perf_counter()
-    scene = make_scene(mesh, obstacles)
-    timings: dict[str, float] = {"scene": time.perf_counter() - t_scene}
     source = _candidate_source(mesh, opts, timings)
     grasps, core_stats = _core.plan(hand._model, scene, opts, progress=progress, **source)
     grasps.sort(key=lambda g: -g.epsilon)
