@@ -126,6 +126,19 @@ def test_malformed_plan_npz_is_a_plan_error(case, tmp_path):
     assert str(err.value).startswith(str(path)) and "\n" not in str(err.value)
 
 
+@pytest.mark.parametrize("content", [b"garbage", b"", b"\x93NUMPY not a zip", b"PK\x03\x04 cut"])
+def test_a_file_that_is_no_npz_archive_says_so(content, tmp_path):
+    """Bytes that are no zip get a PlanError naming what the file is not (numpy's own message
+    would call them pickled data); a truncated zip is a PlanError too."""
+    path = tmp_path / "plan.npz"
+    path.write_bytes(content)
+    with pytest.raises(sg.PlanError) as err:
+        sg.load_plan(path)
+    assert str(err.value).startswith(str(path)) and "pickle" not in str(err.value)
+    if not content.startswith(b"PK"):
+        assert "not an NPZ archive" in str(err.value)
+
+
 def test_valid_files_still_load(tmp_path):
     plan = _plan()
     for name in ("plan.json", "plan.npz"):

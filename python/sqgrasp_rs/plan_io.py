@@ -22,6 +22,7 @@ import json
 import math
 import os
 import tempfile
+import zipfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -413,6 +414,9 @@ def _dicts_from_npz(z: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
 def _read_document(path: Path, max_bytes: int) -> tuple[Any, Any]:
     """(meta or JSON document, grasp dicts) of a plan file, sizes checked first."""
     if path.suffix.lower() == ".npz":
+        if path.is_file() and not zipfile.is_zipfile(path):
+            # np.load would take it for a pickle and say so, which misleads.
+            raise PlanError("the file is not an NPZ archive (a zip of arrays)")
         with np.load(path, allow_pickle=False) as z:
             check_npz_sizes(z, max_bytes)
             return _dicts_from_npz(z)
