@@ -52,6 +52,10 @@ def test_barrett_description(barrett):
     assert barrett.default_dofs[0] == pytest.approx(np.radians(60))
     np.testing.assert_allclose(barrett.dof_limits[0], [0, np.pi])
     np.testing.assert_allclose(barrett.dof_limits[1], [0, np.radians(140)])
+    # The spread's lower bound is 0 from f1_spread's limit over ratio -1: 0, not -0.
+    assert not np.signbit(barrett.dof_limits).any()
+    with pytest.raises(sg.InputError, match=r"outside its range \[0, "):
+        sg.simulate_grasp(barrett, sg.sample_object("bottle"), np.eye(4), dofs=[4.0, 0, 0, 0])
     assert barrett.palm_link == "palm" and barrett.friction == 1.0
     np.testing.assert_allclose(barrett.approach, [0, 0, 1])
     joints = barrett.joints([0.5, 1.2, 0.3, 0.9])

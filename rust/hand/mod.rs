@@ -356,8 +356,10 @@ fn bind_dofs(dofs: &mut [Dof], joints: &[Joint]) -> Result<Vec<Option<(usize, f6
                 dof.name
             )));
         }
-        dof.lower = lo;
-        dof.upper = hi.max(lo);
+        // + 0.0 turns a −0 bound (a zero limit divided by a negative ratio) into 0, so that
+        // messages and the Python side show [0, …], not [-0, …]; no value changes.
+        dof.lower = lo + 0.0;
+        dof.upper = hi.max(lo) + 0.0;
         if !dof.default.is_finite() {
             return Err(hand_err(format!("dof {}: default is not finite", dof.name)));
         }
