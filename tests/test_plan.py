@@ -162,6 +162,38 @@ def test_validated_plan_records_the_shake_test(barrett, tmp_path):
         assert [b.validation for b in back.grasps] == [g.validation for g in plan.grasps]
 
 
+def test_validate_best_tests_exactly_the_best_distinct_grasps(barrett, tmp_path, capsys):
+    """validate_best=k shake-tests the grasps plan.distinct(k) returns, each with the verdict
+    a separate test of it gives, and no other grasp; the counts are over those k."""
+    mesh = sg.sample_object("bottle")
+    plan = sg.plan_grasps(mesh, barrett, n=2, validate=True, validate_best=4)
+    best = plan.distinct(4)
+    assert len(best) == 4 < len(plan.grasps)
+    tested = [g for g in plan.grasps if g.validation is not None]
+    assert {id(g) for g in tested} == {id(g) for g in best}
+    assert [v.held for v in sg.validate_grasps(barrett, mesh, best)] == [
+        g.validation.held for g in best
+    ]
+    st = plan.stats
+    assert st.validated == 4 and st.held == sum(g.validation.held for g in best)
+    assert st.stable_held == sum(g.validation.held and g.epsilon >= st.threshold for g in best)
+    assert sg.PlanOptions(validate_best=4).validate_best == 4
+    assert sg.PlanOptions().validate_best is None and "validate_best=None" in repr(sg.PlanOptions())
+    with pytest.raises(sg.InputError, match="validate_best"):
+        sg.PlanOptions(validate_best=0)
+    with pytest.raises(sg.InputError, match="validate_best"):
+        sg.PlanOptions(validate_best=-2)
+    # Without validate it changes nothing; the command line's flag implies --validate.
+    plain = sg.plan_grasps(mesh, barrett, n=2, validate_best=4)
+    assert plain.stats.validated is None and all(g.validation is None for g in plain.grasps)
+    from sqgrasp_rs.cli import main
+
+    mesh_path = tmp_path / "bottle.obj"
+    mesh.export(mesh_path)
+    assert main(["plan", str(mesh_path), "--n", "2", "--validate-best", "2"]) == 0
+    assert "of 2 grasps held" in capsys.readouterr().out
+
+
 def test_strategies(barrett):
     mesh = sg.sample_object("hourglass")
     greedy = sg.plan_grasps(mesh, barrett, n=4, strategy="greedy")

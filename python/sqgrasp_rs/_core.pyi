@@ -542,6 +542,7 @@ class PlanOptions:
         screen: bool | None = None,
         screen_threshold: float | None = None,
         validate: bool | None = None,
+        validate_best: int | None = None,
         seed: int | None = None,
         preshapes: bool | None = None,
         thumbs: int | None = None,
@@ -568,6 +569,7 @@ class PlanOptions:
         screen: bool | None = None,
         screen_threshold: float | None = None,
         validate: bool | None = None,
+        validate_best: int | None = None,
         seed: int | None = None,
         preshapes: bool | None = None,
         thumbs: int | None = None,
@@ -615,6 +617,8 @@ class PlanOptions:
     def screen_threshold(self) -> float: ...
     @property
     def validate(self) -> bool: ...
+    @property
+    def validate_best(self) -> int | None: ...
     @property
     def seed(self) -> int: ...
     @property

@@ -29,6 +29,8 @@ HAND_HELP = (
     f"a shipped hand ({', '.join(SHIPPED_HANDS)}; barrett), a URDF (with --spec, or its "
     "spec inferred) or a grasp spec (TOML)"
 )
+#: What --validate-best does.
+VALIDATE_BEST_HELP = "shake-test only the K best distinct grasps (implies --validate)"
 
 
 def _fit(args: argparse.Namespace) -> int:
@@ -110,7 +112,8 @@ def _plan(args: argparse.Namespace) -> int:
         strategy=args.strategy,
         seed=args.seed,
         level=args.level,
-        validate=args.validate,
+        validate=args.validate or args.validate_best is not None,
+        validate_best=args.validate_best,
         mass=args.mass,
         progress=bar,
         screen=args.screen,
@@ -129,15 +132,14 @@ def _plan(args: argparse.Namespace) -> int:
         f"{st.force_closed} force-closed, {st.stable} with eps >= {st.threshold}, "
         f"{st.seconds or 0.0:.2f} s"
     )
-    if args.validate:
+    validated = args.validate or args.validate_best is not None
+    if validated:
         print(
             f"shake    {st.held} of {st.validated} grasps held ({args.mass} kg); "
             f"{st.stable_held} of {st.stable} with eps >= {st.threshold}, "
             f"{st.stage_seconds['validate']:.2f} s"
         )
-    print(
-        "rank  eps     volume     level  node  contacts" + ("  held  slip" if args.validate else "")
-    )
+    print("rank  eps     volume     level  node  contacts" + ("  held  slip" if validated else ""))
     for k, g in enumerate(plan.distinct(args.top), 1):
         lvl = "-" if g.level is None else str(g.level)
         node = "-" if g.node is None else str(g.node)
@@ -208,9 +210,12 @@ def _export(args: argparse.Namespace) -> int:
 def _batch(args: argparse.Namespace) -> int:
     from .dataset import plan_dataset
 
-    names = ("n", "strategy", "level", "spacing", "threshold", "screen_threshold", "seed", "mass")
+    names: tuple[str, ...] = ("n", "strategy", "level", "spacing", "threshold", "seed", "mass")
+    names += ("screen_threshold", "validate_best")
     options = {k: getattr(args, k) for k in names if getattr(args, k) is not None}
     options.update({k: True for k in ("screen", "validate") if getattr(args, k)})
+    if args.validate_best is not None:
+        options["validate"] = True
     source = args.meshes[0] if len(args.meshes) == 1 else args.meshes
     bar = _BatchBar()
     result = plan_dataset(
@@ -350,6 +355,7 @@ def _plan_parser(sub: Any, common: argparse.ArgumentParser) -> None:
     plan.add_argument("--top", type=_count, default=3, help="distinct grasps to list (0: none)")
     plan.add_argument("--out", type=Path, help="write the plan (.json, or .npz for NumPy)")
     plan.add_argument("--validate", action="store_true", help="shake-test every grasp")
+    plan.add_argument("--validate-best", type=int, metavar="K", help=VALIDATE_BEST_HELP)
     plan.add_argument(
         "--mass", type=float, default=ShakeOptions().mass, help="object mass for --validate (kg)"
     )
@@ -431,6 +437,7 @@ def _demo(args: argparse.Namespace) -> int:
     args.hand, args.strategy, args.level, args.top, args.out = "barrett", "tree", None, 3, None
     args.spec = None
     args.validate, args.mass, args.screen = False, ShakeOptions().mass, False
+    args.validate_best = None
     args.grasp_render = _demo_picture(args.render)
     return _plan(args)
 
@@ -472,6 +479,7 @@ def _batch_parser(sub: Any, common: argparse.ArgumentParser) -> None:
         "--screen-threshold", type=float, help="eps a screened candidate must reach there"
     )
     batch.add_argument("--validate", action="store_true", help="shake-test every grasp")
+    batch.add_argument("--validate-best", type=int, metavar="K", help=VALIDATE_BEST_HELP)
     batch.add_argument("--mass", type=float, help="object mass for --validate (kg)")
     batch.set_defaults(run=_batch)
 

@@ -85,7 +85,7 @@ GRASP_COLUMNS = {
     "level": "cut of the tree the grasp came from (null: uniform strategy)",
     "node": "tree node id (null: uniform strategy)",
     "contacts": "number of contacts",
-    "held": "shake test: object kept (null unless validate=True)",
+    "held": "shake test: object kept (null unless validate=True; beyond validate_best too)",
     "slip": "shake test: largest slip of the centre of mass in the palm frame (m)",
     "rotation": "shake test: largest rotation relative to the palm (rad)",
 }

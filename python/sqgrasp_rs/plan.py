@@ -197,6 +197,7 @@ def plan_grasps(
     screen: bool | None = None,
     screen_threshold: float | None = None,
     validate: bool | None = None,
+    validate_best: int | None = None,
     mass: float | None = None,
     seed: int | None = None,
     self_collision: bool | None = None,
@@ -234,7 +235,10 @@ def plan_grasps(
     builds the tree and ranks the grasps (best ε first).
 
     With ``validate=True`` every returned grasp also gets a rapier shake test
-    (``grasp.validation``, see :mod:`sqgrasp_rs.validate`) with an object of ``mass`` kg.
+    (``grasp.validation``, see :mod:`sqgrasp_rs.validate`) with an object of ``mass`` kg;
+    ``validate_best=k`` tests only the k best distinct grasps, those ``plan.distinct(k)``
+    returns (the others keep ``validation = None``; a shake test takes tens of milliseconds,
+    so a plan of hundreds of grasps takes tens of seconds to test in full).
     ``self_collision`` makes closing fingers stop on the rest of the hand too (see
     :func:`sqgrasp_rs.simulate_grasp`). ``progress(stage, done, total)`` is called as the work
     advances ("simulate" per tree node, "validate" per chunk of grasps); the command line draws
@@ -274,6 +278,7 @@ def plan_grasps(
             screen=screen,
             screen_threshold=screen_threshold,
             validate=validate,
+            validate_best=validate_best,
             mass=mass,
             seed=seed,
             self_collision=self_collision,

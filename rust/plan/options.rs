@@ -103,8 +103,11 @@ pub struct PlanOptions {
     /// ([`DEFAULT_SCREEN_THRESHOLD`]; `threshold` screens to the paper's subspace G exactly; 0
     /// keeps every candidate that touches its superquadric).
     pub screen_threshold: f64,
-    /// Shake-test every returned grasp.
+    /// Shake-test the returned grasps.
     pub validate: bool,
+    /// With `validate`, shake-test only the k best distinct grasps (by ε, distinct as
+    /// `GraspPlan.distinct` picks them); `None`: every returned grasp.
+    pub validate_best: Option<usize>,
     /// Seeds the surface sampling and the decomposition.
     pub seed: u64,
     /// How each candidate is simulated on the mesh (friction `None`: the hand's).
@@ -128,6 +131,7 @@ impl Default for PlanOptions {
             screen: false,
             screen_threshold: DEFAULT_SCREEN_THRESHOLD,
             validate: false,
+            validate_best: None,
             seed: 0,
             simulate: SimulateOptions::default(),
             shake: ShakeOptions::default(),
@@ -199,6 +203,11 @@ impl PlanOptions {
             return Err(input_err!(
                 "thumbs must be one of {THUMB_CHOICES:?} orientations per approach point, got {}",
                 self.thumbs
+            ));
+        }
+        if self.validate_best == Some(0) {
+            return Err(input_err!(
+                "validate_best must be at least 1 (None: every grasp; validate=False: none)"
             ));
         }
         self.refine.check()?;

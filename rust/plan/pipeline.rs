@@ -397,24 +397,7 @@ impl Planner<'_, '_> {
     /// improved one as a new grasp from its seed's node.
     fn refine(&mut self) -> Result<()> {
         let t = Instant::now();
-        let mut order: Vec<usize> = (0..self.grasps.len())
-            .filter(|&i| epsilon(&self.grasps[i].outcome) > 0.0)
-            .collect();
-        // Best first; ties in candidate order (a stable sort), so the seeds are deterministic.
-        order.sort_by(|&a, &b| {
-            epsilon(&self.grasps[b].outcome).total_cmp(&epsilon(&self.grasps[a].outcome))
-        });
-        let poses: Vec<Isometry3<f64>> =
-            order.iter().map(|&i| self.grasps[i].outcome.pose).collect();
-        let approach = self.hand.grasp_frame().approach;
-        let picked = distinct(
-            &poses,
-            &approach,
-            self.opts.refine.seeds,
-            DISTINCT_POSITION,
-            DISTINCT_ANGLE,
-        )?;
-        let sources: Vec<usize> = picked.iter().map(|&k| order[k]).collect();
+        let sources = self.best_distinct(self.opts.refine.seeds, true)?;
         let mut seeds: Vec<RefineSeed> = sources
             .iter()
             .map(|&i| {
@@ -452,9 +435,31 @@ impl Planner<'_, '_> {
         Ok(())
     }
 
-    /// Shake-tests every grasp, in chunks between progress reports.
+    /// Indices of the `k` best distinct grasps: best ε first, ties in candidate order (a
+    /// stable sort, the order the caller ranks them in), distinct as `GraspPlan.distinct`
+    /// picks them; with `force_closed`, among those with ε > 0 only.
+    fn best_distinct(&self, k: usize, force_closed: bool) -> Result<Vec<usize>> {
+        let mut order: Vec<usize> = (0..self.grasps.len())
+            .filter(|&i| !force_closed || epsilon(&self.grasps[i].outcome) > 0.0)
+            .collect();
+        order.sort_by(|&a, &b| {
+            epsilon(&self.grasps[b].outcome).total_cmp(&epsilon(&self.grasps[a].outcome))
+        });
+        let poses: Vec<Isometry3<f64>> =
+            order.iter().map(|&i| self.grasps[i].outcome.pose).collect();
+        let approach = self.hand.grasp_frame().approach;
+        let picked = distinct(&poses, &approach, k, DISTINCT_POSITION, DISTINCT_ANGLE)?;
+        Ok(picked.iter().map(|&p| order[p]).collect())
+    }
+
+    /// Shake-tests the returned grasps (every one, or the `validate_best` best distinct), in
+    /// chunks between progress reports.
     fn validate(&mut self) -> Result<()> {
-        if self.grasps.is_empty() {
+        let chosen: Vec<usize> = match self.opts.validate_best {
+            Some(k) => self.best_distinct(k, false)?,
+            None => (0..self.grasps.len()).collect(),
+        };
+        if chosen.is_empty() {
             self.stats.validation_counts(&[], self.opts.threshold);
             return Ok(());
         }
@@ -466,32 +471,30 @@ impl Planner<'_, '_> {
             ..self.opts.shake.clone()
         };
         // The palm as a caller holding the grasp's 4×4 pose would pass it.
-        let held: Vec<(Isometry3<f64>, Vec<f64>)> = self
-            .grasps
+        let held: Vec<(Isometry3<f64>, Vec<f64>)> = chosen
             .iter()
-            .map(|g| {
-                let m = g.outcome.pose.to_homogeneous();
-                let pose = isometry_from_matrix(&m).unwrap_or(g.outcome.pose);
-                (pose, g.outcome.joints.clone())
+            .map(|&i| {
+                let g = &self.grasps[i].outcome;
+                let pose = isometry_from_matrix(&g.pose.to_homogeneous()).unwrap_or(g.pose);
+                (pose, g.joints.clone())
             })
             .collect();
-        let total = held.len();
         let mut done = 0;
         for chunk in held.chunks(VALIDATE_CHUNK) {
             let results = validate_grasps(self.hand, self.geometry, &object, chunk, &shake)
                 .into_iter()
                 .collect::<Result<Vec<_>>>()?;
-            for (g, r) in self.grasps[done..].iter_mut().zip(results) {
-                g.validation = Some(r);
+            for (&i, r) in chosen[done..].iter().zip(results) {
+                self.grasps[i].validation = Some(r);
             }
             done += chunk.len();
-            (self.progress)(Stage::Validate, done, total)?;
+            (self.progress)(Stage::Validate, done, held.len())?;
         }
         self.stats.add_time("validate", t);
-        let results: Vec<(f64, bool)> = self
-            .grasps
+        let results: Vec<(f64, bool)> = chosen
             .iter()
-            .map(|g| {
+            .map(|&i| {
+                let g = &self.grasps[i];
                 (
                     epsilon(&g.outcome),
                     g.validation.as_ref().is_some_and(|v| v.held),

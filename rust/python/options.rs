@@ -318,6 +318,9 @@ impl PyPlanOptions {
         if let Some(r) = &a.refine_rounds {
             o.refine.rounds = count_from(r, "refine_rounds")?;
         }
+        if let Some(k) = &a.validate_best {
+            o.validate_best = Some(count_from(k, "validate_best")?);
+        }
         o.check()?;
         Ok(o)
     }
@@ -335,6 +338,7 @@ keyword_options_methods!(
     screen: Option<bool>,
     #[pyo3(from_py_with = optional_real)] screen_threshold: Option<f64>,
     validate: Option<bool>,
+    validate_best: Option<Bound<'py, PyAny>>,
     seed: Option<Bound<'py, PyAny>>,
     preshapes: Option<bool>,
     thumbs: Option<Bound<'py, PyAny>>,
@@ -434,10 +438,15 @@ keyword_options_methods!(
     fn screen_threshold(&self) -> f64 {
         self.inner.screen_threshold
     }
-    /// Whether every returned grasp is shake-tested.
+    /// Whether the returned grasps are shake-tested.
     #[getter]
     fn validate(&self) -> bool {
         self.inner.validate
+    }
+    /// With `validate`, how many of the best distinct grasps are shake-tested (`None`: all).
+    #[getter]
+    fn validate_best(&self) -> Option<usize> {
+        self.inner.validate_best
     }
     /// Seed of the sampling and the decomposition.
     #[getter]
@@ -480,7 +489,7 @@ keyword_options_methods!(
             "PlanOptions(n={}, strategy={:?}, level={}, spacing={}, standoff={}, threshold={}, \
              spread={}, preshapes={}, thumbs={}, refine={}, refine_rounds={}, \
              refine_translation={}, refine_rotation={}, screen={}, screen_threshold={}, \
-             validate={}, seed={}, \
+             validate={}, validate_best={}, seed={}, \
              friction={}, self_collision={}, mass={})",
             o.leaves,
             o.strategy.name(),
@@ -498,6 +507,7 @@ keyword_options_methods!(
             py_bool(o.screen),
             o.screen_threshold,
             py_bool(o.validate),
+            py_option(o.validate_best),
             o.seed,
             py_option(o.simulate.friction),
             py_bool(o.simulate.self_collision),
