@@ -288,3 +288,15 @@ def test_a_resumed_batch_clears_the_temporary_files_of_a_killed_one(tmp_path):
         pass
     for folder in (store.parts, store.plans):
         assert sorted(p.name for p in folder.iterdir()) == ["kept.parquet"]
+
+
+def test_an_option_added_later_stays_out_of_the_key_while_unset():
+    """validate_best, unset, leaves an entry's options (and key) as they were before it
+    existed; set, it is part of them."""
+    from sqgrasp_rs.dataset import _canonical_options
+
+    _, plain, plain_hash = _canonical_options({}, "auto")
+    _, none, none_hash = _canonical_options({"validate_best": None}, "auto")
+    _, three, three_hash = _canonical_options({"validate_best": 3}, "auto")
+    assert plain == none and plain_hash == none_hash and "validate_best" not in plain
+    assert '"validate_best": 3' in three and three_hash != plain_hash

@@ -69,8 +69,8 @@ def test_json_round_trip(flask_tree, tmp_path):
 
 
 def test_a_tree_of_core_superquadrics_saves_and_reads_as_the_packages(flask_tree, tmp_path):
-    """Nodes built with the core's superquadric class (not the package's) still save, load
-    and list as sg.Superquadric with the same parameters."""
+    """Nodes built with the core's superquadric class (not the package's) become the
+    package's in the tree, with the same parameters: the tree saves, loads and lists them."""
     _, tree = flask_tree
     nodes = [
         sg.TreeNode(
@@ -85,10 +85,11 @@ def test_a_tree_of_core_superquadrics_saves_and_reads_as_the_packages(flask_tree
         )
         for n in tree
     ]
+    assert not any(isinstance(n.superquadric, sg.Superquadric) for n in nodes)
     core_built = sg.DecompositionTree(nodes, tree.points)
-    assert not any(isinstance(n.superquadric, sg.Superquadric) for n in core_built)
-    listed = core_built.superquadrics()
-    assert all(type(sq) is sg.Superquadric for sq in listed)
+    assert all(type(n.superquadric) is sg.Superquadric for n in core_built)
+    assert [n.superquadric for n in core_built] == [n.superquadric for n in tree]
+    assert all(type(sq) is sg.Superquadric for sq in core_built.superquadrics())
     back = sg.DecompositionTree.load(core_built.save(tmp_path / "core.json"))
     for a, b in zip(tree, back, strict=True):
         assert a.superquadric == b.superquadric

@@ -139,6 +139,15 @@ def test_a_file_that_is_no_npz_archive_says_so(content, tmp_path):
         assert "not an NPZ archive" in str(err.value)
 
 
+def test_an_unreadable_npz_is_not_called_a_non_archive(tmp_path):
+    """A path that cannot be read (here a folder) is a PlanError saying so, not 'not an NPZ
+    archive'."""
+    (tmp_path / "plan.npz").mkdir()
+    with pytest.raises(sg.PlanError, match="cannot read") as err:
+        sg.load_plan(tmp_path / "plan.npz")
+    assert "not an NPZ archive" not in str(err.value)
+
+
 def test_valid_files_still_load(tmp_path):
     plan = _plan()
     for name in ("plan.json", "plan.npz"):

@@ -181,17 +181,39 @@ def test_validate_best_tests_exactly_the_best_distinct_grasps(barrett, tmp_path,
     assert sg.PlanOptions().validate_best is None and "validate_best=None" in repr(sg.PlanOptions())
     with pytest.raises(sg.InputError, match="validate_best"):
         sg.PlanOptions(validate_best=0)
-    with pytest.raises(sg.InputError, match="validate_best"):
-        sg.PlanOptions(validate_best=-2)
-    # Without validate it changes nothing; the command line's flag implies --validate.
-    plain = sg.plan_grasps(mesh, barrett, n=2, validate_best=4)
-    assert plain.stats.validated is None and all(g.validation is None for g in plain.grasps)
+    for bad in (-2, True, 1.5):
+        with pytest.raises(sg.InputError, match="validate_best"):
+            sg.PlanOptions(validate_best=bad)
+    # On its own (without validate=True) it tests the same k grasps.
+    alone = sg.plan_grasps(mesh, barrett, n=2, validate_best=4)
+    assert [g.validation for g in alone.grasps] == [g.validation for g in plan.grasps]
     from sqgrasp_rs.cli import main
 
     mesh_path = tmp_path / "bottle.obj"
     mesh.export(mesh_path)
-    assert main(["plan", str(mesh_path), "--n", "2", "--validate-best", "2"]) == 0
-    assert "of 2 grasps held" in capsys.readouterr().out
+    assert main(["plan", str(mesh_path), "--n", "2", "--validate-best", "2", "--top", "4"]) == 0
+    out = capsys.readouterr().out
+    assert "of 2 grasps held" in out and re.search(r"of 2 with eps >= ", out)
+    rows = [line.split() for line in out.splitlines() if re.match(r"\s+[34]\s", line)]
+    assert len(rows) == 2 and all(r[-2:] == ["-", "-"] for r in rows)  # beyond K: not tested
+
+
+def test_validate_best_matches_distinct_with_a_tilted_approach(tmp_path):
+    """The k tested grasps are plan.distinct(k)'s also where poses sit at the distinct rule's
+    threshold (a Barrett whose approach axis is tilted, the mug, k = 60: the pose's 4x4 round
+    trip once tipped two of them)."""
+    hands = Path(sg.__file__).parent / "hands"
+    spec = (hands / "barrett_bh8_280.toml").read_text()
+    old = "approach = [0.0, 0.0, 1.0]"
+    assert old in spec
+    (tmp_path / "tilted.toml").write_text(spec.replace(old, "approach = [0.0, 0.6, 1.0]"))
+    hand = sg.Hand.from_urdf(hands / "barrett_bh8_280.urdf", spec=tmp_path / "tilted.toml")
+    plan = sg.plan_grasps(sg.sample_object("mug"), hand, n=2, validate_best=60)
+    best = plan.distinct(60)
+    assert len(best) == 60
+    assert [id(g) for g in plan.grasps if g.validation is not None] == [
+        id(g) for g in plan.grasps if any(g is b for b in best)
+    ]
 
 
 def test_strategies(barrett):

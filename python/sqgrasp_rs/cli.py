@@ -21,6 +21,7 @@ from .hand import SHIPPED_HANDS
 
 if TYPE_CHECKING:
     from .hand import Hand
+    from .plan import GraspPlan
 
 __all__ = ["main"]
 
@@ -30,7 +31,7 @@ HAND_HELP = (
     "spec inferred) or a grasp spec (TOML)"
 )
 #: What --validate-best does.
-VALIDATE_BEST_HELP = "shake-test only the K best distinct grasps (implies --validate)"
+VALIDATE_BEST_HELP = "shake-test only the K best distinct grasps (without --validate too)"
 
 
 def _fit(args: argparse.Namespace) -> int:
@@ -112,7 +113,7 @@ def _plan(args: argparse.Namespace) -> int:
         strategy=args.strategy,
         seed=args.seed,
         level=args.level,
-        validate=args.validate or args.validate_best is not None,
+        validate=args.validate,
         validate_best=args.validate_best,
         mass=args.mass,
         progress=bar,
@@ -132,13 +133,9 @@ def _plan(args: argparse.Namespace) -> int:
         f"{st.force_closed} force-closed, {st.stable} with eps >= {st.threshold}, "
         f"{st.seconds or 0.0:.2f} s"
     )
-    validated = args.validate or args.validate_best is not None
+    validated = st.validated is not None
     if validated:
-        print(
-            f"shake    {st.held} of {st.validated} grasps held ({args.mass} kg); "
-            f"{st.stable_held} of {st.stable} with eps >= {st.threshold}, "
-            f"{st.stage_seconds['validate']:.2f} s"
-        )
+        print(_shake_line(plan, args.mass))
     print("rank  eps     volume     level  node  contacts" + ("  held  slip" if validated else ""))
     for k, g in enumerate(plan.distinct(args.top), 1):
         lvl = "-" if g.level is None else str(g.level)
@@ -147,12 +144,25 @@ def _plan(args: argparse.Namespace) -> int:
         if g.validation is not None:
             held = "yes" if g.validation.held else "no"
             line += f"  {held:>4}  {1e3 * g.validation.slip:.1f} mm"
+        elif validated:  # beyond --validate-best's K
+            line += f"  {'-':>4}  {'-':>5}"
         print(line)
     if args.out:
         print(f"saved    {plan.save(args.out)}")
     if getattr(args, "grasp_render", None):
         print(f"picture  {plan.render(args.grasp_render, mesh, hand)}")
     return 0
+
+
+def _shake_line(plan: GraspPlan, mass: float) -> str:
+    """The plan's shake tests in a line: held of tested, and of the tested stable grasps."""
+    st = plan.stats
+    stable_tested = sum(g.validation is not None and g.epsilon >= st.threshold for g in plan.grasps)
+    return (
+        f"shake    {st.held} of {st.validated} grasps held ({mass} kg); "
+        f"{st.stable_held} of {stable_tested} with eps >= {st.threshold}, "
+        f"{st.stage_seconds.get('validate', 0.0):.2f} s"
+    )
 
 
 def _load_hand(args: argparse.Namespace, hand_name: str = "") -> Hand:
@@ -214,8 +224,6 @@ def _batch(args: argparse.Namespace) -> int:
     names += ("screen_threshold", "validate_best")
     options = {k: getattr(args, k) for k in names if getattr(args, k) is not None}
     options.update({k: True for k in ("screen", "validate") if getattr(args, k)})
-    if args.validate_best is not None:
-        options["validate"] = True
     source = args.meshes[0] if len(args.meshes) == 1 else args.meshes
     bar = _BatchBar()
     result = plan_dataset(

@@ -65,6 +65,9 @@ PARENT_POLL = 0.5
 RAY_LOCAL_ONLY_ENV = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
 #: plan_grasps arguments plan_dataset sets itself or cannot write into a dataset's options.
 UNSUPPORTED_OPTIONS = ("mesh", "hand", "progress", "options")
+#: plan_grasps options added after datasets were first written: left out of an entry's options
+#: (and so of its key) while unset, so that a dataset planned before keeps its entries.
+ADDED_OPTIONS = ("validate_best",)
 
 #: The grasps table: one row per grasp, best ε first within each object and hand.
 GRASP_COLUMNS = {
@@ -391,6 +394,9 @@ def _canonical_options(plan_options: dict[str, Any], units: str) -> tuple[dict, 
     for k in options:
         if k != "obstacles":
             options[k] = getattr(resolved, k)
+    for k in ADDED_OPTIONS:  # unset, they change no plan: the keys of earlier datasets stand
+        if options.get(k) is None:
+            options.pop(k, None)
     obstacles = tuple(options.get("obstacles", ()))
     if not all(isinstance(o, Plane) for o in obstacles):
         raise InputError("plan_dataset takes obstacles only as sg.Plane (they go into its files)")

@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import warnings
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import trimesh
@@ -39,11 +39,26 @@ class DecompositionWarning(UserWarning):
     """The decomposition did something the caller should know (fewer leaves, bridged bodies)."""
 
 
+def _package_node(node: TreeNode) -> TreeNode:
+    """The node with its superquadric as the package's class (itself when it is already)."""
+    if isinstance(node.superquadric, Superquadric):
+        return node
+    return TreeNode(
+        node.id,
+        Superquadric._wrap(node.superquadric),
+        node.parent,
+        node.children,
+        node.point_indices,
+        node.fit_error,
+        node.depth,
+        node.level,
+    )
+
+
 def node_superquadric(node: TreeNode) -> Superquadric:
-    """A node's superquadric as the package's class (a package tree holds them so already; a
-    node built from the core's class is wrapped)."""
-    sq = node.superquadric
-    return sq if isinstance(sq, Superquadric) else Superquadric._wrap(sq)
+    """A package tree's node's superquadric, typed as the package's class (the tree's
+    constructor made every node's so)."""
+    return cast(Superquadric, node.superquadric)
 
 
 def _node_to_dict(node: TreeNode) -> dict[str, Any]:
@@ -79,23 +94,22 @@ class DecompositionTree(_core.DecompositionTree):
     ``tree.cut(m)``, ``tree.cut_error(m)``, ``len(tree)``, ``tree[i]`` and iteration come from
     the core; files and pictures from here."""
 
+    def __new__(
+        cls,
+        nodes: list[TreeNode],
+        points: np.ndarray,
+        warnings: list[str] | None = None,
+        split_regions: int | None = None,
+    ) -> DecompositionTree:
+        """A tree of ``nodes`` over ``points``; each node's superquadric becomes the package's
+        class (files and pictures need it), whichever class it was given as."""
+        nodes = [_package_node(n) for n in nodes]
+        return super().__new__(cls, nodes, points, list(warnings or []), split_regions)
+
     @classmethod
     def _from_core(cls, core: _core.DecompositionTree) -> DecompositionTree:
         """The package's tree (its superquadrics the package's class) from the core's."""
-        nodes = [
-            TreeNode(
-                n.id,
-                Superquadric._wrap(n.superquadric),
-                n.parent,
-                n.children,
-                n.point_indices,
-                n.fit_error,
-                n.depth,
-                n.level,
-            )
-            for n in core.nodes
-        ]
-        return cls(nodes, core.points, core.warnings, core.split_regions)
+        return cls(core.nodes, core.points, core.warnings, core.split_regions)
 
     def __iter__(self) -> Any:
         return iter(self.nodes)

@@ -199,10 +199,12 @@ def _read_spec(spec: str | Path) -> dict[str, Any]:
 
 
 def _triple(v: Any) -> tuple[float, float, float]:
-    """A palm-frame direction (three numbers: the spec reader and the inference give three)
-    as the core takes it, which checks it."""
-    x, y, z = (float(c) for c in v)
-    return (x, y, z)
+    """A palm-frame direction as the core takes it: three floats (the core checks the
+    direction itself; its length is the conversion's to check)."""
+    values = np.asarray(v, dtype=float).ravel()
+    if values.shape != (3,):
+        raise HandError(f"a palm-frame direction needs 3 numbers, got {values.size}")
+    return (float(values[0]), float(values[1]), float(values[2]))
 
 
 def _resolve(filename: str, urdf: Path, packages: dict[str, Path]) -> Path:

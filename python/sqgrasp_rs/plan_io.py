@@ -414,7 +414,9 @@ def _dicts_from_npz(z: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
 def _read_document(path: Path, max_bytes: int) -> tuple[Any, Any]:
     """(meta or JSON document, grasp dicts) of a plan file, sizes checked first."""
     if path.suffix.lower() == ".npz":
-        if path.is_file() and not zipfile.is_zipfile(path):
+        with open(path, "rb") as f:  # an unreadable file fails here, as what it is
+            is_zip = zipfile.is_zipfile(f)
+        if not is_zip:
             # np.load would take it for a pickle and say so, which misleads.
             raise PlanError("the file is not an NPZ archive (a zip of arrays)")
         with np.load(path, allow_pickle=False) as z:

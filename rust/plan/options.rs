@@ -105,8 +105,8 @@ pub struct PlanOptions {
     pub screen_threshold: f64,
     /// Shake-test the returned grasps.
     pub validate: bool,
-    /// With `validate`, shake-test only the k best distinct grasps (by ε, distinct as
-    /// `GraspPlan.distinct` picks them); `None`: every returned grasp.
+    /// Shake-test only the k best distinct grasps (by ε, those `GraspPlan.distinct(k)`
+    /// returns), with or without `validate`; `None`: as `validate` says (every grasp or none).
     pub validate_best: Option<usize>,
     /// Seeds the surface sampling and the decomposition.
     pub seed: u64,
@@ -207,7 +207,7 @@ impl PlanOptions {
         }
         if self.validate_best == Some(0) {
             return Err(input_err!(
-                "validate_best must be at least 1 (None: every grasp; validate=False: none)"
+                "validate_best must be at least 1 (validate=True alone tests every grasp)"
             ));
         }
         self.refine.check()?;

@@ -169,7 +169,7 @@ pub fn plan(
     if opts.refine.enabled() {
         planner.refine()?;
     }
-    if opts.validate {
+    if opts.validate || opts.validate_best.is_some() {
         planner.validate()?;
     }
     let Planner {
@@ -437,7 +437,7 @@ impl Planner<'_, '_> {
 
     /// Indices of the `k` best distinct grasps: best ε first, ties in candidate order (a
     /// stable sort, the order the caller ranks them in), distinct as `GraspPlan.distinct`
-    /// picks them; with `force_closed`, among those with ε > 0 only.
+    /// picks them from the returned poses; with `force_closed`, among those with ε > 0 only.
     fn best_distinct(&self, k: usize, force_closed: bool) -> Result<Vec<usize>> {
         let mut order: Vec<usize> = (0..self.grasps.len())
             .filter(|&i| !force_closed || epsilon(&self.grasps[i].outcome) > 0.0)
@@ -445,8 +445,10 @@ impl Planner<'_, '_> {
         order.sort_by(|&a, &b| {
             epsilon(&self.grasps[b].outcome).total_cmp(&epsilon(&self.grasps[a].outcome))
         });
-        let poses: Vec<Isometry3<f64>> =
-            order.iter().map(|&i| self.grasps[i].outcome.pose).collect();
+        let poses: Vec<Isometry3<f64>> = order
+            .iter()
+            .map(|&i| returned_pose(&self.grasps[i].outcome.pose))
+            .collect();
         let approach = self.hand.grasp_frame().approach;
         let picked = distinct(&poses, &approach, k, DISTINCT_POSITION, DISTINCT_ANGLE)?;
         Ok(picked.iter().map(|&p| order[p]).collect())
@@ -470,13 +472,11 @@ impl Planner<'_, '_> {
             seed: self.opts.seed,
             ..self.opts.shake.clone()
         };
-        // The palm as a caller holding the grasp's 4×4 pose would pass it.
         let held: Vec<(Isometry3<f64>, Vec<f64>)> = chosen
             .iter()
             .map(|&i| {
                 let g = &self.grasps[i].outcome;
-                let pose = isometry_from_matrix(&g.pose.to_homogeneous()).unwrap_or(g.pose);
-                (pose, g.joints.clone())
+                (returned_pose(&g.pose), g.joints.clone())
             })
             .collect();
         let mut done = 0;
@@ -504,6 +504,13 @@ impl Planner<'_, '_> {
         self.stats.validation_counts(&results, self.opts.threshold);
         Ok(())
     }
+}
+
+/// The palm pose as a caller holding the grasp's returned 4×4 matrix passes it back (the
+/// matrix's round trip moves the rotation by about 1e-16, which can tip a comparison made
+/// exactly at a threshold, such as the distinct rule's 20°).
+fn returned_pose(pose: &Isometry3<f64>) -> Isometry3<f64> {
+    isometry_from_matrix(&pose.to_homogeneous()).unwrap_or(*pose)
 }
 
 /// ε of a simulated grasp (0 without a quality).

@@ -25,11 +25,14 @@ pub fn check_seed(seed: &Bound<'_, PyAny>) -> PyResult<u64> {
     seed_from(seed).map_err(to_py_err)
 }
 
-/// A count given as a Python int (an `InputError` for negative or huge values).
+/// A count given as a Python int (an `InputError` for negative or huge values, and for a bool,
+/// which Python would take as 0 or 1).
 pub(crate) fn count_from(value: &Bound<'_, PyAny>, name: &str) -> Result<usize> {
-    value
-        .extract::<usize>()
-        .map_err(|_| input_err!("{name} must be a non-negative integer, got {value}"))
+    let bad = || input_err!("{name} must be a non-negative integer, got {value}");
+    if value.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(bad());
+    }
+    value.extract::<usize>().map_err(|_| bad())
 }
 
 /// An `InputError` naming the first of `unknown` (keywords an options constructor does not
@@ -443,7 +446,7 @@ keyword_options_methods!(
     fn validate(&self) -> bool {
         self.inner.validate
     }
-    /// With `validate`, how many of the best distinct grasps are shake-tested (`None`: all).
+    /// How many of the best distinct grasps are shake-tested (`None`: as `validate` says).
     #[getter]
     fn validate_best(&self) -> Option<usize> {
         self.inner.validate_best
