@@ -220,9 +220,12 @@ def _export(args: argparse.Namespace) -> int:
 def _batch(args: argparse.Namespace) -> int:
     from .dataset import plan_dataset
 
-    names: tuple[str, ...] = ("n", "strategy", "level", "spacing", "threshold", "seed", "mass")
-    names += ("screen_threshold", "validate_best")
-    options = {k: getattr(args, k) for k in names if getattr(args, k) is not None}
+    names = ("n", "strategy", "level", "spacing", "threshold", "screen_threshold", "seed")
+    options = {
+        k: getattr(args, k)
+        for k in (*names, "mass", "validate_best")
+        if getattr(args, k) is not None
+    }
     options.update({k: True for k in ("screen", "validate") if getattr(args, k)})
     source = args.meshes[0] if len(args.meshes) == 1 else args.meshes
     bar = _BatchBar()
