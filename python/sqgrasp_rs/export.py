@@ -65,6 +65,17 @@ DEFAULT_MASS: float = _core.ShakeOptions().mass
 #: The shake test's gravity in the object frame (m/s²), the exported scene's by default.
 DEFAULT_GRAVITY: tuple[float, ...] = tuple(_core.ShakeOptions().gravity)
 VHACD_RESOLUTION = 50_000
+#: MuJoCo's own defaults for a geom's torsional and rolling friction (its ``friction``
+#: attribute is "sliding torsional rolling"); the exports set only the sliding coefficient.
+MUJOCO_TORSIONAL_FRICTION = 0.005
+MUJOCO_ROLLING_FRICTION = 0.0001
+
+
+def _set_friction(geom: ET.Element, friction: float) -> None:
+    geom.set(
+        "friction",
+        f"{friction:.17g} {MUJOCO_TORSIONAL_FRICTION:g} {MUJOCO_ROLLING_FRICTION:g}",
+    )
 
 
 def _atomic_write(path: Path, data: bytes) -> Path:
@@ -236,7 +247,7 @@ def _geom(
     body: ET.Element, asset: ET.Element, name: str, shape: Any, colour: str, friction: float
 ) -> None:
     g = ET.SubElement(body, "geom", name=name, rgba=colour, contype="1", conaffinity="2")
-    g.set("friction", f"{friction:.17g} 0.005 0.0001")
+    _set_friction(g, friction)
     if shape.kind == "box":
         g.set("type", "box")
         g.set("size", _num(np.asarray(shape.params) / 2))
@@ -411,7 +422,7 @@ def _object_body(
         g = ET.SubElement(el, "geom", name=name, type="mesh", mesh=name, rgba=colour)
         g.set("contype", "2")
         g.set("conaffinity", "1")
-        g.set("friction", f"{friction:.17g} 0.005 0.0001")
+        _set_friction(g, friction)
         g.set("mass", "0")
 
 
