@@ -114,6 +114,39 @@ def test_a_mimic_or_a_mimic_cycle_of_an_unknown_joint_names_the_joint(tmp_path):
         sg.Hand.from_urdf(mimic_urdf(tmp_path, '<mimic joint="j1" multiplier="0"/>'))
 
 
+def test_a_kinematic_loop_without_a_spec_is_a_hand_error_not_a_hang(tmp_path):
+    """A joint whose child is its own parent, or two joints that are each other's parent,
+    leave links the root cannot reach; inferring a spec used to walk them for ever."""
+
+    def joint(name, parent, child):
+        return (
+            f'<joint name="{name}" type="prismatic"><parent link="{parent}"/>'
+            f'<child link="{child}"/><axis xyz="0 1 0"/><limit lower="0" upper="0.04"/></joint>'
+        )
+
+    cases = {
+        "self": (["palm", "f"], joint("j", "f", "f")),
+        "pair": (["palm", "f", "g"], joint("j1", "f", "g") + joint("j2", "g", "f")),
+    }
+    for name, (links, joints) in cases.items():
+        urdf = tmp_path / f"{name}.urdf"
+        links_xml = "".join(f'<link name="{link}"/>' for link in links)
+        urdf.write_text(f'<robot name="{name}">{links_xml}{joints}</robot>')
+        with pytest.raises(sg.HandError, match="the joints form a loop: link 'f'"):
+            sg.Hand.from_urdf(urdf)
+
+
+def test_an_axis_of_two_values_is_a_hand_error_with_or_without_a_spec(tmp_path):
+    urdf = mimic_urdf(tmp_path, "")
+    j1_axis = f'<axis xyz="{_xml(J1["axis"])}"/>'
+    urdf.write_text(urdf.read_text().replace(j1_axis, '<axis xyz="0 1"/>'))
+    spec = tmp_path / "toy.toml"
+    spec.write_text('[hand]\npalm_link = "base"\n[[dof]]\nname = "g"\njoints = { j1 = 1.0 }\n')
+    for with_spec in (None, spec):
+        with pytest.raises(sg.HandError, match=r"joint 'j1': <axis xyz> needs three finite"):
+            sg.Hand.from_urdf(urdf, spec=with_spec)
+
+
 def test_a_spec_naming_a_mimic_follower_is_refused(tmp_path):
     spec = tmp_path / "toy.toml"
     spec.write_text('[hand]\npalm_link = "base"\n[[dof]]\nname = "g"\njoints = { j2 = 1.0 }\n')

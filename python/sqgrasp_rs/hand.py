@@ -322,6 +322,12 @@ def _joint_specs(parsed: _Parsed, source: str) -> list[JointSpec]:
             if not (np.isfinite(m) and np.isfinite(o) and m != 0):
                 raise HandError(f"{source}: joint {j.name!r}: <mimic> needs a non-zero multiplier")
             mimic = (str(j.mimic.joint), m, o)
+        axis = np.asarray([0, 0, 1] if j.axis is None else j.axis, dtype=float).ravel()
+        if axis.shape != (3,) or not (np.all(np.isfinite(axis)) and np.any(axis != 0)):
+            raise HandError(
+                f"{source}: joint {j.name!r}: <axis xyz> needs three finite values, not all "
+                f"zero, got {axis.tolist()}"
+            )
         specs.append(
             JointSpec(
                 j.name,
@@ -329,7 +335,7 @@ def _joint_specs(parsed: _Parsed, source: str) -> list[JointSpec]:
                 j.parent,
                 j.child,
                 np.eye(4) if j.origin is None else np.asarray(j.origin, dtype=float),
-                np.asarray([0, 0, 1] if j.axis is None else j.axis, dtype=float),
+                axis,
                 limits,
                 effort,
                 mimic,
@@ -560,6 +566,12 @@ def infer_spec(parsed: _Parsed, source: str) -> tuple[list[DofSpec], str, np.nda
     roots = [link for link in parsed.links if link not in children]
     if len(roots) != 1:
         raise HandError(f"{source}: the URDF has {len(roots)} root links, not one")
+    unreached = sorted(set(parsed.links) - set(_forward(specs, roots[0], {})))
+    if unreached:
+        raise HandError(
+            f"{source}: the joints form a loop: link {unreached[0]!r} cannot be reached from "
+            f"the root link {roots[0]!r}"
+        )
     movable = [s for s in specs if s.kind != "fixed" and s.name not in mimics]
     if not any(s.kind == "prismatic" for s in movable):
         raise HandError(
