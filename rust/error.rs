@@ -33,3 +33,13 @@ macro_rules! input_err {
     ($($arg:tt)*) => { $crate::error::Error::Input(format!($($arg)*)) };
 }
 pub(crate) use input_err;
+
+/// A number as a message shows it: plainly at everyday magnitudes, in scientific notation
+/// beyond them (Rust's `{}` writes 1e200 with 200 zeros).
+pub(crate) fn shown(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e9).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}

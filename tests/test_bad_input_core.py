@@ -53,6 +53,27 @@ CASES = {
     "PlanOptions mass=-1": lambda: sg.PlanOptions(mass=-1.0),
     "PlanOptions mass=NaN": lambda: sg.PlanOptions(mass=NAN),
     "PlanOptions mass=inf": lambda: sg.PlanOptions(mass=INF),
+    # shake-test values that made rapier panic (NaN motor constraints) or ran without end
+    **{
+        f"ShakeOptions {k}={v!r}": (lambda k=k, v=v: sg.validate.ShakeOptions(**{k: v}))
+        for k, v in (
+            ("mass", 1e200),
+            ("mass", 1e-200),
+            ("gravity", (0.0, 0.0, 1e300)),
+            ("shake_amplitude", 1e300),
+            ("shake_rotation", 1e300),
+            ("shake_frequency", 1e-9),
+            ("timestep", 1e-7),
+            ("squeeze_time", 1e4),
+            ("gravity_time", 1e300),
+            ("solver", {"contact_damping_ratio": 1e300}),
+            ("solver", {"link_density": 1e-300}),
+        )
+    },
+    "ShakeOptions over a million steps": lambda: sg.validate.ShakeOptions(
+        timestep=1e-5, squeeze_time=30.0
+    ),
+    "PlanOptions mass=1e200": lambda: sg.PlanOptions(mass=1e200),
     # thresholds (already checked in the core: regression cases)
     "PlanOptions threshold=-1": lambda: sg.PlanOptions(threshold=-1.0),
     "PlanOptions threshold=2": lambda: sg.PlanOptions(threshold=2.0),

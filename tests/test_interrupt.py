@@ -38,6 +38,12 @@ SETUP = {
         "batch = [g for g in p.grasps if g.epsilon > 0][:4] * 100\n",
         "sg.validate_grasps(h, m, batch)",
     ),
+    "one shake test at a 10 µs step": (
+        "m = sg.sample_object('flask')\nh = sg.Hand.barrett()\n"
+        "p = sg.plan_grasps(m, h, strategy='greedy')\n"
+        "g = max(p.grasps, key=lambda g: g.epsilon)\n",
+        "sg.validate_grasp(h, m, g, timestep=1e-5)",
+    ),
 }
 
 #: Generous: the point is that the call stops, not how fast this machine is.

@@ -24,6 +24,11 @@ The object is **held** when its centre of mass stays within ``slip_tolerance`` (
 where it started in the palm frame and its rotation relative to the palm within
 ``rotation_tolerance`` (0.35 rad, 20°) for the whole test. Obstacles are not part of the test
 (the hand is lifting the object away from them).
+
+Every option has a range, checked in the core where the options are built (``InputError``):
+a mass of 0.1 g to 1 t, gravity up to 1000 m/s², a step from 1/240 s down to 10 µs, each phase
+up to 60 s, at most a million steps a test (the default test takes 660); beyond them rapier's
+arithmetic overflows or a test runs for hours. Ctrl-C stops a test within a few milliseconds.
 """
 
 from __future__ import annotations

@@ -31,10 +31,12 @@
 mod object;
 mod scene;
 
+use std::f64::consts::PI;
+
 use nalgebra::{Isometry3, Matrix3, Point3, Unit, UnitQuaternion, Vector3};
 use rapier3d_f64::dynamics::RigidBody;
 
-use crate::error::{input_err, Result};
+use crate::error::{input_err, shown, Result};
 use crate::geometry::glam::{from_pose, from_vec, to_glam};
 use crate::grasp::HandGeometry;
 use crate::hand::HandModel;
@@ -68,6 +70,74 @@ pub const SOLVER_ITERATIONS: usize = 4;
 /// the time step (benches/shake_diagnostics.py). Four sweeps: 1.6 % of the 4 451 of the
 /// validation report's plans (2026-12-24); more substeps barely help.
 pub const PGS_ITERATIONS: usize = 4;
+
+/// Most steps one shake test may take: about a minute of work at the default step's cost
+/// (the default test takes 660).
+pub const MAX_STEPS: usize = 1_000_000;
+
+/// The lower end of an option's range.
+#[derive(Debug, Clone, Copy)]
+enum Bound {
+    /// Greater than zero.
+    Positive,
+    /// At least this.
+    AtLeast(f64),
+}
+
+/// The values an option may take: from its lower bound to `upper`, finite.
+#[derive(Debug, Clone, Copy)]
+struct Range {
+    lower: Bound,
+    upper: f64,
+}
+
+impl Range {
+    const fn positive(upper: f64) -> Self {
+        Range {
+            lower: Bound::Positive,
+            upper,
+        }
+    }
+    const fn between(lower: f64, upper: f64) -> Self {
+        Range {
+            lower: Bound::AtLeast(lower),
+            upper,
+        }
+    }
+}
+
+/// 0.1 g to a tonne (kg): rapier's motor constraints turn NaN near 1e200 kg or 1e-200 kg.
+const MASS_RANGE: Range = Range::between(1e-4, 1e3);
+/// Down to 10 µs (s); the upper end, 1/240 s, is checked on its own.
+const TIMESTEP_RANGE: Range = Range::between(1e-5, 1.0);
+/// The length of the squeeze and of the gravity phase (s).
+const PHASE_RANGE: Range = Range::between(0.0, 60.0);
+/// Gravity's magnitude, about 100 g (m/s²).
+const GRAVITY_RANGE: Range = Range::between(0.0, 1e3);
+/// A shake stroke's amplitude (m), or an overshoot past the grasp angle (rad).
+const UNIT_RANGE: Range = Range::between(0.0, 1.0);
+/// An angle of the shake or of the rotation tolerance (rad).
+const ANGLE_RANGE: Range = Range::between(0.0, PI);
+/// The shake frequency (Hz): its 4 cycles last 40 s to 40 ms.
+const FREQUENCY_RANGE: Range = Range::between(0.1, 100.0);
+
+/// Checks that each named value is finite and in its range.
+fn check_ranges(values: &[(&str, f64, Range)]) -> Result<()> {
+    for &(name, v, range) in values {
+        let (low_ok, low) = match range.lower {
+            Bound::Positive => (v > 0.0, "greater than 0".to_string()),
+            Bound::AtLeast(lo) => (v >= lo, format!("at least {}", shown(lo))),
+        };
+        if !(v.is_finite() && low_ok && v <= range.upper) {
+            return Err(input_err!(
+                "{name} must be {low} and at most {}, got {}",
+                shown(range.upper),
+                shown(v)
+            ));
+        }
+    }
+    Ok(())
+}
 
 /// Knobs of the shake test; the defaults are the documented test.
 #[derive(Debug, Clone, PartialEq)]
@@ -173,31 +243,32 @@ impl SolverSettings {
                 self.stabilization_iterations
             ));
         }
-        let positive = [
-            ("contact frequency", self.contact_frequency),
-            ("contact damping ratio", self.contact_damping_ratio),
-            ("link density", self.link_density),
-            ("motor saturation", self.motor_saturation),
-        ];
-        for (name, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(input_err!("{name} must be positive and finite, got {v}"));
-            }
-        }
-        let non_negative = [
-            ("warm start", self.warmstart),
-            ("prediction distance", self.prediction_distance),
-            ("contact recycle distance", self.contact_recycle_distance),
-            ("motor damping time", self.motor_damping_time),
-        ];
-        for (name, v) in non_negative {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(input_err!(
-                    "{name} must be non-negative and finite, got {v}"
-                ));
-            }
-        }
-        Ok(())
+        check_ranges(&[
+            (
+                "contact frequency",
+                self.contact_frequency,
+                Range::positive(1e4),
+            ),
+            (
+                "contact damping ratio",
+                self.contact_damping_ratio,
+                Range::positive(1e3),
+            ),
+            ("link density", self.link_density, Range::between(1.0, 1e5)),
+            (
+                "motor saturation",
+                self.motor_saturation,
+                Range::positive(1.0),
+            ),
+            ("warm start", self.warmstart, UNIT_RANGE),
+            ("prediction distance", self.prediction_distance, UNIT_RANGE),
+            (
+                "contact recycle distance",
+                self.contact_recycle_distance,
+                UNIT_RANGE,
+            ),
+            ("motor damping time", self.motor_damping_time, UNIT_RANGE),
+        ])
     }
 
     fn apply(&self, p: &mut rapier3d_f64::dynamics::IntegrationParameters) {
@@ -237,47 +308,72 @@ impl Default for ShakeOptions {
 }
 
 impl ShakeOptions {
-    /// Checks every option (the one place they are checked).
+    /// Checks every option (the one place they are checked). The bounds keep rapier's
+    /// arithmetic finite (a 1e200 kg object made its motor constraints NaN) and a test's
+    /// length bounded ([`MAX_STEPS`]); each is far outside any grasp a hand can hold.
     pub fn check(&self) -> Result<()> {
-        let positive = [
-            ("mass", self.mass),
-            ("timestep", self.timestep),
-            ("shake frequency", self.shake_frequency),
-            ("slip tolerance", self.slip_tolerance),
-            ("rotation tolerance", self.rotation_tolerance),
-        ];
-        for (name, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(input_err!("{name} must be positive and finite, got {v}"));
-            }
-        }
         if let Some(problem) = crate::quality::friction_problem(self.friction) {
             return Err(crate::error::Error::Input(problem));
         }
-        let non_negative = [
-            ("squeeze time", self.squeeze_time),
-            ("gravity time", self.gravity_time),
-            ("squeeze overshoot", self.squeeze_overshoot),
-            ("shake amplitude", self.shake_amplitude),
-            ("shake rotation", self.shake_rotation),
-        ];
-        for (name, v) in non_negative {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(input_err!(
-                    "{name} must be non-negative and finite, got {v}"
-                ));
-            }
-        }
+        check_ranges(&[
+            ("mass (kg)", self.mass, MASS_RANGE),
+            ("timestep (s)", self.timestep, TIMESTEP_RANGE),
+            ("squeeze time (s)", self.squeeze_time, PHASE_RANGE),
+            ("gravity time (s)", self.gravity_time, PHASE_RANGE),
+            (
+                "gravity's magnitude (m/s²)",
+                self.gravity.norm(),
+                GRAVITY_RANGE,
+            ),
+            (
+                "squeeze overshoot (rad)",
+                self.squeeze_overshoot,
+                UNIT_RANGE,
+            ),
+            ("shake amplitude (m)", self.shake_amplitude, UNIT_RANGE),
+            (
+                "shake frequency (Hz)",
+                self.shake_frequency,
+                FREQUENCY_RANGE,
+            ),
+            ("shake rotation (rad)", self.shake_rotation, ANGLE_RANGE),
+            (
+                "slip tolerance (m)",
+                self.slip_tolerance,
+                Range::positive(1.0),
+            ),
+            (
+                "rotation tolerance (rad)",
+                self.rotation_tolerance,
+                Range::positive(PI),
+            ),
+        ])?;
         if self.timestep > 1.0 / 240.0 + 1e-12 {
             return Err(input_err!(
                 "timestep must be 1/240 s or finer, got {}",
                 self.timestep
             ));
         }
-        if !self.gravity.iter().all(|g| g.is_finite()) {
-            return Err(input_err!("gravity must be finite"));
+        let steps = self.steps();
+        if steps > MAX_STEPS {
+            return Err(input_err!(
+                "the test would take {steps} steps (its {:.3} s at a step of {} s); at most \
+                 {MAX_STEPS}: shorten the phases or lengthen the step",
+                self.duration(),
+                shown(self.timestep)
+            ));
         }
         self.solver.check()
+    }
+
+    /// Length of the whole test: squeeze, gravity and shake (s).
+    fn duration(&self) -> f64 {
+        self.squeeze_time + self.gravity_time + self.shake_time()
+    }
+
+    /// Steps of the whole test.
+    fn steps(&self) -> usize {
+        (self.duration() / self.timestep).ceil() as usize
     }
 
     /// The no-load control of these options: the same test with gravity off and no shake,
@@ -450,7 +546,7 @@ pub fn validate_grasp(
     hand.check_joint_values(joints)?;
     geometry.check_for(hand)?;
     let scene = ShakeScene::new(hand, geometry, object, palm, joints, opts)?;
-    Ok(run_protocol(scene, object, palm, opts))
+    run_protocol(scene, object, palm, opts)
 }
 
 /// The object's inertia tensor about its centre of mass, in its own frame, for a total mass.
@@ -467,14 +563,17 @@ fn inertia_in_object_frame(object: &DynamicObject, mass: f64) -> Matrix3<f64> {
         * frame.matrix().transpose()
 }
 
+/// Steps between two polls of [`crate::interrupt::check`] in a test (a few milliseconds).
+const INTERRUPT_POLL_STEPS: usize = 64;
+
 /// Steps the scene through the squeeze, gravity and shake phases, tracking the object's slip
-/// and rotation relative to the palm.
+/// and rotation relative to the palm; fails only when interrupted.
 fn run_protocol(
     mut scene: ShakeScene,
     object: &DynamicObject,
     palm: &Isometry3<f64>,
     opts: &ShakeOptions,
-) -> ShakeResult {
+) -> Result<ShakeResult> {
     let com = object.centre_of_mass();
     let in_palm = |obj: &Isometry3<f64>| -> (Point3<f64>, UnitQuaternion<f64>) {
         let rel = palm.inverse() * obj;
@@ -484,8 +583,7 @@ fn run_protocol(
     let axis = shake_axis(opts.seed);
     let inertia_local = inertia_in_object_frame(object, opts.mass);
     let (t_squeeze, t_gravity) = (opts.squeeze_time, opts.squeeze_time + opts.gravity_time);
-    let duration = t_gravity + opts.shake_time();
-    let steps = (duration / opts.timestep).ceil() as usize;
+    let (duration, steps) = (opts.duration(), opts.steps());
     let mut result = ShakeResult {
         held: true,
         slip: 0.0,
@@ -496,6 +594,9 @@ fn run_protocol(
     };
     let world = &mut scene.world;
     for step in 1..=steps {
+        if step % INTERRUPT_POLL_STEPS == 0 {
+            crate::interrupt::check()?;
+        }
         let t = step as f64 * opts.timestep;
         let phase = if t <= t_squeeze {
             Phase::Squeeze
@@ -544,7 +645,7 @@ fn run_protocol(
             break;
         }
     }
-    result
+    Ok(result)
 }
 
 /// The turning part of the palm frame's inertial forces, on the object: Euler, centrifugal and
