@@ -128,6 +128,10 @@ def test_viewer_refuses_what_it_cannot_draw(bottle, plan):
     alien = plan.grasps[0].replace(joints={"elbow": 0.0})
     with pytest.raises(sg.HandError, match="another hand"):
         Viewer(bottle, sg.GraspPlan([alien]), port=0)
+    # viser's server thread died on these and the call never returned
+    for port in (99999, -1, 1.5):
+        with pytest.raises(sg.InputError, match="port"):
+            Viewer(bottle, plan, port=port)
 
 
 def test_friction_cones_open_out_of_the_object():

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import trimesh
 
+from ._arrays import as_count
 from .decompose import node_superquadric
 from .errors import InputError, MeshError
 from .export import HAND_COLOUR, OBJECT_COLOUR, check_grasp, join, link_geometry
@@ -30,6 +31,8 @@ if TYPE_CHECKING:
 
 __all__ = ["CONTACT_COLOUR", "DEFAULT_PORT", "Viewer", "view"]
 
+#: The highest TCP port number.
+MAX_PORT = 65535
 #: The port ``sqgrasp view`` serves on unless told otherwise (0: any free port).
 DEFAULT_PORT = 8080
 #: Colour of the contacts and friction cones (RGB).
@@ -130,7 +133,10 @@ class Viewer:
         for g in self.grasps:
             check_grasp(self.hand, g)
         self.size = float(np.max(mesh.extents))
-        self.server = viser.ViserServer(host=host, port=int(port), verbose=False)
+        port = as_count(port, "port")
+        if port > MAX_PORT:
+            raise InputError(f"port must be 0 (any free port) to {MAX_PORT}, got {port}")
+        self.server = viser.ViserServer(host=host, port=port, verbose=False)
         try:
             self._build()
         except BaseException:
