@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import trimesh
 
 import sqgrasp_rs as sg
 
@@ -71,6 +72,17 @@ def test_a_refined_grasp_resimulates_from_its_start_pose_bit_for_bit(plans, barr
         assert again.epsilon == g.epsilon
         np.testing.assert_array_equal(again.pose, g.pose)
         np.testing.assert_array_equal(again.dofs, g.dofs)
+
+
+def test_hundreds_of_refinement_rounds_keep_the_poses_rigid(barrett):
+    """Each round turns the seeds' start poses; the quaternion read back from a 4×4 pose is
+    unit only to rounding, and unrenormalised the drift failed the rigidity check after
+    about 300 rounds ("internal: a refined pose is not rigid")."""
+    box = trimesh.creation.box(extents=(0.05, 0.06, 0.075))
+    plan = sg.plan_grasps(box, barrett, n=1, refine=1, options=sg.PlanOptions(refine_rounds=300))
+    for g in plan.grasps:
+        r = g.start_pose[:3, :3]
+        np.testing.assert_allclose(r.T @ r, np.eye(3), rtol=0, atol=1e-12)
 
 
 def test_preshapes_close_every_candidate_from_each_of_the_hands_spreads(barrett, bottle):

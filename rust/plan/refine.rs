@@ -196,7 +196,13 @@ fn moves(
     opts: &RefineOptions,
 ) -> Vec<(Matrix4<f64>, Vec<f64>)> {
     let frame = hand.grasp_frame();
+    // Renormalised: a quaternion read from a 4×4 matrix is unit only to rounding, and over
+    // hundreds of rounds of turns the drift made a pose fail the rigidity check.
     let start = seed.outcome.start_pose;
+    let start = Isometry3::from_parts(
+        start.translation,
+        UnitQuaternion::new_normalize(start.rotation.into_inner()),
+    );
     let rot = start.rotation;
     let a = rot * frame.approach.normalize();
     let t = rot * (frame.thumb - frame.approach * frame.approach.dot(&frame.thumb)).normalize();
