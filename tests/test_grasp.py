@@ -154,6 +154,26 @@ def test_a_table_blocks_fingers_that_would_pass_below_it(barrett):
     assert blocked.status in ("ok", "no_contact")
 
 
+def test_a_planes_normal_is_a_direction_at_any_length(barrett):
+    """A table normal of 1e200 (its norm overflows) or 1e-300 (its norm underflows) is the
+    unit normal's table; a zero normal is refused."""
+    box = trimesh.creation.box(extents=(0.03, 0.03, 0.03))
+    box.apply_translation([0, 0, 0.015])
+    pose = palm_down(0.2)
+
+    def on_table(normal):
+        table = sg.Plane(point=(0, 0, 0), normal=normal)
+        return sg.simulate_grasp(barrett, box, pose, spread=np.radians(60), obstacles=[table])
+
+    unit = on_table((0, 0, 1))
+    for normal in ((0, 0, 1e200), (0, 0, 1e-300), (0, 0, 7.0)):
+        g = on_table(normal)
+        assert g.status == unit.status and g.joints == unit.joints
+        np.testing.assert_array_equal(g.pose, unit.pose)
+    with pytest.raises(sg.InputError, match="non-zero normal"):
+        on_table((0, 0, 0))
+
+
 def test_deterministic_and_smooth_on_smooth_shapes(barrett, sphere):
     a = sg.simulate_grasp(barrett, sphere, palm_down(0.2, yaw=0.3), spread=np.radians(60))
     b = sg.simulate_grasp(barrett, sphere, palm_down(0.2, yaw=0.3), spread=np.radians(60))

@@ -191,6 +191,12 @@ def test_a_spec_without_a_grasp_frame_takes_the_cores_defaults(tmp_path):
     np.testing.assert_array_equal(hand.approach, [1, 0, 0])
     np.testing.assert_array_equal(hand.thumb, [0, 0, 1])
     assert hand.friction == 0.4 and hand._model.friction == 0.4
+    # entries whose squares overflow (their norm is inf; normalised as they stood they were
+    # the zero vector, and every candidate pose then failed the rigidity check)
+    spec = _spec_with(hand_line="approach = [0, 1e200, 1e200]\nthumb = [1e308, 0, 0]")
+    hand = sg.Hand.from_urdf(*_toy(tmp_path, **spec))
+    np.testing.assert_allclose(hand.approach, [0, 2**-0.5, 2**-0.5], rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(hand.thumb, [1, 0, 0])
 
 
 def test_a_toy_hand_loads(tmp_path):

@@ -328,6 +328,7 @@ def _joint_specs(parsed: _Parsed, source: str) -> list[JointSpec]:
                 f"{source}: joint {j.name!r}: <axis xyz> needs three finite values, not all "
                 f"zero, got {axis.tolist()}"
             )
+        axis = axis / np.max(np.abs(axis))  # a unit's worth: 1e200 entries overflow a norm
         specs.append(
             JointSpec(
                 j.name,

@@ -22,7 +22,15 @@ pub use sampling::{
 };
 pub use surface_draws::{even_surface_samples, SurfaceDraws};
 
-use nalgebra::{Isometry3, Matrix3, Matrix4, Rotation3, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Matrix3, Matrix4, Rotation3, Translation3, UnitQuaternion, Vector3};
+
+/// The unit vector along `v`, or `None` when `v` is not finite or is zero. `v` is scaled by
+/// its largest entry first, so a direction given as (0, 1e200, 1e200) or (0, 0, 1e-300) keeps
+/// it (normalising it as it stands overflows to zero or underflows to a division by zero).
+pub fn unit_direction(v: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let largest = v.amax();
+    (v.iter().all(|x| x.is_finite()) && largest > 0.0).then(|| (v / largest).normalize())
+}
 
 /// Largest deviation from orthonormality accepted in a pose's rotation block.
 pub const ROTATION_TOLERANCE: f64 = 1e-6;
@@ -41,4 +49,21 @@ pub fn isometry_from_matrix(m: &Matrix4<f64>) -> Option<Isometry3<f64>> {
         let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
         Isometry3::from_parts(Translation3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]), rotation)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_direction_keeps_its_way_at_any_length() {
+        let expect = Vector3::new(0.0, 1.0, 1.0).normalize();
+        for scale in [1e-300, 1e-9, 1.0, 1e200, 1e308] {
+            let got = unit_direction(&Vector3::new(0.0, scale, scale)).unwrap();
+            assert!((got - expect).norm() < 1e-15, "{scale}: {got:?}");
+        }
+        assert!(unit_direction(&Vector3::zeros()).is_none());
+        assert!(unit_direction(&Vector3::new(f64::NAN, 1.0, 0.0)).is_none());
+        assert!(unit_direction(&Vector3::new(f64::INFINITY, 1.0, 0.0)).is_none());
+    }
 }

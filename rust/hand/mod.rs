@@ -11,6 +11,7 @@ mod kinematics;
 use nalgebra::{Isometry3, Unit, Vector3};
 
 use crate::error::{Error, Result};
+use crate::geometry::unit_direction;
 use crate::quality::{friction_problem, torsion_problem};
 pub use kinematics::HandKinematics;
 pub(crate) use kinematics::{free_axis, insert_hand, Assembly, HandParts, InsertedHand};
@@ -196,26 +197,28 @@ impl GraspFrame {
         friction: f64,
         torsion: f64,
     ) -> Result<Self> {
-        let finite = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
-        if !(finite(&approach) && approach.norm() > 1e-9) {
+        // A direction shorter than this is taken for a slip of the pen, not a direction.
+        const SHORTEST: f64 = 1e-9;
+        let Some(a) = unit_direction(&approach).filter(|_| approach.amax() > SHORTEST) else {
             return Err(hand_err(format!(
                 "the approach direction {:?} is not a direction",
                 approach.as_slice()
             )));
-        }
-        let a = approach.normalize();
-        if !(finite(&thumb) && (thumb - a * a.dot(&thumb)).norm() > 1e-9) {
+        };
+        let t = unit_direction(&thumb)
+            .filter(|t| thumb.amax() > SHORTEST && (t - a * a.dot(t)).norm() > SHORTEST);
+        let Some(t) = t else {
             return Err(hand_err(format!(
                 "the thumb direction {:?} must be a direction not parallel to the approach",
                 thumb.as_slice()
             )));
-        }
+        };
         if let Some(problem) = friction_problem(friction).or_else(|| torsion_problem(torsion)) {
             return Err(hand_err(problem));
         }
         Ok(GraspFrame {
             approach: a,
-            thumb: thumb.normalize(),
+            thumb: t,
             friction,
             torsion,
         })

@@ -18,6 +18,7 @@ use super::options::PySimulateOptions;
 use super::results::PyGrasp;
 use super::superquadric::PySuperquadric;
 use crate::error::input_err;
+use crate::geometry::unit_direction;
 use crate::grasp::{self, ObjectFrame, Obstacle, Scene};
 use crate::plan;
 
@@ -57,12 +58,12 @@ impl PyScene {
             let f = faces_from(&faces, v.len())?;
             let mut planes_checked = Vec::new();
             for (point, normal) in planes {
-                let n = Vector3::from(normal);
-                if !(n.norm() > 0.0 && n.iter().chain(point.iter()).all(|x| x.is_finite())) {
+                let n = unit_direction(&Vector3::from(normal));
+                let (Some(n), true) = (n, point.iter().all(|x| x.is_finite())) else {
                     return Err(input_err!(
-                        "a plane needs a finite point and a non-zero normal"
+                        "a plane needs a finite point and a finite, non-zero normal"
                     ));
-                }
+                };
                 planes_checked.push(Obstacle::Plane {
                     point: Point3::from(point),
                     normal: n,
