@@ -201,6 +201,29 @@ def test_a_plan_takes_only_plan_stats():
     assert sg.GraspPlan([]).stats == sg.PlanStats()
 
 
+def test_a_plan_takes_grasps_of_one_hand_only():
+    barrett = _plan().grasps[0]
+    franka = sg.plan_grasps(sg.sample_object("bottle"), sg.Hand.shipped("franka_hand"), n=1)
+    with pytest.raises(sg.InputError, match="2 hands"):  # NPZ: numpy's inhomogeneous shape
+        sg.GraspPlan([barrett, franka.grasps[0]])
+    with pytest.raises(sg.InputError, match=r"grasps\[1\] must be a Grasp, got int"):
+        sg.GraspPlan([barrett, 5])
+    with pytest.raises(sg.InputError, match="list of Grasp, got NoneType"):
+        sg.GraspPlan(None)
+    with pytest.raises(sg.InputError, match="hand_name must be a str"):
+        sg.GraspPlan([barrett], hand_name=5)
+    assert sg.GraspPlan((barrett,)).grasps == [barrett]
+
+
+@pytest.mark.parametrize("suffix", [".json", ".npz"])
+def test_an_empty_plan_saves_and_loads(suffix, tmp_path):
+    """A plan in which every candidate collided has no grasps; its NPZ arrays are (0, 0)
+    (the NPZ save raised numpy's reshape error)."""
+    path = sg.GraspPlan([], hand_name="Barrett BH8-280").save(tmp_path / f"empty{suffix}")
+    back = sg.load_plan(path)
+    assert back.grasps == [] and back.hand_name == "Barrett BH8-280"
+
+
 TREE_CASES = {
     "nodes a number": lambda d: d.__setitem__("nodes", 5),
     "node a list": lambda d: d.__setitem__("nodes", [[1]]),

@@ -63,6 +63,20 @@ class GraspPlan:
                 f"stats must be a PlanStats (sg.PlanStats() for none), got "
                 f"{type(self.stats).__name__}"
             )
+        if isinstance(self.grasps, (str, bytes)) or not hasattr(self.grasps, "__iter__"):
+            raise InputError(f"grasps must be a list of Grasp, got {type(self.grasps).__name__}")
+        self.grasps = list(self.grasps)
+        for i, g in enumerate(self.grasps):
+            if not isinstance(g, Grasp):
+                raise InputError(f"grasps[{i}] must be a Grasp, got {type(g).__name__}")
+        hands = {tuple(g.joints) for g in self.grasps}
+        if len(hands) > 1:
+            raise InputError(
+                f"the grasps are of {len(hands)} hands (their joint names differ): a plan is of "
+                "one hand"
+            )
+        if not isinstance(self.hand_name, str):
+            raise InputError(f"hand_name must be a str, got {type(self.hand_name).__name__}")
 
     def distinct(
         self,

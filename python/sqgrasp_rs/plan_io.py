@@ -191,6 +191,7 @@ def plan_arrays(grasps: list[_core.Grasp], hand: str, stats: PlanStats) -> dict[
     """The NPZ members of a plan (see the module doc)."""
     gs = grasps
     names = list(gs[0].joints) if gs else []
+    width = len(gs[0].dofs) if gs else 0  # an empty plan's arrays are (0, 0)
     offsets = np.cumsum([0] + [len(g.contact_links) for g in gs])
     vals = [g.validation for g in gs]
 
@@ -204,11 +205,11 @@ def plan_arrays(grasps: list[_core.Grasp], hand: str, stats: PlanStats) -> dict[
         "meta": np.array(json.dumps(_meta(hand, stats))),
         "start_poses": np.array([g.start_pose for g in gs], float).reshape(-1, 4, 4),
         "poses": np.array([g.pose for g in gs], float).reshape(-1, 4, 4),
-        "dofs": np.array([g.dofs for g in gs], float).reshape(len(gs), -1),
+        "dofs": np.array([g.dofs for g in gs], float).reshape(len(gs), width),
         _OPTIONAL_PRESHAPES: np.array(
             [np.full(len(g.dofs), np.nan) if g.preshape is None else g.preshape for g in gs],
             float,
-        ).reshape(len(gs), -1),
+        ).reshape(len(gs), width),
         _OPTIONAL_REFINED: np.array([g.refined for g in gs], bool),
         "joint_names": np.array(names, dtype=str),
         "joints": np.array([[g.joints[n] for n in names] for g in gs], float).reshape(
