@@ -219,6 +219,59 @@ def test_an_empty_mesh_is_called_empty_not_flat():
             sg.plan_grasps(trimesh.Trimesh(), strategy=strategy)
 
 
+def _box_with(vertices=None, faces=None) -> trimesh.Trimesh:
+    box = trimesh.creation.box(extents=(0.05, 0.06, 0.075))
+    v = box.vertices if vertices is None else vertices(box.vertices.copy())
+    f = box.faces if faces is None else faces(box.faces.copy())
+    return trimesh.Trimesh(v, f, process=False)
+
+
+def _nan_first(v):
+    v[0] = np.nan
+    return v
+
+
+def _beyond(f):
+    f[0, 0] = 99
+    return f
+
+
+BAD_MESHES = {
+    "inside out": (lambda: _box_with(faces=lambda f: f[:, ::-1]), "inside out"),
+    "NaN vertex": (lambda: _box_with(vertices=_nan_first), "NaN or infinite"),
+    "face beyond the vertices": (lambda: _box_with(faces=_beyond), "faces refer to vertices"),
+}
+MESH_ENTRIES = {
+    "plan_grasps": lambda m, hand: sg.plan_grasps(m, hand, n=1),
+    "simulate_grasp": lambda m, hand: sg.simulate_grasp(hand, m, np.eye(4)),
+    "sample_surface": lambda m, hand: sg.sample_surface(m, count=100),
+    "decompose": lambda m, hand: sg.decompose(m, n=1),
+}
+
+
+@pytest.mark.parametrize("entry", list(MESH_ENTRIES))
+@pytest.mark.parametrize("mesh", list(BAD_MESHES))
+def test_a_malformed_or_inside_out_mesh_is_a_mesh_error_wherever_it_enters(mesh, entry, barrett):
+    """A mesh made in code skips load_mesh's repairs; each entry point checks it the same way
+    (one check, sg.mesh.check_mesh). An inside-out box planned 32 grasps, none force-closed,
+    and sampled inward normals; a face beyond the vertices was trimesh's IndexError; a NaN
+    vertex was 'points contain NaN', an InputError."""
+    make, match = BAD_MESHES[mesh]
+    with pytest.raises(sg.MeshError, match=match):
+        MESH_ENTRIES[entry](make(), barrett)
+
+
+def test_an_inside_out_box_turned_plans_and_a_nan_obstacle_is_refused(barrett):
+    inside_out = _box_with(faces=lambda f: f[:, ::-1])
+    assert inside_out.is_watertight and inside_out.volume < 0
+    inside_out.invert()  # as the message says
+    assert inside_out.volume > 0 and sg.plan_grasps(inside_out, barrett, n=1).grasps
+    # an obstacle with a NaN vertex made every grasp a start collision
+    obstacle = _box_with(vertices=lambda v: _nan_first(v + 5.0))
+    with pytest.raises(sg.MeshError, match="obstacle 0: 1 vertices have NaN"):
+        sg.simulate_grasp(barrett, _box_with(), np.eye(4), obstacles=[obstacle])
+
+
 def test_single_triangle_mesh(tmp_path):
     path = tmp_path / "triangle.obj"
     _triangle().export(path)

@@ -11,8 +11,9 @@ import trimesh
 
 from . import _core
 from ._arrays import as_list, as_options, as_pose, as_real, as_vector
-from .errors import InputError, MeshError
+from .errors import InputError
 from .hand import Hand, as_hand
+from .mesh import check_mesh
 from .quality import object_frame
 
 __all__ = [
@@ -53,10 +54,9 @@ def make_scene(mesh: trimesh.Trimesh, obstacles: Sequence[Any] = ()) -> _core.Sc
     (:func:`object_frame`); build it once and reuse it for many grasps."""
     if not isinstance(mesh, trimesh.Trimesh):
         raise InputError(f"the object must be a trimesh.Trimesh, got {type(mesh).__name__}")
-    if len(mesh.faces) == 0:
-        raise MeshError("the object mesh has no faces")
+    check_mesh(mesh, "the object mesh")
     planes, meshes = [], []
-    for ob in as_list(obstacles, "obstacles"):
+    for k, ob in enumerate(as_list(obstacles, "obstacles")):
         if isinstance(ob, Plane):
             planes.append(
                 (
@@ -65,6 +65,7 @@ def make_scene(mesh: trimesh.Trimesh, obstacles: Sequence[Any] = ()) -> _core.Sc
                 )
             )
         elif isinstance(ob, trimesh.Trimesh):
+            check_mesh(ob, f"obstacle {k}", outward=False)  # an open sheet has no inside
             meshes.append((np.asarray(ob.vertices, float), np.asarray(ob.faces, np.int64)))
         else:
             raise InputError(

@@ -118,10 +118,12 @@ def _pick_units(extent: float, units: str, path: Path) -> tuple[str, bool]:
     )
 
 
-def clean_mesh(mesh: trimesh.Trimesh, source: str = "<mesh>") -> dict[str, Any]:
-    """Clean ``mesh`` in place: merge duplicate vertices (texture seams), drop degenerate and
-    duplicate faces and unused vertices, orient faces consistently (outward where watertight).
-    Returns what it did. Raises MeshError for NaN coordinates or a mesh with no area."""
+def check_mesh(mesh: trimesh.Trimesh, source: str = "the mesh", outward: bool = True) -> None:
+    """MeshError unless ``mesh`` is a usable triangle mesh: faces, (N, 3) vertices, face
+    indices in range, finite coordinates, and with ``outward`` not inside out (a watertight,
+    consistently wound mesh of negative volume: its normals point into the object, so every
+    approach would come from inside). :func:`load_mesh` repairs the winding; a mesh made in
+    code can be turned with ``mesh.invert()``."""
     vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
     if len(faces) == 0 or len(vertices) == 0:
         raise MeshError(f"{source}: the mesh has no faces")
@@ -138,6 +140,18 @@ def clean_mesh(mesh: trimesh.Trimesh, source: str = "<mesh>") -> dict[str, Any]:
     if not np.all(np.isfinite(vertices)):
         bad = int(np.count_nonzero(~np.all(np.isfinite(vertices), axis=1)))
         raise MeshError(f"{source}: {bad} vertices have NaN or infinite coordinates")
+    if outward and mesh.is_watertight and mesh.is_winding_consistent and mesh.volume < 0:
+        raise MeshError(
+            f"{source}: inside out (watertight with volume {mesh.volume:.3g} m³): "
+            "its faces wind inward; mesh.invert() turns it, sg.load_mesh repairs it"
+        )
+
+
+def clean_mesh(mesh: trimesh.Trimesh, source: str = "<mesh>") -> dict[str, Any]:
+    """Clean ``mesh`` in place: merge duplicate vertices (texture seams), drop degenerate and
+    duplicate faces and unused vertices, orient faces consistently (outward where watertight).
+    Returns what it did. Raises MeshError for NaN coordinates or a mesh with no area."""
+    check_mesh(mesh, source, outward=False)  # the winding is repaired below
     n_vertices, n_faces = len(mesh.vertices), len(mesh.faces)
     mesh.merge_vertices(merge_tex=True, merge_norm=True)
     mesh.update_faces(mesh.nondegenerate_faces())
@@ -228,6 +242,7 @@ def sample_surface(
     """
     if not isinstance(mesh, trimesh.Trimesh):
         raise InputError(f"mesh must be a trimesh.Trimesh, got {type(mesh).__name__}")
+    check_mesh(mesh)
     _core.check_sample_budget(count, oversample, max_samples)
     seed = _core.check_seed(seed)
     areas = np.asarray(mesh.area_faces, dtype=np.float64)
