@@ -199,11 +199,23 @@ def test_bad_arguments_raise_input_error(kwargs):
         sg.grasp_quality(**args)
 
 
-def test_degenerate_input_is_an_outcome_not_a_crash():
-    q = sg.grasp_quality([[0.05, 0, 0]], [[np.nan, 0, 0]], np.zeros(3), 0.05)
-    assert q.status == "degenerate" and not q.force_closure
+def test_degenerate_input_is_an_outcome_malformed_input_an_error():
+    """Wrenches that span nothing are a degenerate grasp; a NaN, infinite or zero normal, a
+    NaN wrench and a NaN threshold are malformed arguments (they were 'degenerate', ε 0, and
+    False)."""
     q = sg.wrench_space_quality(np.zeros((3, 6)))
-    assert q.status == "degenerate"
+    assert q.status == "degenerate" and not q.force_closure
+    points, centre = [[0.05, 0, 0], [-0.05, 0, 0]], np.zeros(3)
+    for bad in ([np.nan, 0, 0], [np.inf, 0, 0], [0, 0, 0]):
+        normals = [[-1, 0, 0], bad]
+        with pytest.raises(sg.InputError, match="normals must be finite and non-zero"):
+            sg.grasp_quality(points, normals, centre, 0.05)
+        with pytest.raises(sg.InputError, match="normals must be finite and non-zero"):
+            sg.epsilon_at_least(points, normals, centre, 0.05, 0.1)
+    with pytest.raises(sg.InputError, match=r"NaN or infinite values \(row 1\)"):
+        sg.wrench_space_quality([[1, 0, 0, 0, 0, 0], [np.nan] * 6])
+    with pytest.raises(sg.InputError, match="threshold must be a number"):
+        sg.epsilon_at_least(points, [[-1, 0, 0], [1, 0, 0]], centre, 0.05, np.nan)
 
 
 def test_object_frame():

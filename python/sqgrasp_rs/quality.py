@@ -61,7 +61,8 @@ def grasp_quality(
 ) -> GraspQuality:
     """Ferrari–Canny quality of point contacts (GraspIt! conventions).
 
-    ``points`` (K, 3) contact points and ``normals`` (K, 3) pushing **into** the object; each
+    ``points`` (K, 3) contact points and ``normals`` (K, 3) pushing **into** the object (any
+    non-zero length; NaN, infinite or zero rows are an ``InputError``); each
     contact's friction cone has ``cone_edges`` edges of force n + μ(cos θ t1 + sin θ t2) (unit
     normal force), torques about ``centre`` (the object's centre of mass) divided by
     ``max_radius`` (its largest centre-to-vertex distance; see :func:`object_frame`).

@@ -86,6 +86,17 @@ fn contacts(
     if p.iter().any(|q| !q.coords.iter().all(|x| x.is_finite())) {
         return Err(input_err!("contact points contain NaN or infinite values"));
     }
+    // A simulated contact without a normal gives a degenerate grasp in the core; one given
+    // here is a malformed argument.
+    if let Some(i) = n
+        .iter()
+        .position(|v| !(v.iter().all(|x| x.is_finite()) && v.amax() > 0.0))
+    {
+        return Err(input_err!(
+            "normals must be finite and non-zero, got {:?} in row {i}",
+            n[i].as_slice()
+        ));
+    }
     Ok((p, n, Point3::from(c)))
 }
 
@@ -139,6 +150,11 @@ pub fn epsilon_at_least<'py>(
 ) -> PyResult<bool> {
     let (p, n, c) = guarded(|| contacts(&points, &normals, &centre))?;
     let opts = guarded(|| options(friction, cone_edges, gws, torsion, &gravity, &task_wrench))?;
+    if threshold.is_nan() {
+        return Err(super::errors::to_py_err(input_err!(
+            "threshold must be a number, got NaN"
+        )));
+    }
     interruptible_if(py, is_long(p.len(), cone_edges, gws), || {
         quality::epsilon_at_least(&p, &n, &c, max_radius, &opts, threshold)
     })
@@ -181,6 +197,15 @@ pub fn wrench_space_quality<'py>(
         return Err(super::errors::to_py_err(input_err!(
             "wrenches must have shape (W, 6), got {:?}",
             a.shape()
+        )));
+    }
+    if let Some(i) = a
+        .rows()
+        .into_iter()
+        .position(|r| !r.iter().all(|x| x.is_finite()))
+    {
+        return Err(super::errors::to_py_err(input_err!(
+            "wrenches contain NaN or infinite values (row {i})"
         )));
     }
     let w: Vec<[f64; 6]> = a
