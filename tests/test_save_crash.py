@@ -239,5 +239,45 @@ def test_saved_files_take_the_umask_without_touching_it(tmp_path):
     assert len(modes) == 12 and set(modes.values()) == {"640"}, modes
 
 
+def _savers():
+    tree = sg.decompose(sg.sample_object("bottle"), n=1, count=500)
+    plan = sg.GraspPlan([], hand_name="Barrett BH8-280")
+    return {
+        "tree": (lambda path: tree.save(path), ".json", sg.InputError),
+        "plan JSON": (lambda path: plan.save(path), ".json", sg.PlanError),
+        "plan NPZ": (lambda path: plan.save(path), ".npz", sg.PlanError),
+        "picture": (lambda path: tree.render(path, levels=1), ".png", sg.InputError),
+    }
+
+
+def test_a_save_keeps_the_files_mode_and_writes_through_a_link(tmp_path):
+    """Saving over a private (0o600) file left it 0o644, and saving to a symbolic link
+    replaced the link with a file."""
+    for name, (save, suffix, _) in _savers().items():
+        private = tmp_path / f"private {name}{suffix}"
+        private.write_text("old")
+        private.chmod(0o600)
+        save(private)
+        assert private.stat().st_mode & 0o777 == 0o600, name
+        real, link = tmp_path / f"real {name}{suffix}", tmp_path / f"link {name}{suffix}"
+        real.write_text("old")
+        link.symlink_to(real.name)  # relative, as links often are
+        save(link)
+        assert link.is_symlink() and link.resolve() == real.resolve(), name
+        assert real.read_bytes() != b"old", name
+
+
+def test_a_folder_a_missing_folder_or_no_path_is_the_savers_error(tmp_path):
+    """They were IsADirectoryError, FileNotFoundError and pathlib's TypeError."""
+    for name, (save, suffix, error) in _savers().items():
+        with pytest.raises(error, match="is a folder, not a file"):
+            save(tmp_path)
+        with pytest.raises(error, match="does not exist"):
+            save(tmp_path / "missing" / f"x{suffix}")
+        with pytest.raises(sg.InputError, match="must be a file path, got int"):
+            save(5)
+        assert sorted(p.name for p in tmp_path.iterdir()) == [], name  # nothing left behind
+
+
 if __name__ == "__main__":
     _child(Path(sys.argv[1]), Path(sys.argv[2]))

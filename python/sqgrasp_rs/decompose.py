@@ -15,7 +15,7 @@ import numpy as np
 import trimesh
 
 from . import _core
-from ._arrays import as_options, as_points
+from ._arrays import as_count, as_options, as_path, as_points
 from ._docs import quote_defaults
 from .errors import FitError, InputError
 from .plan_io import atomic_write
@@ -168,7 +168,7 @@ class DecompositionTree(_core.DecompositionTree):
 
     def save(self, path: str | Path) -> Path:
         """Write the tree as JSON (exact: floats round-trip), atomically."""
-        path = Path(path)
+        path = as_path(path, "path")
         with atomic_write(path) as f:
             json.dump(self.to_dict(), f)
         return path
@@ -201,7 +201,7 @@ class DecompositionTree(_core.DecompositionTree):
         superquadric in its own colour, as in the paper's Fig. 1 and 3. Headless."""
         from .render import render_panels
 
-        levels = self.n if levels is None else max(1, min(int(levels), self.n))
+        levels = self.n if levels is None else max(1, min(as_count(levels, "levels"), self.n))
         first = (mesh, "#BBBBBB", 1.0) if mesh is not None else (self.points, "#555555", 1.0)
         panels: list[tuple[str, list[tuple[Any, str, float]]]] = [("object", [first])]
         colour_of = self.node_colours()

@@ -29,6 +29,7 @@ import numpy as np
 import trimesh
 
 from . import _core
+from ._arrays import as_path
 from .errors import HandError, InputError, MeshError, PlanError
 from .hand import Hand, as_hand, plan_hand
 
@@ -82,13 +83,9 @@ def _atomic_write(path: Path, data: bytes) -> Path:
     """Write ``data`` atomically (see :func:`sqgrasp_rs.plan_io.atomic_write`)."""
     from .plan_io import atomic_write
 
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise InputError(f"{path}: the folder {folder} does not exist")
     with atomic_write(path, "wb") as f:
         f.write(data)
-    return path
+    return Path(path)
 
 
 def _check_mesh(mesh: Any) -> trimesh.Trimesh:
@@ -192,7 +189,7 @@ def export_gltf(
 ) -> Path:
     """Write the object and the ``k`` best grasps' posed hands as a binary glTF (see
     :func:`gltf_scene` for the node names). ``hand`` defaults to the shipped Barrett."""
-    path = Path(path)
+    path = as_path(path, "path")
     if path.suffix.lower() != ".glb":
         raise InputError(f"{path}: the glTF export writes binary glTF; name the file *.glb")
     data = gltf_scene(plan, mesh, k, hand).export(file_type="glb")
@@ -477,5 +474,6 @@ def grasp_to_mjcf(
     """Write a MuJoCo scene of ``grasp`` (see the module doc): load it with
     ``mujoco.MjModel.from_xml_path(path)``; its initial configuration is the grasp, and
     ``ctrl = 0`` keeps the fingers squeezing. ``friction`` defaults to the hand's."""
+    path = as_path(path, "path")
     text = mjcf_string(grasp, hand, mesh, mass, friction)
-    return _atomic_write(Path(path), text.encode())
+    return _atomic_write(path, text.encode())

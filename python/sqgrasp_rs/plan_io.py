@@ -21,6 +21,7 @@ import functools
 import json
 import math
 import os
+import stat
 import tempfile
 import zipfile
 from collections.abc import Callable, Iterator
@@ -31,7 +32,8 @@ from typing import IO, Any
 import numpy as np
 
 from . import _core
-from .errors import PlanError
+from ._arrays import as_path
+from .errors import InputError, PlanError
 from .plan_stats import PlanStats
 
 PLAN_FORMAT = "sqgrasp_rs.grasp_plan"
@@ -60,15 +62,39 @@ def process_umask() -> int:
     return mask
 
 
+def _write_target(path: str | Path, error: type[Exception]) -> tuple[Path, int]:
+    """Where a save to ``path`` lands and the mode it gets: through a symbolic link to the
+    file it names (the link stays), with an existing file's mode (else what open() gives).
+    ``error`` for a path that is no path, a folder, or in a folder that does not exist."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise error(f"the path to write must be a file path, got {type(path).__name__}")
+    given = Path(path)
+    target = Path(os.path.realpath(given)) if given.is_symlink() else given
+    if target.is_dir():
+        raise error(f"{given}: is a folder, not a file")
+    folder = target.parent if str(target.parent) else Path(".")
+    if not folder.is_dir():
+        raise error(f"{given}: the directory {folder} does not exist")
+    try:
+        mode = stat.S_IMODE(target.stat().st_mode)
+    except OSError:
+        mode = 0o666 & ~process_umask()
+    return target, mode
+
+
 @contextmanager
-def atomic_write(path: str | Path, mode: str = "w") -> Iterator[IO[Any]]:
+def atomic_write(
+    path: str | Path, mode: str = "w", error: type[Exception] = InputError
+) -> Iterator[IO[Any]]:
     """Open a temporary file beside ``path`` for writing; on success it is flushed, synced and
-    renamed over ``path``, so an existing file survives any interruption intact."""
-    path = Path(path)
+    renamed over ``path``, so an existing file survives any interruption intact (its mode is
+    kept; a symbolic link is written through). ``error`` (the caller's class) for a path that
+    cannot be written: not a path, a folder, a missing folder."""
+    path, file_mode = _write_target(path, error)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=TEMPORARY_SUFFIX, dir=path.parent)
     try:
-        # mkstemp makes the file private; give it the mode open() would.
-        os.chmod(tmp, 0o666 & ~process_umask())
+        # mkstemp makes the file private; give it the mode open() would, or the old file's.
+        os.chmod(tmp, file_mode)
         with os.fdopen(fd, mode) as f:
             yield f
             f.flush()
@@ -243,14 +269,12 @@ def plan_document(grasps: list[_core.Grasp], hand: str, stats: PlanStats) -> dic
 
 def save_plan(path: str | Path, grasps: list[_core.Grasp], hand: str, stats: PlanStats) -> Path:
     """Write a plan atomically: NPZ for a ``.npz`` suffix (any case), JSON otherwise."""
-    path = Path(path)
-    if not path.parent.is_dir():
-        raise PlanError(f"{path}: the directory {path.parent} does not exist")
+    path = as_path(path, "path")
     if path.suffix.lower() == ".npz":
-        with atomic_write(path, "wb") as f:
+        with atomic_write(path, "wb", PlanError) as f:
             np.savez_compressed(f, **plan_arrays(grasps, hand, stats))
     else:
-        with atomic_write(path) as f:
+        with atomic_write(path, "w", PlanError) as f:
             json.dump(plan_document(grasps, hand, stats), f)
     return path
 

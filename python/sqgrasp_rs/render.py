@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from ._arrays import as_path
 from .plan_io import atomic_write
 
 __all__ = ["PALETTE", "render_panels", "shaded_colors"]
@@ -53,6 +54,7 @@ def render_panels(
     row (or rows of ``columns``) and save a PNG at ``path`` (atomically, whatever its suffix).
     With ``shared_bounds`` all panels share the bounds of everything drawn, so sizes compare;
     otherwise each panel fits its own."""
+    out = as_path(path, "path")
     import matplotlib
 
     matplotlib.use("Agg")
@@ -96,7 +98,6 @@ def render_panels(
         ax.set_axis_off()
         ax.set_title(title, fontsize=10)
     fig.tight_layout()
-    out = Path(path)
     try:
         # A PNG whatever the suffix, at exactly ``path`` (savefig would append ".png" to a
         # name without one), written atomically.

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import trimesh
 
-from ._arrays import as_count
+from ._arrays import as_count, as_path
 from .decompose import node_superquadric
 from .errors import InputError, MeshError
 from .export import HAND_COLOUR, OBJECT_COLOUR, check_grasp, join, link_geometry
@@ -322,9 +322,10 @@ class Viewer:
         from ._browser import HeadlessChromium
         from .export import _atomic_write
 
+        path = as_path(path, "path")
         with HeadlessChromium(width, height) as browser:
             png = wait_for_drawing(browser, self, OBJECT_COLOUR)
-        return _atomic_write(Path(path), png)
+        return _atomic_write(path, png)
 
     def wait(self) -> None:
         """Serve until Ctrl+C, then stop."""
