@@ -69,6 +69,45 @@ JSON_CASES = {
     "stats seconds infinite": lambda d: d["stats"].__setitem__("seconds", float("inf")),
     "stats stage seconds text": lambda d: d["stats"]["stage_seconds"].__setitem__("scene", "1"),
     "hand an object": lambda d: d.__setitem__("hand", {}),
+    # fields that loaded without a word (2026-12-24 probe)
+    "pose scaled by 2": _first("pose", np.diag([2.0, 2.0, 2.0, 1.0]).tolist()),
+    "start_pose sheared": _first("start_pose", (np.eye(4) + np.eye(4, k=1) * 0.1).tolist()),
+    "dofs NaN": lambda d: d["grasps"][0]["dofs"].__setitem__(0, float("nan")),
+    "joint NaN": lambda d: d["grasps"][0]["joints"].update(
+        {next(iter(d["grasps"][0]["joints"])): float("nan")}
+    ),
+    "contact point NaN": lambda d: d["grasps"][0]["contact_points"][0].__setitem__(0, float("nan")),
+    "contact normal inf": lambda d: d["grasps"][0]["contact_normals"][0].__setitem__(
+        0, float("inf")
+    ),
+    "volume NaN": _first("volume", float("nan")),
+    "volume negative": _first("volume", -1.0),
+    "force_closure text": _first("force_closure", "no"),
+    "ε without force closure": _first("force_closure", False),
+    "validation slip NaN": _first(
+        "validation",
+        {
+            "held": True,
+            "slip": float("nan"),
+            "rotation": 0.0,
+            "time_held": 1.0,
+            "lost_in": None,
+            "duration": 1.0,
+        },
+    ),
+    "validation duration negative": _first(
+        "validation",
+        {
+            "held": True,
+            "slip": 0.0,
+            "rotation": 0.0,
+            "time_held": 1.0,
+            "lost_in": None,
+            "duration": -5.0,
+        },
+    ),
+    "version 0": lambda d: d.__setitem__("version", 0),
+    "version -5": lambda d: d.__setitem__("version", -5),
     "version 1.0": lambda d: d.__setitem__("version", 1.0),
     "version true": lambda d: d.__setitem__("version", True),
     "version 2**80": lambda d: d.__setitem__("version", 2**80),
@@ -112,6 +151,11 @@ NPZ_CASES = {
     "meta not JSON": lambda a: a.__setitem__("meta", np.array("{")),
     "meta a list": lambda a: a.__setitem__("meta", np.array("[1]")),
     "member missing": lambda a: a.pop("level"),
+    "poses scaled by 2": lambda a: a["poses"][0].__setitem__(
+        (slice(0, 3), slice(0, 3)), 2 * a["poses"][0][:3, :3]
+    ),
+    "dofs NaN": lambda a: a["dofs"].__setitem__((0, 0), np.nan),
+    "ε without force closure": lambda a: a["force_closure"].__setitem__(0, False),
 }
 
 
@@ -199,6 +243,40 @@ def test_a_plan_takes_only_plan_stats():
     with pytest.raises(sg.InputError, match="PlanStats"):
         sg.GraspPlan([], {"candidates": 1})
     assert sg.GraspPlan([]).stats == sg.PlanStats()
+
+
+def test_a_grasp_is_checked_where_it_is_made_so_every_saved_plan_loads(tmp_path):
+    """Grasp, replace, GraspQuality and Validation refuse what load_plan refuses: a grasp
+    made or replaced with a NaN pose or the wrong number of DOFs was saved to a file that
+    then would not load."""
+    g = _plan().grasps[0]
+    nan_pose = np.full((4, 4), np.nan)
+    bad = {
+        "replace NaN pose": lambda: g.replace(pose=nan_pose),
+        "replace scaled pose": lambda: g.replace(pose=np.diag([2.0, 2.0, 2.0, 1.0])),
+        "replace 2 dofs": lambda: g.replace(dofs=np.zeros(2)),
+        "replace NaN dofs": lambda: g.replace(dofs=np.full(len(g.dofs), np.nan)),
+        "replace NaN joints": lambda: g.replace(joints={k: np.nan for k in g.joints}),
+        "quality negative volume": lambda: sg.GraspQuality(0.5, -1.0, "force_closed"),
+        "quality ε not force-closed": lambda: sg.GraspQuality(0.5, 1.0, "not_force_closed"),
+        "validation NaN slip": lambda: sg.Validation(True, np.nan, 0.0, 1.0, None, 1.0),
+        "validation negative time": lambda: sg.Validation(True, 0.0, 0.0, -1.0, None, 1.0),
+    }
+    for name, make in bad.items():
+        with pytest.raises(sg.InputError):
+            make()
+            pytest.fail(name)
+    path = sg.GraspPlan([g.replace(dofs=g.dofs + 0.0)]).save(tmp_path / "ok.json")
+    assert sg.load_plan(path).grasps[0].epsilon == g.epsilon
+
+
+def test_a_grasp_entry_error_names_the_field_not_a_python_repr(tmp_path):
+    doc = copy.deepcopy(_plan().to_dict())
+    del doc["grasps"][0]["epsilon"]
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(sg.PlanError, match=r"malformed grasp entry: no field 'epsilon'$"):
+        sg.load_plan(path)
 
 
 def test_a_plan_takes_grasps_of_one_hand_only():

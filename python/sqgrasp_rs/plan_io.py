@@ -157,10 +157,13 @@ def _index(value: Any, key: str) -> int | None:
 def _grasp_from_dict(d: dict[str, Any]) -> _core.Grasp:
     if not isinstance(d, dict):
         raise PlanError(f"a grasp must be an object, got {type(d).__name__}")
+    closed = d["force_closure"]
+    if not isinstance(closed, bool | np.bool_):
+        raise PlanError(f"force_closure must be true or false, got {closed!r}")
     quality = _core.GraspQuality(
         float(d["epsilon"]),
         float(d["volume"]),
-        "force_closed" if d["force_closure"] else "not_force_closed",
+        "force_closed" if closed else "not_force_closed",
     )
     v = d.get("validation")
     if v is not None and not isinstance(v, dict):
@@ -472,7 +475,11 @@ def read_plan(
     if not isinstance(data, dict) or data.get("format") != PLAN_FORMAT:
         raise PlanError(f"{path}: not a grasp plan")
     version = data.get("version")
-    if isinstance(version, bool) or not isinstance(version, int) or version > PLAN_VERSION:
+    if (
+        isinstance(version, bool)
+        or not isinstance(version, int)
+        or not 1 <= version <= PLAN_VERSION
+    ):
         raise PlanError(f"{path}: plan format version {version!r} is not supported")
     if not isinstance(grasp_dicts, list):
         raise PlanError(f"{path}: malformed grasp plan (grasps)")
@@ -484,8 +491,8 @@ def read_plan(
         raise PlanError(f"{path}: malformed grasp plan (the hand's name)")
     try:
         grasps = [_grasp_from_dict(d) for d in grasp_dicts]
-    except PlanError as exc:
+    except KeyError as exc:
+        raise PlanError(f"{path}: malformed grasp entry: no field {exc}") from None
+    except Exception as exc:  # PlanError, InputError, TypeError, ValueError, OverflowError...
         raise PlanError(f"{path}: malformed grasp entry: {exc}") from None
-    except Exception as exc:  # KeyError, TypeError, ValueError, OverflowError, InputError...
-        raise PlanError(f"{path}: malformed grasp entry: {exc!r}") from None
     return grasps, stats, str(data.get("hand", ""))

@@ -9,9 +9,11 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2}
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
+use super::convert::finite_points_from;
 use super::convert::{matrix4_to_py, points_to_py, py_bool, py_option, vectors_to_py};
 use super::errors::{guarded, to_py_err};
 use crate::error::{input_err, Result};
+use crate::geometry::{isometry_from_matrix, ROTATION_TOLERANCE};
 use crate::grasp::{ContactScoring, GraspOutcome};
 use crate::hand::HandModel;
 use crate::plan::PlannedGrasp;
@@ -123,6 +125,17 @@ impl PyGraspQuality {
         if !(epsilon.is_finite() && epsilon >= 0.0) {
             return Err(to_py_err(input_err!(
                 "epsilon must be non-negative and finite, got {epsilon}"
+            )));
+        }
+        if epsilon > 0.0 && !matches!(closure, Closure::ForceClosed) {
+            return Err(to_py_err(input_err!(
+                "epsilon is 0 unless the grasp is force-closed, got {epsilon} with status \
+                 {status}"
+            )));
+        }
+        if let Some(v) = volume.filter(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(to_py_err(input_err!(
+                "volume must be non-negative and finite (or None), got {v}"
             )));
         }
         Ok(GraspQuality {
@@ -284,6 +297,21 @@ impl PyValidation {
         control_slip: Option<f64>,
         control_rotation: Option<f64>,
     ) -> PyResult<Self> {
+        let measures = [
+            ("slip", Some(slip)),
+            ("rotation", Some(rotation)),
+            ("time_held", Some(time_held)),
+            ("duration", Some(duration)),
+            ("control_slip", control_slip),
+            ("control_rotation", control_rotation),
+        ];
+        for (name, v) in measures {
+            if let Some(v) = v.filter(|v| !(v.is_finite() && *v >= 0.0)) {
+                return Err(to_py_err(input_err!(
+                    "{name} must be non-negative and finite, got {v}"
+                )));
+            }
+        }
         let control = match (control_held, control_slip, control_rotation) {
             (Some(held), Some(slip), Some(rotation)) => Some(NoLoadControl {
                 held,
@@ -557,12 +585,31 @@ fn compute_in_threads(grasps: &[&PyGrasp]) -> Result<()> {
     })
 }
 
+/// A grasp's pose: a rigid 4×4 transform ([`isometry_from_matrix`]'s test), kept as given.
 fn matrix_from(a: &PyReadonlyArray2<'_, f64>, name: &str) -> Result<Matrix4<f64>> {
     let a = a.as_array();
     if a.shape() != [4, 4] {
         return Err(input_err!("{name} must be 4x4, got shape {:?}", a.shape()));
     }
-    Ok(Matrix4::from_fn(|r, c| a[[r, c]]))
+    let m = Matrix4::from_fn(|r, c| a[[r, c]]);
+    if isometry_from_matrix(&m).is_none() {
+        return Err(input_err!(
+            "{name} must be a rigid transform (finite, a rotation block orthonormal to \
+             {ROTATION_TOLERANCE}, last row 0 0 0 1)"
+        ));
+    }
+    Ok(m)
+}
+
+/// DOF or joint values: every one finite.
+fn finite_values(values: Vec<f64>, name: &str) -> Result<Vec<f64>> {
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(i) => Err(input_err!(
+            "{name} must be finite, got {} at {i}",
+            values[i]
+        )),
+        None => Ok(values),
+    }
 }
 
 #[pymethods]
@@ -595,8 +642,8 @@ impl PyGrasp {
             Err(_) => joints.extract()?,
         };
         guarded(|| {
-            let points = super::convert::points_from(&contact_points, "contact_points")?;
-            let normals = super::convert::points_from(&contact_normals, "contact_normals")?;
+            let points = finite_points_from(&contact_points, "contact_points")?;
+            let normals = finite_points_from(&contact_normals, "contact_normals")?;
             if points.len() != normals.len() || points.len() != contact_links.len() {
                 return Err(input_err!(
                     "{} contact points, {} normals and {} links disagree",
@@ -609,7 +656,8 @@ impl PyGrasp {
                 return Err(input_err!("unknown grasp status {status:?}"));
             }
             let (names, values): (Vec<String>, Vec<f64>) = joints.into_iter().unzip();
-            let dofs = dofs.as_array().to_vec();
+            let values = finite_values(values, "joints")?;
+            let dofs = finite_values(dofs.as_array().to_vec(), "dofs")?;
             let preshape = preshape.map(|p| p.as_array().to_vec());
             if let Some(p) = &preshape {
                 if p.len() != dofs.len() || p.iter().any(|v| !v.is_finite()) {
@@ -746,13 +794,21 @@ impl PyGrasp {
             g.pose = guarded(|| matrix_from(&p, "pose"))?;
         }
         if let Some(d) = dofs {
-            g.dofs = d.as_array().to_vec();
+            let values = d.as_array().to_vec();
+            if values.len() != g.dofs.len() {
+                return Err(to_py_err(input_err!(
+                    "dofs needs {} values (one per DOF), got {}",
+                    g.dofs.len(),
+                    values.len()
+                )));
+            }
+            g.dofs = guarded(|| finite_values(values, "dofs"))?;
         }
         if let Some(j) = joints {
             let pairs: Vec<(String, f64)> = j.items().extract()?;
             let (names, values): (Vec<String>, Vec<f64>) = pairs.into_iter().unzip();
             g.joint_names = Arc::new(names);
-            g.joints = values;
+            g.joints = guarded(|| finite_values(values, "joints"))?;
         }
         if let Some(v) = validation {
             g.validation = Some(v.clone());
