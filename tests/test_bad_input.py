@@ -176,6 +176,65 @@ CASES = {
 }
 
 
+#: An options keyword of the wrong type names itself (PyO3 raised an unnamed TypeError:
+#: "'str' object is not an instance of 'bool'").
+WRONG_TYPE = {
+    "PlanOptions screen='x'": (lambda: sg.PlanOptions(screen="x"), "screen must be True or False"),
+    "PlanOptions validate=1": (lambda: sg.PlanOptions(validate=1), "validate must be True or"),
+    "PlanOptions.replace preshapes": (
+        lambda: sg.PlanOptions().replace(preshapes="yes"),
+        "preshapes must be True or False, got 'yes'",
+    ),
+    "PlanOptions strategy=5": (lambda: sg.PlanOptions(strategy=5), "strategy must be a str"),
+    "PlanOptions simulate=5": (
+        lambda: sg.PlanOptions(simulate=5),
+        "simulate must be a SimulateOptions, got int",
+    ),
+    "PlanOptions shake={}": (lambda: sg.PlanOptions(shake={}), "shake must be a ShakeOptions"),
+    "PlanOptions spacing='a'": (lambda: sg.PlanOptions(spacing="a"), "spacing must be a real"),
+    "SimulateOptions volume='no'": (
+        lambda: sg.SimulateOptions(volume="no"),
+        "volume must be True or False",
+    ),
+    "DecomposeOptions two_sided=0": (
+        lambda: sg.DecomposeOptions(two_sided=0),
+        "two_sided must be True or False",
+    ),
+    "FitOptions two_sided='x'": (lambda: sg.FitOptions(two_sided="x"), "two_sided must be True"),
+    "FitOptions surface_weight='a'": (
+        lambda: sg.FitOptions(surface_weight="a"),
+        "surface_weight must be a real number, got 'a'",
+    ),
+    "FitOptions max_points=-1": (
+        lambda: sg.FitOptions(max_points=-1),
+        "max_points must be a non-negative integer",
+    ),
+    "ShakeOptions mass='1'": (
+        lambda: sg.validate.ShakeOptions(mass="1"),
+        "mass must be a real number, got '1'",
+    ),
+    "ShakeOptions gravity of text": (
+        lambda: sg.validate.ShakeOptions(gravity=(0, 0, "x")),
+        "gravity must be 3 real numbers",
+    ),
+    "ShakeOptions solver=5": (lambda: sg.validate.ShakeOptions(solver=5), "solver must be a dict"),
+}
+
+
+@pytest.mark.parametrize("case", list(WRONG_TYPE), ids=list(WRONG_TYPE))
+def test_an_options_keyword_of_the_wrong_type_names_itself(case):
+    call, match = WRONG_TYPE[case]
+    with pytest.raises(sg.InputError, match=match):
+        call()
+
+
+def test_options_keywords_take_numpy_scalars_and_arrays():
+    assert sg.PlanOptions(screen=np.bool_(True)).screen is True
+    assert sg.FitOptions(max_points=np.int64(500)).max_points == 500
+    assert sg.PlanOptions(spacing=np.float64(0.02)).spacing == 0.02
+    assert sg.validate.ShakeOptions(gravity=np.array([0.0, 0.0, -9.8])).gravity == [0, 0, -9.8]
+
+
 def test_a_misspelt_option_names_the_nearest_one():
     """The message of an unknown option suggests the option within two edits and lists them
     all; a name far from every option gets no suggestion."""

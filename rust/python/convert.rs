@@ -179,19 +179,6 @@ pub(crate) fn optional_real(obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
         .map_err(|_| to_py_err(input_err!("expected a real number, got {obj}")))
 }
 
-/// An optional dict argument, an `InputError` for anything else. For
-/// `#[pyo3(from_py_with = optional_dict)]`.
-pub(crate) fn optional_dict<'py>(
-    obj: &Bound<'py, PyAny>,
-) -> PyResult<Option<Bound<'py, pyo3::types::PyDict>>> {
-    if obj.is_none() {
-        return Ok(None);
-    }
-    obj.cast::<pyo3::types::PyDict>()
-        .map(|d| Some(d.clone()))
-        .map_err(|_| to_py_err(input_err!("expected a dict, got {obj}")))
-}
-
 /// A count argument with the package's errors, for `#[pyo3(from_py_with = count_arg)]` (keeps a
 /// literal default visible in the signature, unlike a [`Count`] parameter).
 pub(crate) fn count_arg(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
@@ -230,3 +217,153 @@ pub(crate) fn in_place<'a>(array: &'a PyReadonlyArray1<'_, f64>) -> std::borrow:
         Err(_) => std::borrow::Cow::Owned(array.as_array().to_vec()),
     }
 }
+
+/// How a Python value shows in an error message: its `repr`, so a string reads as one.
+fn shown_py(value: &Bound<'_, PyAny>) -> String {
+    value
+        .repr()
+        .map(|r| r.to_string())
+        .unwrap_or_else(|_| "an object without a repr".into())
+}
+
+/// A keyword argument of an options constructor or of its `replace(...)`, converted with its
+/// name in the error: an `InputError` that names the keyword and shows the value, where PyO3
+/// would raise an unnamed `TypeError` (a string for a flag, say). `None` means "not given".
+pub(crate) trait Keyword<'py>: Sized {
+    /// The value of keyword `name` (`None` if not given).
+    fn keyword(value: Option<Bound<'py, PyAny>>, name: &str) -> PyResult<Self>;
+}
+
+/// The value given, or `None`; `None` given is "not given".
+fn given<'py>(value: Option<Bound<'py, PyAny>>) -> Option<Bound<'py, PyAny>> {
+    value.filter(|v| !v.is_none())
+}
+
+impl<'py> Keyword<'py> for Option<Bound<'py, PyAny>> {
+    fn keyword(value: Option<Bound<'py, PyAny>>, _name: &str) -> PyResult<Self> {
+        Ok(given(value))
+    }
+}
+
+impl<'py> Keyword<'py> for Option<f64> {
+    fn keyword(value: Option<Bound<'py, PyAny>>, name: &str) -> PyResult<Self> {
+        let Some(v) = given(value) else {
+            return Ok(None);
+        };
+        let text_or_flag = v.is_instance_of::<pyo3::types::PyString>()
+            || v.is_instance_of::<pyo3::types::PyBool>();
+        match v.extract::<f64>() {
+            Ok(x) if !text_or_flag => Ok(Some(x)),
+            _ => Err(to_py_err(input_err!(
+                "{name} must be a real number, got {}",
+                shown_py(&v)
+            ))),
+        }
+    }
+}
+
+impl<'py> Keyword<'py> for Option<bool> {
+    fn keyword(value: Option<Bound<'py, PyAny>>, name: &str) -> PyResult<Self> {
+        let Some(v) = given(value) else {
+            return Ok(None);
+        };
+        // numpy's bool_ is no Python bool, but says which it is through __bool__.
+        let flag = v.is_instance_of::<pyo3::types::PyBool>()
+            || v.get_type()
+                .name()
+                .is_ok_and(|n| n == "bool" || n == "bool_");
+        if !flag {
+            return Err(to_py_err(input_err!(
+                "{name} must be True or False, got {}",
+                shown_py(&v)
+            )));
+        }
+        v.is_truthy().map(Some)
+    }
+}
+
+impl<'py> Keyword<'py> for Option<String> {
+    fn keyword(value: Option<Bound<'py, PyAny>>, name: &str) -> PyResult<Self> {
+        let Some(v) = given(value) else {
+            return Ok(None);
+        };
+        v.extract::<String>()
+            .map(Some)
+            .map_err(|_| to_py_err(input_err!("{name} must be a str, got {}", shown_py(&v))))
+    }
+}
+
+impl<'py> Keyword<'py> for Option<usize> {
+    fn keyword(value: Option<Bound<'py, PyAny>>, name: &str) -> PyResult<Self> {
+        let Some(v) = given(value) else {
+            return Ok(None);
+        };
+        match v.extract::<Count>() {
+            Ok(Count(n)) => Ok(Some(n)),
+            Err(_) => Err(to_py_err(input_err!(
+                "{name} must be a non-negative integer, got {}",
+                shown_py(&v)
+            ))),
+        }
+    }
+}
+
+impl<'py> Keyword<'py> for Option<[f64; 3]> {
+    fn keyword(value: Option<Bound<'py, PyAny>>, name: &str) -> PyResult<Self> {
+        let Some(v) = given(value) else {
+            return Ok(None);
+        };
+        let parts: Option<Vec<f64>> = v.try_iter().ok().and_then(|items| {
+            items
+                .map(|item| {
+                    let item = item.ok()?;
+                    let real = !(item.is_instance_of::<pyo3::types::PyString>()
+                        || item.is_instance_of::<pyo3::types::PyBool>());
+                    item.extract::<f64>().ok().filter(|_| real)
+                })
+                .collect()
+        });
+        match parts.as_deref() {
+            Some(&[x, y, z]) => Ok(Some([x, y, z])),
+            _ => Err(to_py_err(input_err!(
+                "{name} must be 3 real numbers, got {}",
+                shown_py(&v)
+            ))),
+        }
+    }
+}
+
+impl<'py> Keyword<'py> for Option<Bound<'py, pyo3::types::PyDict>> {
+    fn keyword(value: Option<Bound<'py, PyAny>>, name: &str) -> PyResult<Self> {
+        let Some(v) = given(value) else {
+            return Ok(None);
+        };
+        v.cast::<pyo3::types::PyDict>()
+            .map(|d| Some(d.clone()))
+            .map_err(|_| to_py_err(input_err!("{name} must be a dict, got {}", shown_py(&v))))
+    }
+}
+
+/// [`Keyword`] for an options pyclass taken as a keyword (a plan's `simulate` and `shake`).
+macro_rules! keyword_pyclass {
+    ($class:ty, $shown:literal) => {
+        impl<'py> $crate::python::convert::Keyword<'py> for Option<$class> {
+            fn keyword(value: Option<Bound<'py, PyAny>>, name: &str) -> PyResult<Self> {
+                let Some(v) = value.filter(|v| !v.is_none()) else {
+                    return Ok(None);
+                };
+                v.extract::<$class>().map(Some).map_err(|_| {
+                    $crate::python::errors::to_py_err($crate::error::input_err!(
+                        "{name} must be a {}, got {}",
+                        $shown,
+                        v.get_type()
+                            .name()
+                            .map(|n| n.to_string())
+                            .unwrap_or_default()
+                    ))
+                })
+            }
+        }
+    };
+}
+pub(crate) use keyword_pyclass;

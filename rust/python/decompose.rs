@@ -4,8 +4,6 @@
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
-use super::convert::optional_real;
-
 use super::convert::{points_from, points_to_py};
 use super::errors::{guarded, interruptible, to_py_err};
 use super::options::{count_from, keyword_options_methods, seed_from};
@@ -67,12 +65,12 @@ keyword_options_methods!(
     n: Option<Bound<'py, PyAny>>,
     k: Option<Bound<'py, PyAny>>,
     seed: Option<Bound<'py, PyAny>>,
-    #[pyo3(from_py_with = optional_real)] split_threshold: Option<f64>,
+    split_threshold: Option<f64>,
     min_region_points: Option<Bound<'py, PyAny>>,
     max_regions: Option<Bound<'py, PyAny>>,
     region_fit_points: Option<Bound<'py, PyAny>>,
     two_sided: Option<bool>,
-    #[pyo3(from_py_with = optional_real)] surface_weight: Option<f64>;
+    surface_weight: Option<f64>;
 
     /// n: leaves of the tree.
     #[getter]

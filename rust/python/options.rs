@@ -4,8 +4,7 @@
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use super::convert::optional_real;
-use super::convert::{py_bool, py_option};
+use super::convert::{keyword_pyclass, py_bool, py_option};
 use super::errors::to_py_err;
 use super::validate::PyShakeOptions;
 use crate::error::{input_err, Result};
@@ -99,7 +98,7 @@ pub(crate) fn keywords_from_getters<'py>(
 /// returns the core options with the given keywords overlaid and checked.
 macro_rules! keyword_options_methods {
     ($class:ident($core:ty), $args:ident, $overlay:path;
-     $($(#[$attr:meta])* $field:ident: $ty:ty),* $(,)?; $($methods:tt)*) => {
+     $($field:ident: $ty:ty),* $(,)?; $($methods:tt)*) => {
         struct $args<'py> {
             $($field: $ty,)*
             _borrows: std::marker::PhantomData<&'py ()>,
@@ -127,10 +126,16 @@ macro_rules! keyword_options_methods {
             #[pyo3(signature = (*, $($field=None,)* **unknown))]
             #[allow(clippy::too_many_arguments, clippy::extra_unused_lifetimes)]
             fn new<'py>(
-                $($(#[$attr])* $field: $ty,)*
+                $($field: Option<Bound<'py, PyAny>>,)*
                 unknown: Option<&Bound<'_, pyo3::types::PyDict>>,
             ) -> PyResult<Self> {
-                let args = $args { $($field,)* _borrows: std::marker::PhantomData };
+                let args = $args {
+                    $($field: <$ty as $crate::python::convert::Keyword<'py>>::keyword(
+                        $field,
+                        stringify!($field),
+                    )?,)*
+                    _borrows: std::marker::PhantomData,
+                };
                 Self::overlaid(<$core>::default(), args, unknown)
             }
 
@@ -139,10 +144,16 @@ macro_rules! keyword_options_methods {
             #[allow(clippy::too_many_arguments, clippy::extra_unused_lifetimes)]
             fn replace<'py>(
                 &self,
-                $($(#[$attr])* $field: $ty,)*
+                $($field: Option<Bound<'py, PyAny>>,)*
                 unknown: Option<&Bound<'_, pyo3::types::PyDict>>,
             ) -> PyResult<Self> {
-                let args = $args { $($field,)* _borrows: std::marker::PhantomData };
+                let args = $args {
+                    $($field: <$ty as $crate::python::convert::Keyword<'py>>::keyword(
+                        $field,
+                        stringify!($field),
+                    )?,)*
+                    _borrows: std::marker::PhantomData,
+                };
                 Self::overlaid(self.inner.clone(), args, unknown)
             }
 
@@ -198,11 +209,14 @@ fn overlay_simulate(mut o: SimulateOptions, a: SimulateArgs<'_>) -> Result<Simul
     Ok(o)
 }
 
+keyword_pyclass!(PySimulateOptions, "SimulateOptions");
+keyword_pyclass!(PyShakeOptions, "ShakeOptions");
+
 keyword_options_methods!(
     PySimulateOptions(SimulateOptions), SimulateArgs, overlay_simulate;
-    #[pyo3(from_py_with = optional_real)] contact_threshold: Option<f64>,
-    #[pyo3(from_py_with = optional_real)] max_approach: Option<f64>,
-    #[pyo3(from_py_with = optional_real)] friction: Option<f64>,
+    contact_threshold: Option<f64>,
+    max_approach: Option<f64>,
+    friction: Option<f64>,
     volume: Option<bool>,
     self_collision: Option<bool>;
 
@@ -334,12 +348,12 @@ keyword_options_methods!(
     n: Option<Bound<'py, PyAny>>,
     strategy: Option<String>,
     level: Option<Bound<'py, PyAny>>,
-    #[pyo3(from_py_with = optional_real)] spacing: Option<f64>,
-    #[pyo3(from_py_with = optional_real)] standoff: Option<f64>,
-    #[pyo3(from_py_with = optional_real)] threshold: Option<f64>,
-    #[pyo3(from_py_with = optional_real)] spread: Option<f64>,
+    spacing: Option<f64>,
+    standoff: Option<f64>,
+    threshold: Option<f64>,
+    spread: Option<f64>,
     screen: Option<bool>,
-    #[pyo3(from_py_with = optional_real)] screen_threshold: Option<f64>,
+    screen_threshold: Option<f64>,
     validate: Option<bool>,
     validate_best: Option<Bound<'py, PyAny>>,
     seed: Option<Bound<'py, PyAny>>,
@@ -347,11 +361,11 @@ keyword_options_methods!(
     thumbs: Option<Bound<'py, PyAny>>,
     refine: Option<Bound<'py, PyAny>>,
     refine_rounds: Option<Bound<'py, PyAny>>,
-    #[pyo3(from_py_with = optional_real)] refine_translation: Option<f64>,
-    #[pyo3(from_py_with = optional_real)] refine_rotation: Option<f64>,
-    #[pyo3(from_py_with = optional_real)] friction: Option<f64>,
+    refine_translation: Option<f64>,
+    refine_rotation: Option<f64>,
+    friction: Option<f64>,
     self_collision: Option<bool>,
-    #[pyo3(from_py_with = optional_real)] mass: Option<f64>,
+    mass: Option<f64>,
     simulate: Option<PySimulateOptions>,
     shake: Option<PyShakeOptions>;
 

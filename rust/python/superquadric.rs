@@ -8,7 +8,7 @@ use pyo3::types::PyDict;
 
 use super::convert::{
     count_arg, faces_from, finite_points_from, in_place, matrix4_to_py, points_from, points_to_py,
-    pose_from, saturating_int, values_to_py, vectors_to_py, Count,
+    pose_from, saturating_int, values_to_py, vectors_to_py,
 };
 use super::errors::{guarded, interruptible, to_py_err};
 use crate::error::input_err;
@@ -210,16 +210,26 @@ impl PartialEq for PyFitOptions {
 }
 
 macro_rules! fit_options_methods {
-    ($($field:ident: $ty:ty => $arg:ty),* $(,)?) => {
+    ($($field:ident: $ty:ty),* $(,)?) => {
         /// The keywords of the constructor and of `replace(...)`.
         const FIT_KEYWORDS: &[&str] = &["seed", $(stringify!($field)),*];
 
         impl PyFitOptions {
             #[allow(clippy::too_many_arguments)]
-            fn overlay(mut self, seed: Option<Bound<'_, PyAny>>, $($field: Option<$arg>),*)
-                -> PyResult<Self>
-            {
-                $(if let Some(v) = $field { self.inner.$field = v.into(); })*
+            fn overlay<'py>(
+                mut self,
+                seed: Option<Bound<'py, PyAny>>,
+                $($field: Option<Bound<'py, PyAny>>),*
+            ) -> PyResult<Self> {
+                $(
+                    let value = <Option<$ty> as super::convert::Keyword<'py>>::keyword(
+                        $field,
+                        stringify!($field),
+                    )?;
+                    if let Some(v) = value {
+                        self.inner.$field = v;
+                    }
+                )*
                 if let Some(s) = &seed {
                     self.inner.seed = super::options::seed_from(s).map_err(to_py_err)?;
                 }
@@ -235,7 +245,7 @@ macro_rules! fit_options_methods {
             #[allow(clippy::too_many_arguments)]
             fn new(
                 seed: Option<Bound<'_, PyAny>>,
-                $($field: Option<$arg>,)*
+                $($field: Option<Bound<'_, PyAny>>,)*
                 unknown: Option<&Bound<'_, PyDict>>,
             ) -> PyResult<Self> {
                 super::options::reject_unknown("FitOptions", FIT_KEYWORDS, unknown)?;
@@ -249,7 +259,7 @@ macro_rules! fit_options_methods {
             fn replace(
                 &self,
                 seed: Option<Bound<'_, PyAny>>,
-                $($field: Option<$arg>,)*
+                $($field: Option<Bound<'_, PyAny>>,)*
                 unknown: Option<&Bound<'_, PyDict>>,
             ) -> PyResult<Self> {
                 super::options::reject_unknown("FitOptions", FIT_KEYWORDS, unknown)?;
@@ -287,13 +297,13 @@ macro_rules! fit_options_methods {
 }
 
 fit_options_methods!(
-    volume_factor: bool => bool,
-    max_points: usize => Count,
-    screen_points: usize => Count,
-    screen_iterations: usize => Count,
-    max_iterations: usize => Count,
-    two_sided: bool => bool,
-    surface_weight: f64 => f64,
+    volume_factor: bool,
+    max_points: usize,
+    screen_points: usize,
+    screen_iterations: usize,
+    max_iterations: usize,
+    two_sided: bool,
+    surface_weight: f64,
 );
 
 /// How a fit went: the mean |radial distance| (m) over all the input points, the final cost,

@@ -5,7 +5,7 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::prelude::*;
 
-use super::convert::{optional_dict, optional_real};
+use super::convert::Keyword;
 use pyo3::types::PyDict;
 
 use super::convert::poses_from;
@@ -108,15 +108,23 @@ macro_rules! shake_options_methods {
 
         impl PyShakeOptions {
             #[allow(clippy::too_many_arguments)]
-            fn overlay(
+            fn overlay<'py>(
                 mut self,
-                friction: Option<f64>,
-                seed: Option<Bound<'_, PyAny>>,
-                gravity: Option<[f64; 3]>,
-                solver: Option<Bound<'_, PyDict>>,
-                $($field: Option<$ty>),*
+                friction: Option<Bound<'py, PyAny>>,
+                seed: Option<Bound<'py, PyAny>>,
+                gravity: Option<Bound<'py, PyAny>>,
+                solver: Option<Bound<'py, PyAny>>,
+                $($field: Option<Bound<'py, PyAny>>),*
             ) -> PyResult<Self> {
-                $(if let Some(v) = $field { self.inner.$field = v; })*
+                $(
+                    let value = <Option<$ty> as Keyword<'py>>::keyword($field, stringify!($field))?;
+                    if let Some(v) = value {
+                        self.inner.$field = v;
+                    }
+                )*
+                let friction = <Option<f64> as Keyword<'py>>::keyword(friction, "friction")?;
+                let gravity = <Option<[f64; 3]> as Keyword<'py>>::keyword(gravity, "gravity")?;
+                let solver = <Option<Bound<'py, PyDict>> as Keyword<'py>>::keyword(solver, "solver")?;
                 if friction.is_some() {
                     self.friction = friction;
                 }
@@ -144,11 +152,11 @@ macro_rules! shake_options_methods {
                                 $($field=None,)* **unknown))]
             #[allow(clippy::too_many_arguments)]
             fn new(
-                #[pyo3(from_py_with = optional_real)] friction: Option<f64>,
+                friction: Option<Bound<'_, PyAny>>,
                 seed: Option<Bound<'_, PyAny>>,
-                gravity: Option<[f64; 3]>,
-                #[pyo3(from_py_with = optional_dict)] solver: Option<Bound<'_, PyDict>>,
-                $(#[pyo3(from_py_with = optional_real)] $field: Option<$ty>,)*
+                gravity: Option<Bound<'_, PyAny>>,
+                solver: Option<Bound<'_, PyAny>>,
+                $($field: Option<Bound<'_, PyAny>>,)*
                 unknown: Option<&Bound<'_, PyDict>>,
             ) -> PyResult<Self> {
                 super::options::reject_unknown("ShakeOptions", SHAKE_KEYWORDS, unknown)?;
@@ -162,11 +170,11 @@ macro_rules! shake_options_methods {
             #[allow(clippy::too_many_arguments)]
             fn replace(
                 &self,
-                #[pyo3(from_py_with = optional_real)] friction: Option<f64>,
+                friction: Option<Bound<'_, PyAny>>,
                 seed: Option<Bound<'_, PyAny>>,
-                gravity: Option<[f64; 3]>,
-                #[pyo3(from_py_with = optional_dict)] solver: Option<Bound<'_, PyDict>>,
-                $(#[pyo3(from_py_with = optional_real)] $field: Option<$ty>,)*
+                gravity: Option<Bound<'_, PyAny>>,
+                solver: Option<Bound<'_, PyAny>>,
+                $($field: Option<Bound<'_, PyAny>>,)*
                 unknown: Option<&Bound<'_, PyDict>>,
             ) -> PyResult<Self> {
                 super::options::reject_unknown("ShakeOptions", SHAKE_KEYWORDS, unknown)?;
