@@ -235,6 +235,23 @@ def test_options_keywords_take_numpy_scalars_and_arrays():
     assert sg.validate.ShakeOptions(gravity=np.array([0.0, 0.0, -9.8])).gravity == [0, 0, -9.8]
 
 
+def test_messages_say_what_is_wrong():
+    """Messages that contradicted themselves or leaked Rust: "12 finite joint values needed,
+    got 12", "got Some(0)"; a bool seed was taken as 1, a misspelt joint name ignored."""
+    barrett = _barrett()
+    q = np.zeros(len(barrett.joint_names))
+    q[3] = np.nan
+    with pytest.raises(sg.InputError, match="joint values must be finite, got NaN for joint"):
+        barrett._model.link_poses_from_joints(np.eye(4), q)
+    with pytest.raises(sg.InputError, match=r"needs level=m with m >= 1, got 0$"):
+        sg.PlanOptions(strategy="level", level=0)
+    for call in (lambda: sg.PlanOptions(seed=True), lambda: sg.FitOptions(seed=False)):
+        with pytest.raises(sg.InputError, match="seed must be an integer"):
+            call()
+    with pytest.raises(sg.InputError, match="'f1_proximl' is not a joint of Barrett"):
+        barrett.link_poses_from_joints(np.eye(4), {"f1_proximl": 0.5})
+
+
 def test_a_misspelt_option_names_the_nearest_one():
     """The message of an unknown option suggests the option within two edits and lists them
     all; a name far from every option gets no suggestion."""

@@ -59,6 +59,14 @@ def test_missing_output_directory_fails_before_planning(bottle, tmp_path, capsys
     ]
 
 
+def test_exporting_an_empty_plan_as_mjcf_says_it_is_empty(bottle, tmp_path, capsys):
+    """It said "--grasp must be in 1..0, got 1"."""
+    plan = sg.GraspPlan([], hand_name="Barrett BH8-280").save(tmp_path / "empty.json")
+    argv = ["export", str(plan), "--mesh", str(bottle), "--mjcf", str(tmp_path / "g.xml")]
+    assert main(argv) == 2
+    assert "the plan has no grasps to write as MJCF" in capsys.readouterr().err
+
+
 def test_every_output_is_checked(bottle, tmp_path):
     a_file = tmp_path / "file"
     a_file.write_text("x")

@@ -210,6 +210,8 @@ def _export(args: argparse.Namespace) -> int:
     if args.glb is not None:
         print(f"glTF     {plan.export_gltf(args.glb, mesh, k=args.k, hand=hand)}")
     if args.mjcf is not None:
+        if not plan.grasps:
+            raise InputError(f"{args.plan}: the plan has no grasps to write as MJCF")
         if not 1 <= args.grasp <= len(plan.grasps):
             raise InputError(f"--grasp must be in 1..{len(plan.grasps)}, got {args.grasp}")
         grasp = plan.grasps[args.grasp - 1]

@@ -828,6 +828,12 @@ class Hand:
         joints at 0), e.g. ``grasp.joints`` after a breakaway."""
         if not isinstance(joints, Mapping):
             raise InputError(f"joints must map joint names to angles, got {type(joints).__name__}")
+        unknown = sorted(set(joints) - set(self.joint_names), key=str)
+        if unknown:
+            raise InputError(
+                f"{unknown[0]!r} is not a joint of {self.name} (joints: "
+                f"{', '.join(self.joint_names)})"
+            )
         q = np.array(
             [as_real(joints.get(name, 0.0), f"joint {name!r}") for name in self.joint_names]
         )

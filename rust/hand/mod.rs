@@ -526,11 +526,17 @@ impl HandModel {
 
     /// Refuses a joint vector of the wrong length or with a non-finite value.
     pub fn check_joint_values(&self, q: &[f64]) -> Result<()> {
-        if q.len() != self.joints.len() || q.iter().any(|v| !v.is_finite()) {
+        if q.len() != self.joints.len() {
             return Err(Error::Input(format!(
-                "{} finite joint values needed, got {}",
+                "{} joint values needed (one per joint), got {}",
                 self.joints.len(),
                 q.len()
+            )));
+        }
+        if let Some(i) = q.iter().position(|v| !v.is_finite()) {
+            return Err(Error::Input(format!(
+                "joint values must be finite, got {} for joint {}",
+                q[i], self.joints[i].name
             )));
         }
         Ok(())

@@ -47,8 +47,11 @@ impl Strategy {
             ("greedy", _) => Ok(Strategy::Greedy),
             ("uniform", _) => Ok(Strategy::Uniform),
             ("level", Some(m)) if m >= 1 => Ok(Strategy::Level(m)),
-            ("level", other) => Err(input_err!(
-                "strategy \"level\" needs level=m with m >= 1, got {other:?}"
+            ("level", None) => Err(input_err!(
+                "strategy \"level\" needs level=m with m >= 1, got none"
+            )),
+            ("level", Some(m)) => Err(input_err!(
+                "strategy \"level\" needs level=m with m >= 1, got {m}"
             )),
             (other, _) => Err(input_err!(
                 "strategy must be one of {:?}, got {other:?}",

@@ -13,9 +13,11 @@ use crate::plan::{PlanOptions, Strategy};
 
 /// A non-negative Python int as a seed (an `InputError` otherwise, not an `OverflowError`).
 pub(crate) fn seed_from(value: &Bound<'_, PyAny>) -> Result<u64> {
-    value
-        .extract::<u64>()
-        .map_err(|_| input_err!("seed must be an integer in 0..2**64, got {value}"))
+    let bad = || input_err!("seed must be an integer in 0..2**64, got {value}");
+    if value.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(bad()); // True would be seed 1
+    }
+    value.extract::<u64>().map_err(|_| bad())
 }
 
 /// A seed as the package takes it everywhere: an integer in 0..2**64 (`InputError` otherwise).
