@@ -245,6 +245,10 @@ def test_messages_say_what_is_wrong():
         barrett._model.link_poses_from_joints(np.eye(4), q)
     with pytest.raises(sg.InputError, match=r"needs level=m with m >= 1, got 0$"):
         sg.PlanOptions(strategy="level", level=0)
+    for given in (dict(level=3), dict(strategy="tree", level=3)):  # the level was ignored
+        with pytest.raises(sg.InputError, match='level=m is for strategy "level"'):
+            sg.PlanOptions(**given)
+    assert sg.PlanOptions(strategy="level", level=3).replace(strategy="tree").level is None
     for call in (lambda: sg.PlanOptions(seed=True), lambda: sg.FitOptions(seed=False)):
         with pytest.raises(sg.InputError, match="seed must be an integer"):
             call()

@@ -239,6 +239,14 @@ def test_a_toy_hand_loads(tmp_path):
         (_spec_with(hand_line="approach = [1e-10, 0, 0]"), "approach direction"),
         (_spec_with(hand_line="thumb = [0, 0, -2]"), "not parallel to the approach"),
         (_spec_with(hand_line="thumb = [1, 2]"), "thumb must be 3 numbers"),
+        (
+            _spec_with(dof_line='[[dof]]\nname = "close"\njoints = { j1 = 1.0 }'),
+            r"dof 1: its name \"close\" is empty or names an earlier dof",
+        ),
+        (
+            {"spec": '[hand]\npalm_link = "palm"\n[[dof]]\nname = " "\njoints = { j1 = 1.0 }\n'},
+            "is empty or names an earlier dof",
+        ),
     ],
     ids=[
         "unknown-joint",
@@ -259,6 +267,8 @@ def test_a_toy_hand_loads(tmp_path):
         "tiny-approach",
         "thumb-along-the-approach",
         "thumb-of-two",
+        "duplicate-dof-name",
+        "blank-dof-name",
     ],
 )
 def test_bad_hand_input_raises_hand_error(tmp_path, kwargs, match):

@@ -310,6 +310,14 @@ fn root_first_order(links: &[Link], joints: &[Joint], palm: usize) -> Result<Vec
 /// driver (DOF, ratio, offset).
 fn bind_dofs(dofs: &mut [Dof], joints: &[Joint]) -> Result<Vec<Option<(usize, f64, f64)>>> {
     let mut driver = vec![None; joints.len()];
+    for (d, dof) in dofs.iter().enumerate() {
+        if dof.name.trim().is_empty() || dofs[..d].iter().any(|o| o.name == dof.name) {
+            return Err(hand_err(format!(
+                "dof {d}: its name {:?} is empty or names an earlier dof too",
+                dof.name
+            )));
+        }
+    }
     for (d, dof) in dofs.iter_mut().enumerate() {
         if dof.joints.is_empty() {
             return Err(hand_err(format!("dof {}: drives no joint", dof.name)));

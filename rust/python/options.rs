@@ -297,6 +297,13 @@ impl PyPlanOptions {
             }
             (None, None) => {}
         }
+        if level.is_some() && !matches!(o.strategy, Strategy::Level(_)) {
+            return Err(input_err!(
+                "level=m is for strategy \"level\" (this is {:?}); give strategy=\"level\" \
+                 too",
+                o.strategy.name()
+            ));
+        }
         if let Some(s) = a.simulate {
             o.simulate = s.inner;
         }
