@@ -256,6 +256,34 @@ def test_messages_say_what_is_wrong():
         barrett.link_poses_from_joints(np.eye(4), {"f1_proximl": 0.5})
 
 
+def test_arguments_and_paths_by_cause(tmp_path):
+    """Each was a raw OSError (a name too long), TypeError (units a list), 'no such URDF
+    file' for a folder, or taken: count=True as one sample, k='2' and k=2.7, control='no'."""
+    long_name = "x" * 5000
+    with pytest.raises(sg.MeshError, match="cannot be read: File name too long"):
+        sg.load_mesh(long_name + ".obj")
+    with pytest.raises(sg.HandError, match="cannot be read: File name too long"):
+        sg.Hand.from_urdf(long_name + ".urdf")
+    with pytest.raises(sg.HandError, match="not a file"):
+        sg.Hand.from_urdf(tmp_path)
+    path = tmp_path / "box.obj"
+    trimesh.creation.box(extents=(0.05, 0.06, 0.075)).export(path)
+    with pytest.raises(sg.InputError, match="units must be 'auto' or one of"):
+        sg.load_mesh(path, units=["m"])
+    bottle = _bottle()
+    plan = sg.plan_grasps(bottle, n=1, refine=0)
+    bad = {
+        "count=True": lambda: sg.sample_surface(bottle, count=True),
+        "k='2'": lambda: plan.export_gltf(tmp_path / "x.glb", bottle, k="2"),
+        "k=2.7": lambda: plan.export_gltf(tmp_path / "x.glb", bottle, k=2.7),
+        "control='no'": lambda: sg.validate_grasp(_barrett(), bottle, plan.grasps[0], control="no"),
+    }
+    for name, call in bad.items():
+        with pytest.raises(sg.InputError):
+            call()
+            pytest.fail(name)
+
+
 def test_a_misspelt_option_names_the_nearest_one():
     """The message of an unknown option suggests the option within two edits and lists them
     all; a name far from every option gets no suggestion."""

@@ -29,7 +29,7 @@ import numpy as np
 import trimesh
 
 from . import _core
-from ._arrays import as_path
+from ._arrays import as_count, as_path
 from .errors import HandError, InputError, MeshError, PlanError
 from .hand import Hand, as_hand, plan_hand
 
@@ -148,7 +148,8 @@ def gltf_scene(
     """The scene :func:`export_gltf` writes: node ``object``, and per grasp of rank r (1 = the
     best ε) a node ``grasp_<r>`` holding ``grasp_<r>/<link>`` for every link of the hand."""
     mesh = _check_mesh(mesh)
-    if int(k) < 1:
+    k = as_count(k, "k")
+    if k < 1:
         raise InputError(f"k must be at least 1, got {k}")
     if not plan.grasps:
         raise PlanError("the plan holds no grasp to export")
@@ -164,7 +165,7 @@ def gltf_scene(
         if geom is not None:
             geom.visual = _material("hand", HAND_COLOUR)
             scene.geometry[f"hand/{link}"] = geom
-    for rank, g in enumerate(plan.grasps[: int(k)], 1):
+    for rank, g in enumerate(plan.grasps[:k], 1):
         check_grasp(hand, g)
         group = f"grasp_{rank}"
         scene.graph.update(frame_from=base, frame_to=group, matrix=np.eye(4))

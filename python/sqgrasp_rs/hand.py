@@ -262,8 +262,12 @@ def _pieces(link: Any, elements: list[Any], urdf: Path, packages: dict[str, Path
 def _parse_urdf(urdf: Path, packages: dict[str, Path]) -> _Parsed:
     import yourdfpy
 
-    if not urdf.is_file():
-        raise HandError(f"{urdf}: no such URDF file")
+    try:
+        found, regular = urdf.exists(), urdf.is_file()
+    except OSError as exc:  # a name too long, say
+        raise HandError(f"{str(urdf)[:200]}: cannot be read: {exc.strerror}") from None
+    if not regular:
+        raise HandError(f"{urdf}: {'not a file' if found else 'no such URDF file'}")
     import xml.etree.ElementTree as ET
 
     try:  # yourdfpy silently "recovers" broken XML; refuse it instead

@@ -88,8 +88,6 @@ def _single_mesh(loaded: Any, path: Path, max_faces: int | None) -> trimesh.Trim
 
 def _pick_units(extent: float, units: str, path: Path) -> tuple[str, bool]:
     if units != "auto":
-        if units not in UNIT_SCALES:
-            raise InputError(f"units must be 'auto' or one of {sorted(UNIT_SCALES)}, got {units!r}")
         size = extent * UNIT_SCALES[units]
         lo, hi = GRASPABLE_EXTENT
         if not lo <= size <= hi:
@@ -187,10 +185,16 @@ def load_mesh(
     """
     if max_faces is not None:
         max_faces = as_count(max_faces, "max_faces")
+    if not (isinstance(units, str) and (units == "auto" or units in UNIT_SCALES)):
+        raise InputError(f"units must be 'auto' or one of {sorted(UNIT_SCALES)}, got {units!r}")
     path = as_path(path, "path")
-    if not path.exists():
+    try:
+        found, regular = path.exists(), path.is_file()
+    except OSError as exc:  # a name too long, say
+        raise MeshError(f"{str(path)[:200]}: cannot be read: {exc.strerror}") from None
+    if not found:
         raise MeshError(f"{path}: no such file")
-    if not path.is_file():
+    if not regular:
         raise MeshError(f"{path}: not a regular file")
     ext = path.suffix.lower().lstrip(".")
     if ext not in SUPPORTED_FORMATS:
@@ -243,6 +247,7 @@ def sample_surface(
     if not isinstance(mesh, trimesh.Trimesh):
         raise InputError(f"mesh must be a trimesh.Trimesh, got {type(mesh).__name__}")
     check_mesh(mesh)
+    count = as_count(count, "count")  # True would be one sample
     _core.check_sample_budget(count, oversample, max_samples)
     seed = _core.check_seed(seed)
     areas = np.asarray(mesh.area_faces, dtype=np.float64)

@@ -40,7 +40,7 @@ import numpy as np
 import trimesh
 
 from . import _core
-from ._arrays import as_list, as_options, as_vector
+from ._arrays import as_flag, as_list, as_options, as_vector
 from .errors import InputError
 from .grasp import Grasp, make_scene
 from .hand import Hand, as_hand
@@ -131,7 +131,9 @@ def validate_grasps(
         )
     except KeyError as exc:
         raise InputError(f"a grasp has no value for joint {exc} of {hand.name!r}") from None
-    return _core.validate_grasps(hand._model, obj, poses, joints, opts, control=bool(control))
+    return _core.validate_grasps(
+        hand._model, obj, poses, joints, opts, control=as_flag(control, "control")
+    )
 
 
 def shake_axis(seed: int | None = None) -> np.ndarray:
