@@ -270,6 +270,10 @@ def test_arguments_and_paths_by_cause(tmp_path):
     trimesh.creation.box(extents=(0.05, 0.06, 0.075)).export(path)
     with pytest.raises(sg.InputError, match="units must be 'auto' or one of"):
         sg.load_mesh(path, units=["m"])
+    flat = trimesh.Trimesh([[0, 0, 0], [0.05, 0, 0], [0, 0.05, 0]], [[0, 1, 2]])
+    grasp = sg.plan_grasps(_bottle(), n=1, refine=0).grasps[0]
+    with pytest.raises(sg.MeshError, match="needs a solid object"):  # was Qhull's error
+        grasp.to_mjcf(_barrett(), flat, tmp_path / "g.xml")
     bottle = _bottle()
     plan = sg.plan_grasps(bottle, n=1, refine=0)
     bad = {
@@ -277,6 +281,15 @@ def test_arguments_and_paths_by_cause(tmp_path):
         "k='2'": lambda: plan.export_gltf(tmp_path / "x.glb", bottle, k="2"),
         "k=2.7": lambda: plan.export_gltf(tmp_path / "x.glb", bottle, k=2.7),
         "control='no'": lambda: sg.validate_grasp(_barrett(), bottle, plan.grasps[0], control="no"),
+        "to_mjcf mass='x'": lambda: plan.grasps[0].to_mjcf(
+            _barrett(), bottle, tmp_path / "g.xml", "x"
+        ),
+        "dataset meshes=None": lambda: sg.plan_dataset(None, out=tmp_path / "ds"),
+        "dataset meshes=[5]": lambda: sg.plan_dataset([5], out=tmp_path / "ds"),
+        "dataset hands=5": lambda: sg.plan_dataset([path], hands=5, out=tmp_path / "ds"),
+        "dataset timeout='x'": lambda: sg.plan_dataset([path], out=tmp_path / "ds", timeout="x"),
+        "dataset workers=1.5": lambda: sg.plan_dataset([path], out=tmp_path / "ds", workers=1.5),
+        "dataset out=5": lambda: sg.plan_dataset([path], out=5),
     }
     for name, call in bad.items():
         with pytest.raises(sg.InputError):

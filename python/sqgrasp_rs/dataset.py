@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from ._arrays import as_count, as_list, as_path, as_real
 from .errors import InputError, SqgraspError
 from .hand import SHIPPED_HANDS, is_shipped_name
 from .plan_io import TEMPORARY_SUFFIX, atomic_write
@@ -238,13 +239,13 @@ def plan_dataset(
     if backend not in BACKENDS:
         raise InputError(f"backend must be one of {BACKENDS}, got {backend!r}")
     for name, value in (("workers", workers), ("threads", threads), ("num_cpus", num_cpus)):
-        if value is not None and int(value) < 1:
+        if value is not None and as_count(value, name) < 1:
             raise InputError(f"{name} must be at least 1, got {value}")
-    if timeout is not None and not float(timeout) > 0:
+    if timeout is not None and not as_real(timeout, "timeout") > 0:
         raise InputError(f"timeout must be positive seconds or None, got {timeout}")
     _require_pyarrow()
     options, options_json, opt_hash = _canonical_options(plan_options, units)
-    out = Path(out)
+    out = as_path(out, "out")
     store = _Store(out)
     with store.locked():
         entries = _entries(_collect(meshes), _hand_keys(hands), opt_hash)
@@ -312,7 +313,11 @@ def _collect(meshes: Any) -> list[Path]:
         else:
             paths = _read_list(source)
     else:  # folders in the iterable are expanded; anything else is taken as a mesh file
-        paths = [q for p in map(Path, meshes) for q in (folder(p) if p.is_dir() else [p])]
+        items = as_list(meshes, "meshes")
+        bad = next((m for m in items if not isinstance(m, (str, os.PathLike))), None)
+        if bad is not None:
+            raise InputError(f"meshes must be paths, got {type(bad).__name__}")
+        paths = [q for p in map(Path, items) for q in (folder(p) if p.is_dir() else [p])]
     if not paths:
         raise InputError(f"no mesh files in {meshes}")
     unique = list(dict.fromkeys(Path(os.path.abspath(p)) for p in paths))
@@ -350,7 +355,10 @@ def _file_sha256(path: Path) -> str | None:
 
 def _hand_keys(hands: str | Sequence[str]) -> list[tuple[str, str]]:
     """(hand as given, file-name-safe key with the spec's content hash)."""
-    names = [hands] if isinstance(hands, (str, os.PathLike)) else list(hands)
+    names = [hands] if isinstance(hands, (str, os.PathLike)) else as_list(hands, "hands")
+    bad = next((h for h in names if not isinstance(h, (str, os.PathLike))), None)
+    if bad is not None:
+        raise InputError(f"hands must be names or paths, got {type(bad).__name__}")
     if not names:
         raise InputError("hands must name at least one hand")
     keys = []

@@ -29,9 +29,11 @@ import numpy as np
 import trimesh
 
 from . import _core
-from ._arrays import as_count, as_path
+from ._arrays import as_count, as_path, as_real
 from .errors import HandError, InputError, MeshError, PlanError
 from .hand import Hand, as_hand, plan_hand
+from .mesh import check_mesh
+from .quality import is_flat
 
 if TYPE_CHECKING:
     from .grasp import Grasp
@@ -91,6 +93,7 @@ def _atomic_write(path: Path, data: bytes) -> Path:
 def _check_mesh(mesh: Any) -> trimesh.Trimesh:
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise MeshError("the export needs the object as a non-empty trimesh.Trimesh")
+    check_mesh(mesh, "the object mesh")
     return mesh
 
 
@@ -434,7 +437,12 @@ def mjcf_string(
 ) -> str:
     """The MJCF text :func:`grasp_to_mjcf` writes."""
     mesh = _check_mesh(mesh)
+    if is_flat(mesh):
+        raise MeshError(
+            "a MuJoCo scene needs a solid object (its mass and inertia); the mesh is flat"
+        )
     check_grasp(hand, grasp)
+    mass = as_real(mass, "mass")
     if not (np.isfinite(mass) and mass > 0):
         raise InputError(f"mass must be a positive number of kilograms, got {mass}")
     if "object" in hand.link_names:

@@ -601,6 +601,13 @@ fn matrix_from(a: &PyReadonlyArray2<'_, f64>, name: &str) -> Result<Matrix4<f64>
     Ok(m)
 }
 
+/// An object mass argument (kg) with the package's error for anything but a real number
+/// (its range is the export's check). For `#[pyo3(from_py_with = mass_arg)]`.
+fn mass_arg(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    <Option<f64> as super::convert::Keyword>::keyword(Some(obj.clone()), "mass")?
+        .ok_or_else(|| to_py_err(input_err!("mass must be a real number, got None")))
+}
+
 /// DOF or joint values: every one finite.
 fn finite_values(values: Vec<f64>, name: &str) -> Result<Vec<f64>> {
     match values.iter().position(|v| !v.is_finite()) {
@@ -824,7 +831,7 @@ impl PyGrasp {
         hand: Bound<'py, PyAny>,
         mesh: Bound<'py, PyAny>,
         path: Bound<'py, PyAny>,
-        mass: f64,
+        #[pyo3(from_py_with = mass_arg)] mass: f64,
     ) -> PyResult<Bound<'py, PyAny>> {
         let export = slf.py().import("sqgrasp_rs.export")?;
         export.call_method1("grasp_to_mjcf", (slf, hand, mesh, path, mass))
