@@ -264,7 +264,7 @@ def test_arguments_and_paths_by_cause(tmp_path):
         sg.load_mesh(long_name + ".obj")
     with pytest.raises(sg.HandError, match="cannot be read: File name too long"):
         sg.Hand.from_urdf(long_name + ".urdf")
-    with pytest.raises(sg.HandError, match="not a file"):
+    with pytest.raises(sg.HandError, match="not a regular file"):
         sg.Hand.from_urdf(tmp_path)
     path = tmp_path / "box.obj"
     trimesh.creation.box(extents=(0.05, 0.06, 0.075)).export(path)

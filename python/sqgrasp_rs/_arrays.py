@@ -97,6 +97,20 @@ def as_flag(value: Any, name: str) -> bool:
     return bool(value)
 
 
+def check_file(path: Path, error: type[Exception], missing: str = "no such file") -> None:
+    """``error`` unless ``path`` names a regular file: ``missing`` when nothing is there, "not
+    a regular file" for a folder or the like, "cannot be read" when the file system refuses
+    the name (one too long, say)."""
+    try:
+        found, regular = path.exists(), path.is_file()
+    except OSError as exc:
+        raise error(f"{str(path)[:200]}: cannot be read: {exc.strerror}") from None
+    if not found:
+        raise error(f"{path}: {missing}")
+    if not regular:
+        raise error(f"{path}: not a regular file")
+
+
 def as_path(value: Any, name: str) -> Path:
     """A file path from a str or path-like (an InputError for anything else)."""
     if not isinstance(value, (str, os.PathLike)):

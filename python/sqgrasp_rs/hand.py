@@ -69,7 +69,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._arrays import as_float_array, as_path, as_pose, as_real
+from ._arrays import as_float_array, as_path, as_pose, as_real, check_file
 from .errors import HandError, HandWarning, InputError
 
 if sys.version_info >= (3, 11):
@@ -262,12 +262,7 @@ def _pieces(link: Any, elements: list[Any], urdf: Path, packages: dict[str, Path
 def _parse_urdf(urdf: Path, packages: dict[str, Path]) -> _Parsed:
     import yourdfpy
 
-    try:
-        found, regular = urdf.exists(), urdf.is_file()
-    except OSError as exc:  # a name too long, say
-        raise HandError(f"{str(urdf)[:200]}: cannot be read: {exc.strerror}") from None
-    if not regular:
-        raise HandError(f"{urdf}: {'not a file' if found else 'no such URDF file'}")
+    check_file(urdf, HandError, missing="no such URDF file")
     import xml.etree.ElementTree as ET
 
     try:  # yourdfpy silently "recovers" broken XML; refuse it instead

@@ -10,7 +10,7 @@ import numpy as np
 import trimesh
 
 from . import _core
-from ._arrays import as_count, as_path
+from ._arrays import as_count, as_path, check_file
 from .errors import InputError, MeshError
 
 __all__ = [
@@ -188,14 +188,7 @@ def load_mesh(
     if not (isinstance(units, str) and (units == "auto" or units in UNIT_SCALES)):
         raise InputError(f"units must be 'auto' or one of {sorted(UNIT_SCALES)}, got {units!r}")
     path = as_path(path, "path")
-    try:
-        found, regular = path.exists(), path.is_file()
-    except OSError as exc:  # a name too long, say
-        raise MeshError(f"{str(path)[:200]}: cannot be read: {exc.strerror}") from None
-    if not found:
-        raise MeshError(f"{path}: no such file")
-    if not regular:
-        raise MeshError(f"{path}: not a regular file")
+    check_file(path, MeshError)
     ext = path.suffix.lower().lstrip(".")
     if ext not in SUPPORTED_FORMATS:
         raise MeshError(
@@ -247,7 +240,6 @@ def sample_surface(
     if not isinstance(mesh, trimesh.Trimesh):
         raise InputError(f"mesh must be a trimesh.Trimesh, got {type(mesh).__name__}")
     check_mesh(mesh)
-    count = as_count(count, "count")  # True would be one sample
     _core.check_sample_budget(count, oversample, max_samples)
     seed = _core.check_seed(seed)
     areas = np.asarray(mesh.area_faces, dtype=np.float64)

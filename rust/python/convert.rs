@@ -122,11 +122,14 @@ pub(crate) fn py_bool(value: bool) -> &'static str {
 /// A Python integer as i128, saturating: an integer beyond i128 becomes its sign's extreme (so
 /// a range check can reject it with its own message), a non-integer an `InputError`.
 pub(crate) fn saturating_int(value: &Bound<'_, PyAny>, name: &str) -> PyResult<i128> {
-    if let Ok(v) = value.extract::<i128>() {
-        return Ok(v);
+    let is_bool = value.is_instance_of::<pyo3::types::PyBool>(); // True would be 1
+    if !is_bool {
+        if let Ok(v) = value.extract::<i128>() {
+            return Ok(v);
+        }
     }
     let is_int = value.is_instance_of::<pyo3::types::PyInt>();
-    if !is_int || value.is_instance_of::<pyo3::types::PyBool>() {
+    if !is_int || is_bool {
         return Err(to_py_err(input_err!(
             "{name} must be an integer, got {}",
             value

@@ -106,6 +106,20 @@ macro_rules! keyword_options_methods {
             _borrows: std::marker::PhantomData<&'py ()>,
         }
 
+        impl<'py> $args<'py> {
+            /// The keywords converted, each with its name in the error.
+            #[allow(clippy::too_many_arguments)]
+            fn from_keywords($($field: Option<Bound<'py, PyAny>>),*) -> PyResult<Self> {
+                Ok($args {
+                    $($field: <$ty as $crate::python::convert::Keyword<'py>>::keyword(
+                        $field,
+                        stringify!($field),
+                    )?,)*
+                    _borrows: std::marker::PhantomData,
+                })
+            }
+        }
+
         impl $class {
             /// The options the keywords make from `base`: none unknown, each overlaid, checked.
             fn overlaid(
@@ -131,13 +145,7 @@ macro_rules! keyword_options_methods {
                 $($field: Option<Bound<'py, PyAny>>,)*
                 unknown: Option<&Bound<'_, pyo3::types::PyDict>>,
             ) -> PyResult<Self> {
-                let args = $args {
-                    $($field: <$ty as $crate::python::convert::Keyword<'py>>::keyword(
-                        $field,
-                        stringify!($field),
-                    )?,)*
-                    _borrows: std::marker::PhantomData,
-                };
+                let args = $args::from_keywords($($field),*)?;
                 Self::overlaid(<$core>::default(), args, unknown)
             }
 
@@ -149,13 +157,7 @@ macro_rules! keyword_options_methods {
                 $($field: Option<Bound<'py, PyAny>>,)*
                 unknown: Option<&Bound<'_, pyo3::types::PyDict>>,
             ) -> PyResult<Self> {
-                let args = $args {
-                    $($field: <$ty as $crate::python::convert::Keyword<'py>>::keyword(
-                        $field,
-                        stringify!($field),
-                    )?,)*
-                    _borrows: std::marker::PhantomData,
-                };
+                let args = $args::from_keywords($($field),*)?;
                 Self::overlaid(self.inner.clone(), args, unknown)
             }
 
