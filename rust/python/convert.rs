@@ -270,18 +270,13 @@ impl<'py> Keyword<'py> for Option<bool> {
         let Some(v) = given(value) else {
             return Ok(None);
         };
-        // numpy's bool_ is no Python bool, but says which it is through __bool__.
-        let flag = v.is_instance_of::<pyo3::types::PyBool>()
-            || v.get_type()
-                .name()
-                .is_ok_and(|n| n == "bool" || n == "bool_");
-        if !flag {
-            return Err(to_py_err(input_err!(
+        // PyO3 takes a Python bool or numpy's bool_, and nothing else (not 0 or 1).
+        v.extract::<bool>().map(Some).map_err(|_| {
+            to_py_err(input_err!(
                 "{name} must be True or False, got {}",
                 shown_py(&v)
-            )));
-        }
-        v.is_truthy().map(Some)
+            ))
+        })
     }
 }
 
