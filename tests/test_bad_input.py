@@ -297,6 +297,30 @@ def test_arguments_and_paths_by_cause(tmp_path):
             pytest.fail(name)
 
 
+def test_a_mesh_in_the_wrong_units_is_refused_before_the_tree():
+    """A mesh 1e9 times too large was a FitError from the decomposition (the planner's own
+    size check came after it); it is the planner's MeshError, with the size readable."""
+    for scale, across in ((1e9, r"\d\.\d\de8 m across"), (1e-4, r"\d\.\d\de-5 m across")):
+        mesh = _bottle().copy()
+        mesh.apply_scale(scale)
+        for strategy in ("tree", "uniform"):
+            with pytest.raises(sg.MeshError, match=across + ".*check its units"):
+                sg.plan_grasps(mesh, n=2, strategy=strategy)
+
+
+def test_a_count_given_as_text_shows_it_quoted():
+    """n='3' read "got 3", as if the 3 were refused."""
+    for call in (
+        lambda: sg.PlanOptions(n="3"),
+        lambda: sg.DecomposeOptions(k="8"),
+        lambda: sg.PlanOptions().replace(thumbs="3"),
+    ):
+        with pytest.raises(sg.InputError, match=r"must be a non-negative integer, got '\d'$"):
+            call()
+    with pytest.raises(sg.InputError, match=r"got True$"):
+        sg.PlanOptions(n=True)
+
+
 def test_a_misspelt_option_names_the_nearest_one():
     """The message of an unknown option suggests the option within two edits and lists them
     all; a name far from every option gets no suggestion."""

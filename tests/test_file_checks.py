@@ -270,6 +270,48 @@ def test_a_grasp_is_checked_where_it_is_made_so_every_saved_plan_loads(tmp_path)
     assert sg.load_plan(path).grasps[0].epsilon == g.epsilon
 
 
+def _fields(g: sg.Grasp) -> dict:
+    """The constructor's arguments that rebuild ``g``."""
+    return dict(
+        start_pose=g.start_pose,
+        pose=g.pose,
+        dofs=g.dofs,
+        joints=g.joints,
+        contact_points=g.contact_points,
+        contact_normals=g.contact_normals,
+        contact_links=g.contact_links,
+        status=g.status,
+        quality=g.quality,
+        preshape=g.preshape,
+    )
+
+
+def test_a_grasp_takes_lists_and_refuses_what_is_not_real():
+    """Grasp(...) and replace take any array-like of real numbers (PyO3 raised a TypeError for a
+    list); complex values (numpy dropped the imaginary part), text and wrong dimensions are
+    InputErrors naming the field."""
+    g = _plan().grasps[0]
+    as_lists = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in _fields(g).items()}
+    rebuilt = sg.Grasp(**as_lists)
+    np.testing.assert_array_equal(rebuilt.pose, g.pose)
+    np.testing.assert_array_equal(rebuilt.contact_points, g.contact_points)
+    np.testing.assert_array_equal(rebuilt.preshape, g.preshape)
+    moved = g.replace(pose=np.eye(4, dtype=int).tolist(), dofs=[0] * len(g.dofs))
+    np.testing.assert_array_equal(moved.pose, np.eye(4))
+    assert moved.dofs.tolist() == [0.0] * len(g.dofs)
+    bad = {
+        "pose": (g.pose + 0j, "pose must be numeric.*complex"),
+        "dofs": (["a"] * len(g.dofs), "dofs must be numeric"),
+        "contact_points": (g.contact_points.ravel(), r"contact_points must be a 2-D array"),
+        "start_pose": (None, "start_pose must be numeric, got None"),
+    }
+    for field, (value, message) in bad.items():
+        with pytest.raises(sg.InputError, match=message):
+            sg.Grasp(**{**_fields(g), field: value})
+    with pytest.raises(sg.InputError, match=r"pose must be numeric.*complex"):
+        g.replace(pose=g.pose.astype(complex))
+
+
 def test_a_grasp_entry_error_names_the_field_not_a_python_repr(tmp_path):
     doc = copy.deepcopy(_plan().to_dict())
     del doc["grasps"][0]["epsilon"]

@@ -158,10 +158,45 @@ def test_fit_rejects_clouds_it_cannot_fit(points):
         sg.fit_superquadric(points)
 
 
+def test_fit_is_invariant_under_scale_across_the_range_a_cloud_may_span():
+    """Coordinates are metres and every tolerance of the fit is relative: a cloud scaled by s
+    fits the superquadric scaled by s, for s from 1e-4 (a 0.1 mm object) to 1e4."""
+    rng = np.random.default_rng(11)
+    truth = sg.Superquadric([0.1, 0.04, 0.06], [0.5, 0.8], random_pose(rng))
+    cloud = _noisy_cloud(truth, 1500, 0.001, rng)
+    reference = sg.fit_superquadric(cloud, seed=1)
+    for s in (1e-4, 1e-2, 1e2, 1e4):
+        fit = sg.fit_superquadric(cloud * s, seed=1)
+        np.testing.assert_allclose(np.asarray(fit.scale) / s, reference.scale, rtol=1e-6)
+        np.testing.assert_allclose(fit.shape, reference.shape, atol=1e-6)
+        np.testing.assert_allclose(fit.centre / s, reference.centre, atol=1e-7)
+
+
+@pytest.mark.parametrize("s", [1e300, 1e7, 1e-7, 1e-200])
+def test_a_cloud_beyond_the_range_says_how_far_it_spans(s):
+    """1e300 was reported collinear (its covariance overflowed) and 1e-200 identical (its
+    squared extent underflowed); past 1e15 or below 1e-12 the fit went wrong silently."""
+    rng = np.random.default_rng(12)
+    cloud = rng.normal(size=(200, 3)) * [0.05, 0.03, 0.02] * s
+    mantissa, exponent = f"{np.linalg.norm(np.ptp(cloud / s, axis=0)) * s:.2e}".split("e")
+    shown = f"{mantissa}e{int(exponent)}"  # as Rust writes it: 3.44e6, 1.21e-200
+    with pytest.raises(sg.FitError, match=f"span {shown} m .* 1e-6 to 1e6 m"):
+        sg.fit_superquadric(cloud)
+    with pytest.raises(sg.FitError, match="span"):
+        sg.decompose(cloud, n=2)
+
+
 @pytest.mark.parametrize(
     "points",
-    [np.zeros((20, 2)), np.array([["a", "b", "c"]] * 20), "not points"],
-    ids=["shape", "strings", "str"],
+    [
+        np.zeros((20, 2)),
+        np.array([["a", "b", "c"]] * 20),
+        "not points",
+        [["1", "2", "3"]] * 20,
+        np.ones((20, 3)) * (1 + 1j),
+        None,
+    ],
+    ids=["shape", "strings", "str", "numeric text", "complex", "None"],
 )
 def test_fit_rejects_malformed_arguments(points):
     with pytest.raises(sg.InputError):

@@ -11,13 +11,22 @@ import numpy as np
 
 from .errors import InputError
 
+#: numpy's kinds of real numbers (bool, signed, unsigned, float); complex and text are refused.
+REAL_KINDS = "biuf"
+
 
 def as_float_array(value: Any, name: str, error: type[Exception] = InputError) -> np.ndarray:
-    """``value`` as a C-contiguous float64 array, or ``error`` saying why it is not numeric."""
-    if isinstance(value, np.ndarray) and value.dtype.kind in "biuf":
+    """``value`` as a C-contiguous float64 array, or ``error`` saying why it is not numeric:
+    None, text, complex numbers (numpy would drop their imaginary part) and ragged lists."""
+    if isinstance(value, np.ndarray) and value.dtype.kind in REAL_KINDS:
         return np.ascontiguousarray(value, dtype=np.float64)
+    if value is None:
+        raise error(f"{name} must be numeric, got None")
     try:
-        arr = np.asarray(value, dtype=np.float64)
+        raw = np.asarray(value)
+        if raw.dtype.kind not in REAL_KINDS + "O":
+            raise TypeError(f"{raw.dtype} values are not real numbers")
+        arr = raw.astype(np.float64)
     except (TypeError, ValueError) as exc:
         raise error(f"{name} must be numeric, got {type(value).__name__}: {exc}") from exc
     return np.ascontiguousarray(arr)

@@ -342,7 +342,7 @@ class DecompositionTree:
     def __new__(
         cls,
         nodes: list[TreeNode],
-        points: npt.NDArray[np.float64],
+        points: npt.ArrayLike,
         warnings: list[str] = ...,
         split_regions: int | None = None,
     ) -> Self: ...
@@ -436,19 +436,19 @@ class Validation:
 class Grasp:
     def __new__(
         cls,
-        start_pose: npt.NDArray[np.float64],
-        pose: npt.NDArray[np.float64],
-        dofs: npt.NDArray[np.float64],
+        start_pose: npt.ArrayLike,
+        pose: npt.ArrayLike,
+        dofs: npt.ArrayLike,
         joints: dict[str, float] | list[tuple[str, float]],
-        contact_points: npt.NDArray[np.float64],
-        contact_normals: npt.NDArray[np.float64],
+        contact_points: npt.ArrayLike,
+        contact_normals: npt.ArrayLike,
         contact_links: list[str],
         status: str,
         quality: GraspQuality | None = None,
         node: int | None = None,
         level: int | None = None,
         validation: Validation | None = None,
-        preshape: npt.NDArray[np.float64] | None = None,
+        preshape: npt.ArrayLike | None = None,
         refined: bool = False,
     ) -> Grasp: ...
     @property
@@ -486,8 +486,8 @@ class Grasp:
     def replace(
         self,
         *,
-        pose: npt.NDArray[np.float64] | None = None,
-        dofs: npt.NDArray[np.float64] | None = None,
+        pose: npt.ArrayLike | None = None,
+        dofs: npt.ArrayLike | None = None,
         joints: dict[str, float] | None = None,
         validation: Validation | None = None,
     ) -> Grasp: ...
@@ -722,6 +722,7 @@ class Scene:
         centre: tuple[float, float, float] | None = None,
         max_radius: float | None = None,
     ) -> Scene: ...
+    def check_graspable(self) -> None: ...
     @property
     def centre(self) -> list[float]: ...
     @property

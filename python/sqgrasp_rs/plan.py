@@ -304,6 +304,7 @@ def plan_grasps(
     hand = as_hand(hand)
     t_scene = time.perf_counter()
     scene = make_scene(mesh, obstacles)  # checks the mesh (an empty one is refused here)
+    scene.check_graspable()  # before the tree: a mesh in the wrong units is a MeshError
     timings: dict[str, float] = {"scene": time.perf_counter() - t_scene}
     if opts.strategy != "uniform" and is_flat(mesh):
         raise MeshError(

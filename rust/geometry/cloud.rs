@@ -30,6 +30,12 @@ pub struct PrincipalAxes {
 /// spread along a principal axis (its standard deviation) at most this fraction of the widest.
 pub const DEGENERATE_RATIO: f64 = 1e-6;
 
+/// Bounding-box diagonals (m) a cloud may span: 1 µm to 1000 km. Coordinates are metres, so a
+/// cloud outside this range is a unit mistake; the fit is checked to be scale-invariant well
+/// beyond it (to 1e-3 relative from 1e-9 to 1e12 times a 0.3 m object), and fails past it
+/// (its tolerances fall under rounding, and a 1e300 cloud's covariance overflows).
+pub const DIAGONAL_RANGE: std::ops::RangeInclusive<f64> = 1e-6..=1e6;
+
 /// Whether the cloud spreads along principal axis `k` (0 widest, 2 thinnest).
 fn spreads_along(pa: &PrincipalAxes, k: usize) -> bool {
     pa.variances[k].sqrt() > DEGENERATE_RATIO * pa.variances[0].sqrt()
@@ -52,7 +58,8 @@ pub enum Spread {
 }
 
 /// Checks that a cloud can carry a shape: at least `min_points` points, all finite, not all
-/// identical, not collinear, and (for [`Spread::Solid`]) not coplanar. `make_err` chooses the
+/// identical, spanning [`DIAGONAL_RANGE`], not collinear, and (for [`Spread::Solid`]) not
+/// coplanar. `make_err` chooses the
 /// error variant for the caller's stage (a fit reports `Error::Fit`, a mesh `Error::Mesh`).
 pub fn validate_cloud(
     points: &[Point3<f64>],
@@ -80,9 +87,23 @@ pub fn validate_cloud(
         min = min.inf(p);
         max = max.sup(p);
     }
-    let diagonal = (max - min).norm();
-    if diagonal == 0.0 {
+    let extent = max - min;
+    if extent.amax() == 0.0 {
         return Err(make_err("all points are identical".into()));
+    }
+    let diagonal = extent.norm();
+    if !DIAGONAL_RANGE.contains(&diagonal) {
+        // Halved and scaled by the largest side, so that the message shows 1e300 and 1e-200,
+        // not inf (or NaN) and 0.
+        let half = max.coords * 0.5 - min.coords * 0.5;
+        let shown = 2.0 * half.amax() * (half / half.amax()).norm();
+        return Err(make_err(format!(
+            "the points span {shown:.2e} m (their bounding-box diagonal), outside the {:e} to \
+             {:e} m a cloud may span: coordinates are metres (load_mesh's units= converts a \
+             file)",
+            DIAGONAL_RANGE.start(),
+            DIAGONAL_RANGE.end(),
+        )));
     }
     let pa = principal_axes(points);
     if !spreads_along(&pa, 1) {

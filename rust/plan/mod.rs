@@ -17,7 +17,9 @@ pub use distinct::{distinct, DISTINCT_ANGLE, DISTINCT_POSITION};
 pub use options::{
     PlanOptions, Strategy, DEFAULT_SPACING, DEFAULT_STANDOFF, PAPER_THUMBS, THUMB_CHOICES,
 };
-pub use pipeline::{plan, Plan, PlanSource, PlannedGrasp, Progress, Stage, VALIDATE_CHUNK};
+pub use pipeline::{
+    check_graspable, plan, Plan, PlanSource, PlannedGrasp, Progress, Stage, VALIDATE_CHUNK,
+};
 pub use refine::{
     refine, RefineContext, RefineOptions, RefineSeed, DEFAULT_REFINE_ROTATION,
     DEFAULT_REFINE_ROUNDS, DEFAULT_REFINE_SEEDS, DEFAULT_REFINE_TRANSLATION,

@@ -127,7 +127,7 @@ pub fn plan(
     progress: &mut Progress<'_>,
 ) -> Result<Plan> {
     opts.check()?;
-    check_extent(scene)?;
+    check_graspable(scene)?;
     let preshapes = preshapes(hand, opts)?;
     let jaw = JawStroke::of(hand, geometry, &preshapes[0])?;
     let mut planner = Planner {
@@ -182,14 +182,20 @@ pub fn plan(
     Ok(Plan { grasps, stats })
 }
 
-/// The object must be of graspable size ([`GRASPABLE_EXTENT`]): else its units are wrong.
-fn check_extent(scene: &Scene) -> Result<()> {
+/// A `MeshError` unless the scene's object is of graspable size ([`GRASPABLE_EXTENT`]): else its
+/// units are wrong. [`plan`] checks it first; the Python layer also asks before it decomposes.
+pub fn check_graspable(scene: &Scene) -> Result<()> {
     let aabb = scene.object.local_aabb();
     let extent = (aabb.maxs - aabb.mins).max_element();
     let (lo, hi) = GRASPABLE_EXTENT;
     if !(lo..=hi).contains(&extent) {
+        let across = if (1e-3..1e4).contains(&extent) {
+            format!("{extent:.4}")
+        } else {
+            format!("{extent:.2e}")
+        };
         return Err(Error::Mesh(format!(
-            "the object is {extent:.4} m across, outside the graspable range {lo}-{hi} m: check \
+            "the object is {across} m across, outside the graspable range {lo}-{hi} m: check \
              its units (sg.load_mesh converts mm, cm and inches)"
         )));
     }

@@ -3,8 +3,10 @@
 use nalgebra::{Isometry3, Matrix4, Point3, Vector3};
 use numpy::ndarray::Array2;
 use numpy::ndarray::Array3;
+use numpy::ndarray::Dimension;
 use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3,
+    IntoPyArray, PyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray,
+    PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3,
 };
 use pyo3::prelude::*;
 
@@ -150,7 +152,7 @@ impl<'a, 'py> FromPyObject<'a, 'py> for Count {
     type Error = PyErr;
 
     fn extract(obj: pyo3::Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
-        let shown = obj.to_owned();
+        let shown = shown_py(&obj.to_owned());
         if obj.is_instance_of::<pyo3::types::PyBool>() {
             return Err(to_py_err(input_err!("expected a count, got {shown}")));
         }
@@ -175,17 +177,42 @@ pub(crate) fn optional_real(obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
     }
     if obj.is_instance_of::<pyo3::types::PyString>() || obj.is_instance_of::<pyo3::types::PyBool>()
     {
-        return Err(to_py_err(input_err!("expected a real number, got {obj:?}")));
+        return Err(to_py_err(input_err!(
+            "expected a real number, got {}",
+            shown_py(obj)
+        )));
     }
     obj.extract::<f64>()
         .map(Some)
-        .map_err(|_| to_py_err(input_err!("expected a real number, got {obj}")))
+        .map_err(|_| to_py_err(input_err!("expected a real number, got {}", shown_py(obj))))
 }
 
 /// A count argument with the package's errors, for `#[pyo3(from_py_with = count_arg)]` (keeps a
 /// literal default visible in the signature, unlike a [`Count`] parameter).
 pub(crate) fn count_arg(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
     obj.extract::<Count>().map(|c| c.0)
+}
+
+/// An array argument of a class the user builds directly (`Grasp(...)`): anything numpy reads
+/// as real numbers (a list, an int array), converted by the package's one rule
+/// (`sqgrasp_rs._arrays.as_float_array`: an `InputError` for text, complex numbers or None),
+/// then held to `D`'s number of dimensions; the caller checks the shape.
+pub(crate) fn real_array<'py, D: Dimension>(
+    value: &Bound<'py, PyAny>,
+    name: &str,
+) -> PyResult<PyReadonlyArray<'py, f64, D>> {
+    let array = value
+        .py()
+        .import("sqgrasp_rs._arrays")?
+        .call_method1("as_float_array", (value, name))?;
+    let shape = shown_py(&array.getattr("shape")?);
+    match array.cast_into::<PyArray<f64, D>>() {
+        Ok(a) => Ok(a.readonly()),
+        Err(_) => Err(to_py_err(input_err!(
+            "{name} must be a {}-D array, got shape {shape}",
+            D::NDIM.unwrap_or(0)
+        ))),
+    }
 }
 
 /// Triangles `(F, 3)` as vertex indices, each naming one of `vertices` vertices.
@@ -222,7 +249,7 @@ pub(crate) fn in_place<'a>(array: &'a PyReadonlyArray1<'_, f64>) -> std::borrow:
 }
 
 /// How a Python value shows in an error message: its `repr`, so a string reads as one.
-fn shown_py(value: &Bound<'_, PyAny>) -> String {
+pub(crate) fn shown_py(value: &Bound<'_, PyAny>) -> String {
     value
         .repr()
         .map(|r| r.to_string())
@@ -296,13 +323,9 @@ impl<'py> Keyword<'py> for Option<usize> {
         let Some(v) = given(value) else {
             return Ok(None);
         };
-        match v.extract::<Count>() {
-            Ok(Count(n)) => Ok(Some(n)),
-            Err(_) => Err(to_py_err(input_err!(
-                "{name} must be a non-negative integer, got {}",
-                shown_py(&v)
-            ))),
-        }
+        super::options::count_from(&v, name)
+            .map(Some)
+            .map_err(to_py_err)
     }
 }
 

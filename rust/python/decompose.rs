@@ -4,7 +4,7 @@
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
-use super::convert::{points_from, points_to_py};
+use super::convert::{finite_points_from, points_from, points_to_py, real_array};
 use super::errors::{guarded, interruptible, to_py_err};
 use super::options::{count_from, keyword_options_methods, seed_from};
 use super::superquadric::PySuperquadric;
@@ -285,11 +285,12 @@ impl PyDecompositionTree {
     #[pyo3(signature = (nodes, points, warnings=Vec::new(), split_regions=None))]
     fn new(
         nodes: Vec<Bound<'_, PyTreeNode>>,
-        points: PyReadonlyArray2<'_, f64>,
+        points: Bound<'_, PyAny>,
         warnings: Vec<String>,
         split_regions: Option<usize>,
     ) -> PyResult<Self> {
-        let pts = guarded(|| points_from(&points, "points"))?;
+        let points: PyReadonlyArray2<f64> = real_array(&points, "points")?;
+        let pts = guarded(|| finite_points_from(&points, "points"))?;
         let core: Vec<TreeNode> = nodes.iter().map(|n| n.get().inner.clone()).collect();
         let count = pts.len();
         let inner = guarded(|| {

@@ -98,6 +98,12 @@ impl PyScene {
         Ok(PyScene { inner: scene })
     }
 
+    /// A `MeshError` unless the object is of graspable size (`GRASPABLE_EXTENT`, m): the
+    /// planner's check, asked before anything is computed on the mesh.
+    fn check_graspable(&self) -> PyResult<()> {
+        guarded(|| crate::plan::check_graspable(&self.inner))
+    }
+
     /// The object's centre of mass (object frame, m).
     #[getter]
     fn centre(&self) -> [f64; 3] {

@@ -4,7 +4,7 @@
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use super::convert::{keyword_pyclass, py_bool, py_option};
+use super::convert::{keyword_pyclass, py_bool, py_option, shown_py, Count};
 use super::errors::to_py_err;
 use super::validate::PyShakeOptions;
 use crate::error::{input_err, Result};
@@ -13,7 +13,12 @@ use crate::plan::{PlanOptions, Strategy};
 
 /// A non-negative Python int as a seed (an `InputError` otherwise, not an `OverflowError`).
 pub(crate) fn seed_from(value: &Bound<'_, PyAny>) -> Result<u64> {
-    let bad = || input_err!("seed must be an integer in 0..2**64, got {value}");
+    let bad = || {
+        input_err!(
+            "seed must be an integer in 0..2**64, got {}",
+            shown_py(value)
+        )
+    };
     if value.is_instance_of::<pyo3::types::PyBool>() {
         return Err(bad()); // True would be seed 1
     }
@@ -26,14 +31,15 @@ pub fn check_seed(seed: &Bound<'_, PyAny>) -> PyResult<u64> {
     seed_from(seed).map_err(to_py_err)
 }
 
-/// A count given as a Python int (an `InputError` for negative or huge values, and for a bool,
-/// which Python would take as 0 or 1).
+/// A count given as a Python int, by the one rule of [`Count`] (an `InputError` naming `name`
+/// for negative or huge values, text, and a bool, which Python would take as 0 or 1).
 pub(crate) fn count_from(value: &Bound<'_, PyAny>, name: &str) -> Result<usize> {
-    let bad = || input_err!("{name} must be a non-negative integer, got {value}");
-    if value.is_instance_of::<pyo3::types::PyBool>() {
-        return Err(bad());
-    }
-    value.extract::<usize>().map_err(|_| bad())
+    value.extract::<Count>().map(usize::from).map_err(|_| {
+        input_err!(
+            "{name} must be a non-negative integer, got {}",
+            shown_py(value)
+        )
+    })
 }
 
 /// An `InputError` naming the first of `unknown` (keywords an options constructor does not

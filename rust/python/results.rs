@@ -9,7 +9,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2}
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use super::convert::finite_points_from;
+use super::convert::{finite_points_from, real_array};
 use super::convert::{matrix4_to_py, points_to_py, py_bool, py_option, vectors_to_py};
 use super::errors::{guarded, to_py_err};
 use crate::error::{input_err, Result};
@@ -628,21 +628,31 @@ impl PyGrasp {
                         validation=None, preshape=None, refined=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        start_pose: PyReadonlyArray2<'_, f64>,
-        pose: PyReadonlyArray2<'_, f64>,
-        dofs: PyReadonlyArray1<'_, f64>,
+        start_pose: Bound<'_, PyAny>,
+        pose: Bound<'_, PyAny>,
+        dofs: Bound<'_, PyAny>,
         joints: Bound<'_, PyAny>,
-        contact_points: PyReadonlyArray2<'_, f64>,
-        contact_normals: PyReadonlyArray2<'_, f64>,
+        contact_points: Bound<'_, PyAny>,
+        contact_normals: Bound<'_, PyAny>,
         contact_links: Vec<String>,
         status: String,
         quality: Option<PyRef<'_, PyGraspQuality>>,
         node: Option<usize>,
         level: Option<usize>,
         validation: Option<PyRef<'_, PyValidation>>,
-        preshape: Option<PyReadonlyArray1<'_, f64>>,
+        preshape: Option<Bound<'_, PyAny>>,
         refined: bool,
     ) -> PyResult<Self> {
+        let start_pose: PyReadonlyArray2<f64> = real_array(&start_pose, "start_pose")?;
+        let pose: PyReadonlyArray2<f64> = real_array(&pose, "pose")?;
+        let dofs: PyReadonlyArray1<f64> = real_array(&dofs, "dofs")?;
+        let contact_points: PyReadonlyArray2<f64> = real_array(&contact_points, "contact_points")?;
+        let contact_normals: PyReadonlyArray2<f64> =
+            real_array(&contact_normals, "contact_normals")?;
+        let preshape: Option<PyReadonlyArray1<f64>> = preshape
+            .filter(|p| !p.is_none())
+            .map(|p| real_array(&p, "preshape"))
+            .transpose()?;
         // Joint name -> value, as a dict or as (name, value) pairs.
         let joints: Vec<(String, f64)> = match joints.cast::<PyDict>() {
             Ok(d) => d.items().extract()?,
@@ -791,16 +801,18 @@ impl PyGrasp {
     #[pyo3(signature = (*, pose=None, dofs=None, joints=None, validation=None))]
     fn replace(
         &self,
-        pose: Option<PyReadonlyArray2<'_, f64>>,
-        dofs: Option<PyReadonlyArray1<'_, f64>>,
+        pose: Option<Bound<'_, PyAny>>,
+        dofs: Option<Bound<'_, PyAny>>,
         joints: Option<Bound<'_, PyDict>>,
         validation: Option<PyRef<'_, PyValidation>>,
     ) -> PyResult<Self> {
         let mut g = self.clone();
-        if let Some(p) = pose {
+        if let Some(p) = pose.filter(|p| !p.is_none()) {
+            let p: PyReadonlyArray2<f64> = real_array(&p, "pose")?;
             g.pose = guarded(|| matrix_from(&p, "pose"))?;
         }
-        if let Some(d) = dofs {
+        if let Some(d) = dofs.filter(|d| !d.is_none()) {
+            let d: PyReadonlyArray1<f64> = real_array(&d, "dofs")?;
             let values = d.as_array().to_vec();
             if values.len() != g.dofs.len() {
                 return Err(to_py_err(input_err!(
