@@ -295,6 +295,32 @@ def test_wrong_dof_count(barrett):
         barrett.joints("x")
 
 
+def test_values_outside_their_range_are_refused_not_clamped(barrett, tmp_path):
+    """hand.joints and hand.link_poses clamped DOF values silently (a spread of 5 rad posed
+    the fingers at 3.14) and link_poses_from_joints took any angle; all three refuse by name,
+    as simulate_grasp does, and the ends of each range, rounding included, still pass."""
+    upper = barrett.dof_limits[1, 1]
+    with pytest.raises(sg.InputError, match=r"dof f1 = 5 is outside its range \[0, 2\.44"):
+        barrett.joints([1.0, 5.0, 0.0, 0.0])
+    with pytest.raises(sg.InputError, match="dof f3 = -1 is outside its range"):
+        barrett.link_poses(None, [1.0, 0.0, 0.0, -1.0])
+    with pytest.raises(sg.InputError, match=r"joint f1_proximal = 3 is outside its limits"):
+        barrett.link_poses_from_joints(np.eye(4), {"f1_proximal": 3.0})
+    at_limit = [1.0, upper + 1e-12, upper, upper]
+    assert barrett.joints(at_limit)["f1_proximal"] == upper
+    by_joints = barrett.link_poses_from_joints(np.eye(4), barrett.joints(at_limit))
+    by_dofs = barrett.link_poses(None, at_limit)
+    for link, pose in by_dofs.items():
+        np.testing.assert_allclose(by_joints[link], pose, atol=1e-12)
+    # a missing joint whose limits exclude 0 sits at its nearer limit (0 would be refused)
+    urdf, toml = _toy(tmp_path)
+    urdf.write_text(urdf.read_text().replace('lower="0" upper="1.5"', 'lower="0.2" upper="1.5"'))
+    toy = sg.Hand.from_urdf(urdf, spec=toml)
+    np.testing.assert_allclose(
+        toy.link_poses_from_joints(np.eye(4), {})["finger"], toy.link_poses(None, [0.2])["finger"]
+    )
+
+
 def test_prismatic_joints_need_limits(tmp_path):
     urdf, toml = _toy(tmp_path)
     text = urdf.read_text().replace('type="revolute"', 'type="prismatic"')

@@ -812,19 +812,22 @@ class Hand:
         return v
 
     def joints(self, dofs: Any = None) -> dict[str, float]:
-        """Joint name -> angle for DOF values (in :attr:`dof_names` order)."""
+        """Joint name -> angle for DOF values (in :attr:`dof_names` order, each within its
+        range, :attr:`dof_limits`: an ``InputError`` otherwise)."""
         q = self._model.joint_values(self._dofs(dofs))
         return dict(zip(self.joint_names, q.tolist(), strict=True))
 
     def link_poses(self, pose: Any = None, dofs: Any = None) -> dict[str, np.ndarray]:
-        """Link name -> 4x4 pose in the object frame for the palm at ``pose`` and DOF values."""
+        """Link name -> 4x4 pose in the object frame for the palm at ``pose`` and DOF values
+        (each within its range, as for :meth:`joints`)."""
         pose = np.eye(4) if pose is None else as_pose(pose)
         poses = self._model.link_poses(pose, self._dofs(dofs))
         return dict(zip(self.link_names, poses, strict=True))
 
     def link_poses_from_joints(self, pose: Any, joints: dict[str, float]) -> dict[str, np.ndarray]:
-        """Link name -> 4x4 pose for the palm at ``pose`` and joint angles by name (missing
-        joints at 0), e.g. ``grasp.joints`` after a breakaway."""
+        """Link name -> 4x4 pose for the palm at ``pose`` and joint angles by name, e.g.
+        ``grasp.joints`` after a breakaway. A missing joint is at 0, or at its nearer limit when
+        0 lies outside them; a value outside its joint's limits is an ``InputError``."""
         if not isinstance(joints, Mapping):
             raise InputError(f"joints must map joint names to angles, got {type(joints).__name__}")
         unknown = sorted(set(joints) - set(self.joint_names), key=str)
@@ -833,8 +836,9 @@ class Hand:
                 f"{unknown[0]!r} is not a joint of {self.name} (joints: "
                 f"{', '.join(self.joint_names)})"
             )
+        rest = {j.name: min(max(0.0, j.limits[0]), j.limits[1]) for j in self.joint_specs}
         q = np.array(
-            [as_real(joints.get(name, 0.0), f"joint {name!r}") for name in self.joint_names]
+            [as_real(joints.get(name, rest[name]), f"joint {name!r}") for name in self.joint_names]
         )
         poses = self._model.link_poses_from_joints(as_pose(pose), q)
         return dict(zip(self.link_names, poses, strict=True))

@@ -104,6 +104,11 @@ pub struct Dof {
 /// limit, about 2 kg (reference/barrett-bh8-280.md).
 pub const DEFAULT_FINGER_FORCE: f64 = 20.0;
 
+/// How far past the end of a DOF's range or a joint's limits a value may lie and still count
+/// as inside (rad or m): the rounding of q = ratio · dof + offset and of a range derived from
+/// the joint limits, never a real excursion.
+pub const LIMIT_SLACK: f64 = 1e-9;
+
 /// A DOF's preshape list: finite, inside its range, and only on a DOF that does not close.
 fn check_preshapes(dof: &Dof) -> Result<()> {
     if dof.closes && !dof.preshapes.is_empty() {
@@ -114,7 +119,7 @@ fn check_preshapes(dof: &Dof) -> Result<()> {
         )));
     }
     for &v in &dof.preshapes {
-        if !(v.is_finite() && (dof.lower - 1e-9..=dof.upper + 1e-9).contains(&v)) {
+        if !(v.is_finite() && (dof.lower - LIMIT_SLACK..=dof.upper + LIMIT_SLACK).contains(&v)) {
             return Err(hand_err(format!(
                 "dof {}: preshape {v} is outside its range [{}, {}]",
                 dof.name, dof.lower, dof.upper
@@ -532,7 +537,8 @@ impl HandModel {
         unique
     }
 
-    /// Refuses a joint vector of the wrong length or with a non-finite value.
+    /// Refuses a joint vector of the wrong length, with a non-finite value, or with a value
+    /// outside its joint's limits (by more than [`LIMIT_SLACK`]).
     pub fn check_joint_values(&self, q: &[f64]) -> Result<()> {
         if q.len() != self.joints.len() {
             return Err(Error::Input(format!(
@@ -547,15 +553,23 @@ impl HandModel {
                 q[i], self.joints[i].name
             )));
         }
+        for (joint, v) in self.joints.iter().zip(q) {
+            if !(joint.lower - LIMIT_SLACK..=joint.upper + LIMIT_SLACK).contains(v) {
+                return Err(Error::Input(format!(
+                    "joint {} = {v} is outside its limits [{}, {}]",
+                    joint.name, joint.lower, joint.upper
+                )));
+            }
+        }
         Ok(())
     }
 
-    /// Checks a preshape: one finite value per DOF, each within the DOF's range (the joint
-    /// limits it implies, with 1e-9 of slack).
+    /// Checks DOF values (a preshape, say): one finite value per DOF, each within the DOF's
+    /// range (the joint limits it implies, with [`LIMIT_SLACK`]).
     pub fn check_dof_values(&self, dofs: &[f64]) -> Result<()> {
         self.joint_values(dofs)?;
         for (d, v) in self.dofs.iter().zip(dofs) {
-            if !(d.lower - 1e-9..=d.upper + 1e-9).contains(v) {
+            if !(d.lower - LIMIT_SLACK..=d.upper + LIMIT_SLACK).contains(v) {
                 return Err(Error::Input(format!(
                     "dof {} = {v} is outside its range [{}, {}]",
                     d.name, d.lower, d.upper

@@ -206,6 +206,7 @@ impl PyHandModel {
         dofs: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let v = dofs.as_array().to_vec();
+        guarded(|| self.inner.check_dof_values(&v))?;
         Ok(guarded(|| self.inner.joint_values(&v))?.into_pyarray(py))
     }
 
@@ -232,6 +233,7 @@ impl PyHandModel {
     ) -> PyResult<Bound<'py, PyArray3<f64>>> {
         let palm = guarded(|| pose_from(&pose, "pose"))?;
         let v = dofs.as_array().to_vec();
+        guarded(|| self.inner.check_dof_values(&v))?;
         let poses = guarded(|| self.inner.link_poses(&palm, &v))?;
         Ok(poses_to_py(py, &poses))
     }
