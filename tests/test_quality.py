@@ -129,6 +129,17 @@ def test_options_and_outcomes():
     with pytest.raises(sg.InputError, match="L-infinity"):
         many = 0.05 * np.c_[np.cos(np.arange(12)), np.sin(np.arange(12)), np.zeros(12)]
         sg.grasp_quality(many, -many / 0.05, np.zeros(3), 0.05, gws="Linf")
+    # L1 has the same cap: 3000 contacts took over a minute; at the cap ε still answers
+    cap = sg.quality.MAX_GWS_POINTS // sg.quality.DEFAULT_CONE_EDGES
+    for count, refused in ((cap + 1, True), (cap, False)):
+        t = np.arange(count) * 2.399963  # a golden-angle spiral over the sphere
+        z = 1 - 2 * (np.arange(count) + 0.5) / count
+        ring = np.c_[np.sqrt(1 - z**2) * np.cos(t), np.sqrt(1 - z**2) * np.sin(t), z]
+        if refused:
+            with pytest.raises(sg.InputError, match=f"has {8 * count} points, more than 10000"):
+                sg.grasp_quality(0.05 * ring, -ring, np.zeros(3), 0.05)
+        else:
+            assert sg.epsilon_at_least(0.05 * ring, -ring, np.zeros(3), 0.05, 0.5)
     pulled = sg.grasp_quality(points, normals, np.zeros(3), 0.05, task_wrench=[0, 0, 0.3, 0, 0, 0])
     assert pulled.epsilon < base.epsilon
     gravity = sg.grasp_quality(points, normals, np.zeros(3), 0.05, gravity=[0, 0, -0.2])

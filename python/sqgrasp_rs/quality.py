@@ -12,6 +12,7 @@ from ._arrays import as_flag, as_list, as_points, as_real, as_vector
 from .errors import InputError
 
 __all__ = [
+    "MAX_GWS_POINTS",
     "STABLE_EPSILON",
     "GraspQuality",
     "epsilon_at_least",
@@ -28,6 +29,9 @@ STABLE_EPSILON: float = _core.STABLE_EPSILON
 #: rubber fingertips on plastic, and GraspIt!'s eight-edge cones).
 DEFAULT_FRICTION: float = _core.DEFAULT_FRICTION
 DEFAULT_CONE_EDGES: int = _core.DEFAULT_CONE_EDGES
+#: Most points a grasp wrench space may have (L1: one per cone edge; L∞: every sum of one edge
+#: per contact) before it is refused with an ``InputError``: its 6-D hull grows fast with them.
+MAX_GWS_POINTS: int = _core.MAX_GWS_POINTS
 #: ε, volume and outcome of a grasp wrench space: ``status`` is ``"force_closed"`` (ε > 0),
 #: ``"not_force_closed"`` (ε = 0) or ``"degenerate"`` (no 6-D hull; ``reason`` says why).
 GraspQuality = _core.GraspQuality
@@ -67,7 +71,7 @@ def grasp_quality(
     normal force), torques about ``centre`` (the object's centre of mass) divided by
     ``max_radius`` (its largest centre-to-vertex distance; see :func:`object_frame`).
     ``gws="L1"`` is the hull of the union of the edge wrenches, ``"Linf"`` of their Minkowski
-    sum (refused when it would exceed 10 000 points). ``torsion`` > 0 (metres) adds soft-finger
+    sum (either refused beyond :data:`MAX_GWS_POINTS` points, 10 000). ``torsion`` > 0 (metres) adds soft-finger
     torsional friction; ``gravity`` adds a force to every edge wrench (GraspIt!'s option);
     ``task_wrench`` (6) measures ε from the wrench that balances it. ``volume=False`` skips the
     GWS volume (``None``): ε then only needs the hull facets nearest the origin, which is

@@ -48,6 +48,7 @@ mod _core {
         m.add("PRISMATIC_LEVER", crate::validate::PRISMATIC_LEVER)?;
         m.add("DEFAULT_FRICTION", crate::quality::DEFAULT_FRICTION)?;
         m.add("DEFAULT_CONE_EDGES", crate::quality::DEFAULT_CONE_EDGES)?;
+        m.add("MAX_GWS_POINTS", crate::quality::MAX_GWS_POINTS)?;
         m.add("DEFAULT_FINGER_FORCE", crate::hand::DEFAULT_FINGER_FORCE)?;
         m.add("DEGENERATE_RATIO", crate::geometry::DEGENERATE_RATIO)?;
         m.add(

@@ -29,10 +29,11 @@ pub const DEFAULT_CONE_EDGES: usize = 8;
 pub const DEFAULT_FRICTION: f64 = 1.0;
 /// The paper's threshold for a "stable" grasp.
 pub const STABLE_EPSILON: f64 = 0.1;
-/// Most points the L∞ GWS (a Minkowski sum of the contact cones) may have before it is refused:
-/// its 6-D hull grows fast with the points (64 000 took two minutes on a 2-core machine), and
-/// 10 000 admits 4 contacts of 8 cone edges or 5 of 6.
-pub const MAX_LINF_POINTS: usize = 10_000;
+/// Most points a GWS may have before it is refused: its 6-D hull grows fast with the points.
+/// For L∞ (a Minkowski sum of the contact cones; 64 000 points took two minutes on a 2-core
+/// machine) 10 000 admits 4 contacts of 8 cone edges or 5 of 6; for L1 (one point per cone
+/// edge) 1 250 contacts of 8 edges, whose ε took 3 s (3 000 contacts took over a minute).
+pub const MAX_GWS_POINTS: usize = 10_000;
 
 /// How the contact cones make the grasp wrench space.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -186,7 +187,7 @@ pub fn grasp_wrenches(
         })
         .collect();
     let wrenches: Vec<Wrench> = match opts.space {
-        WrenchSpace::L1 => per_contact.into_iter().flatten().collect(),
+        WrenchSpace::L1 => union(per_contact)?,
         WrenchSpace::LInf => minkowski_sum(&per_contact)?,
     };
     Ok(wrenches
@@ -195,13 +196,26 @@ pub fn grasp_wrenches(
         .collect())
 }
 
+/// The L1 wrench space's points: every contact's wrenches.
+fn union(per_contact: Vec<Vec<Wrench>>) -> Result<Vec<Wrench>> {
+    let total: usize = per_contact.iter().map(Vec::len).sum();
+    if total > MAX_GWS_POINTS {
+        return Err(input_err!(
+            "the wrench space of {} contacts has {total} points, more than {MAX_GWS_POINTS}; \
+             use fewer contacts or cone edges",
+            per_contact.len()
+        ));
+    }
+    Ok(per_contact.into_iter().flatten().collect())
+}
+
 /// The L∞ wrench space's points: every sum of one wrench per contact.
 fn minkowski_sum(per_contact: &[Vec<Wrench>]) -> Result<Vec<Wrench>> {
     let total = per_contact
         .iter()
         .try_fold(1usize, |acc, w| acc.checked_mul(w.len()));
     match total {
-        Some(t) if t <= MAX_LINF_POINTS => {
+        Some(t) if t <= MAX_GWS_POINTS => {
             let mut sums = vec![Wrench::zeros()];
             for set in per_contact {
                 sums = sums
@@ -213,7 +227,7 @@ fn minkowski_sum(per_contact: &[Vec<Wrench>]) -> Result<Vec<Wrench>> {
         }
         _ => Err(input_err!(
             "the L-infinity wrench space of {} contacts with {} wrenches each has \
-             more than {MAX_LINF_POINTS} points; use gws=\"L1\" or fewer cone edges",
+             more than {MAX_GWS_POINTS} points; use gws=\"L1\" or fewer cone edges",
             per_contact.len(),
             per_contact.first().map_or(0, |w| w.len())
         )),
