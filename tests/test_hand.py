@@ -211,6 +211,8 @@ def test_a_toy_hand_loads(tmp_path):
     [
         ({"joint": "j9"}, "j9"),
         ({"ratio": "0.0"}, "ratio"),
+        ({"ratio": "1e-300"}, r"ratio 1e-300; a ratio.s size must be within 1e-6 to 1e6"),
+        ({"ratio": "-1e300"}, "ratio -1e300"),
         (
             {
                 "finger_geometry": '<collision><geometry><mesh filename="missing.stl"/></geometry></collision>'
@@ -251,6 +253,8 @@ def test_a_toy_hand_loads(tmp_path):
     ids=[
         "unknown-joint",
         "zero-ratio",
+        "tiny-ratio",
+        "huge-ratio",
         "missing-mesh",
         "joint-loop",
         "bad-toml",

@@ -310,6 +310,12 @@ fn root_first_order(links: &[Link], joints: &[Joint], palm: usize) -> Result<Vec
     Ok(order)
 }
 
+/// Sizes a coupling ratio (joint = ratio × DOF + offset) may have, of either sign: a gear of a
+/// million to one either way. Within it the closing reaches the joint limits (checked from 1e-10
+/// to 1e9 on a one-joint hand); a ratio of 1e-300 left a DOF range of 1e300 that the closing
+/// stopped far short of, with the finger still open.
+pub const RATIO_RANGE: std::ops::RangeInclusive<f64> = 1e-6..=1e6;
+
 /// Binds every DOF to its joints: checks ratios, offsets, force and preshapes, sets the DOF's
 /// range from its joints' limits (and clamps its default into it), and returns each joint's
 /// driver (DOF, ratio, offset).
@@ -340,10 +346,15 @@ fn bind_dofs(dofs: &mut [Dof], joints: &[Joint]) -> Result<Vec<Option<(usize, f6
             let joint = joints
                 .get(j)
                 .ok_or_else(|| hand_err(format!("dof {}: unknown joint index {j}", dof.name)))?;
-            if !(ratio.is_finite() && ratio != 0.0) {
+            if !RATIO_RANGE.contains(&ratio.abs()) {
                 return Err(hand_err(format!(
-                    "dof {}: joint {} has ratio {ratio}; ratios must be finite and non-zero",
-                    dof.name, joint.name
+                    "dof {}: joint {} has ratio {}; a ratio's size must be within {:e} to \
+                     {:e} (of either sign)",
+                    dof.name,
+                    joint.name,
+                    crate::error::shown(ratio),
+                    RATIO_RANGE.start(),
+                    RATIO_RANGE.end()
                 )));
             }
             if joint.kind == JointKind::Fixed {
