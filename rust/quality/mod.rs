@@ -268,19 +268,26 @@ impl QualityOptions {
     }
 }
 
-/// ε (and, with `with_volume`, the volume) of the hull of a set of 6-D wrenches.
-pub fn wrench_space_quality(
-    wrenches: &[[f64; 6]],
-    task_wrench: Option<[f64; 6]>,
-    with_volume: bool,
-) -> GraspQuality {
-    let pts: Vec<Wrench> = wrenches
+/// The wrenches as points of the hull, and the point whose depth in it is ε: the origin, or
+/// minus the task wrench (the grasp must resist it).
+fn hull_input(wrenches: &[[f64; 6]], task_wrench: Option<[f64; 6]>) -> (Vec<Wrench>, Wrench) {
+    let points = wrenches
         .iter()
         .map(|w| Wrench::from_column_slice(w))
         .collect();
     let target = task_wrench
         .map(|w| -Wrench::from_column_slice(&w))
         .unwrap_or_else(Wrench::zeros);
+    (points, target)
+}
+
+/// ε (and, with `with_volume`, the volume) of the hull of a set of 6-D wrenches.
+pub fn wrench_space_quality(
+    wrenches: &[[f64; 6]],
+    task_wrench: Option<[f64; 6]>,
+    with_volume: bool,
+) -> GraspQuality {
+    let (pts, target) = hull_input(wrenches, task_wrench);
     let outcome = if with_volume {
         ConvexHull::new(&pts).map(|h| (h.depth(&target), Some(h.volume)))
     } else {
@@ -369,13 +376,7 @@ pub fn wrench_space_epsilon_at_least(
     if threshold <= 0.0 {
         return true;
     }
-    let pts: Vec<Wrench> = wrenches
-        .iter()
-        .map(|w| Wrench::from_column_slice(w))
-        .collect();
-    let target = task_wrench
-        .map(|w| -Wrench::from_column_slice(&w))
-        .unwrap_or_else(Wrench::zeros);
+    let (pts, target) = hull_input(wrenches, task_wrench);
     // ε is the depth when that exceeds CLOSURE_TOLERANCE and 0 otherwise, so ε ≥ t (t > 0)
     // exactly when the depth is at least t and above the tolerance.
     let just_above_tolerance = f64::from_bits(CLOSURE_TOLERANCE.to_bits() + 1);
