@@ -135,6 +135,21 @@ def test_mjcf_checks_its_input(tmp_path, plan, bottle, hand):
     g = plan.grasps[0]
     with pytest.raises(sg.InputError, match="mass"):
         g.to_mjcf(hand, bottle, tmp_path / "a.xml", mass=0.0)
+    # NaN, negative or infinite friction and NaN gravity were written into the scene
+    bad = {
+        "friction NaN": (dict(friction=float("nan")), "friction must be non-negative"),
+        "friction -1": (dict(friction=-1.0), "friction must be non-negative"),
+        "friction text": (dict(friction="x"), "friction must be a real number"),
+        "gravity NaN": (dict(gravity=[0, 0, float("nan")]), "gravity's magnitude"),
+        "gravity of 2": (dict(gravity=[0, 0]), "gravity must be 3 real numbers"),
+        "gravity text": (dict(gravity="x"), "gravity must be 3 real numbers"),
+    }
+    for name, (given, message) in bad.items():
+        with pytest.raises(sg.InputError, match=message):
+            sg.export.mjcf_string(g, hand, bottle, **given)
+            pytest.fail(name)
+    with pytest.raises(sg.InputError, match="friction"):
+        sg.export.grasp_to_mjcf(g, hand, bottle, tmp_path / "a.xml", friction=float("inf"))
     with pytest.raises(sg.MeshError):
         g.to_mjcf(hand, trimesh.Trimesh(), tmp_path / "a.xml")
     other = g.replace(joints={"elbow": 0.0})

@@ -132,6 +132,21 @@ def test_viewer_refuses_what_it_cannot_draw(bottle, plan):
     for port in (99999, -1, 1.5):
         with pytest.raises(sg.InputError, match="port"):
             Viewer(bottle, plan, port=port)
+    # viser retried a failed bind on the next port for ever: these hung
+    for host in ("10.9.9.9", "999.1.1.1"):  # not this machine's; does not resolve
+        with pytest.raises(sg.InputError, match=f"cannot serve on host '{host}'"):
+            Viewer(bottle, plan, host=host, port=0)
+    bad = {
+        "host": (dict(host=5), "host must be a str"),
+        "friction NaN": (dict(friction=float("nan")), "friction must be non-negative"),
+        "friction text": (dict(friction="x"), "friction must be a real number"),
+        "plan a path": (dict(plan="plan.json"), "plan must be a sg.GraspPlan or None, got str"),
+        "tree a number": (dict(tree=5), "tree must be a sg.DecompositionTree or None, got int"),
+    }
+    for name, (given, message) in bad.items():
+        with pytest.raises(sg.InputError, match=message):  # was AttributeError / ValueError
+            sg.view(bottle, block=False, port=0, **given)
+            pytest.fail(name)
 
 
 def test_friction_cones_open_out_of_the_object():

@@ -29,7 +29,7 @@ import numpy as np
 import trimesh
 
 from . import _core
-from ._arrays import as_count, as_path, as_real
+from ._arrays import as_count, as_path
 from .errors import HandError, InputError, MeshError, PlanError
 from .hand import Hand, as_hand, plan_hand
 from .mesh import check_mesh
@@ -442,12 +442,13 @@ def mjcf_string(
             "a MuJoCo scene needs a solid object (its mass and inertia); the mesh is flat"
         )
     check_grasp(hand, grasp)
-    mass = as_real(mass, "mass")
-    if not (np.isfinite(mass) and mass > 0):
-        raise InputError(f"mass must be a positive number of kilograms, got {mass}")
+    # The scene is the shake test's, so its object and contacts take the shake test's ranges
+    # (mass 0.1 g to 1 t, friction finite and >= 0, gravity up to 1000 m/s²), checked there.
+    protocol = _core.ShakeOptions(mass=mass, friction=friction, gravity=gravity)
     if "object" in hand.link_names:
         raise HandError("the hand has a link named 'object', the name of the object's body")
-    mu = hand.friction if friction is None else float(friction)
+    mass, gravity = protocol.mass, protocol.gravity
+    mu = hand.friction if friction is None else protocol.friction
     root = ET.Element("mujoco", model=f"{hand.name} grasp")
     ET.SubElement(root, "compiler", angle="radian", autolimits="true")
     ET.SubElement(

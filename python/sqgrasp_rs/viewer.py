@@ -11,6 +11,7 @@ wheel: the page works offline.
 
 from __future__ import annotations
 
+import socket
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -19,13 +20,13 @@ import numpy as np
 import trimesh
 
 from ._arrays import as_count, as_path
-from .decompose import node_superquadric
+from .decompose import DecompositionTree, node_superquadric
 from .errors import InputError, MeshError
 from .export import HAND_COLOUR, OBJECT_COLOUR, check_grasp, join, link_geometry
+from .grasp import SimulateOptions
 from .hand import Hand, plan_hand
 
 if TYPE_CHECKING:
-    from .decompose import DecompositionTree
     from .grasp import Grasp
     from .plan import GraspPlan
 
@@ -99,6 +100,30 @@ def grasp_summary(rank: int, g: Grasp) -> str:
     )
 
 
+def _check_kind(value: Any, kind: type, name: str) -> None:
+    """An InputError unless ``value`` is None or a ``kind``."""
+    if value is not None and not isinstance(value, kind):
+        raise InputError(f"{name} must be a sg.{kind.__name__} or None, got {type(value).__name__}")
+
+
+def _servable_port(host: Any, port: Any) -> int:
+    """``port`` checked, and an InputError unless a server can listen on ``host`` there: viser
+    retries a failed bind on the next port for ever, so an address of another machine or one
+    that does not resolve would never return."""
+    port = as_count(port, "port")
+    if port > MAX_PORT:
+        raise InputError(f"port must be 0 (any free port) to {MAX_PORT}, got {port}")
+    if not isinstance(host, str):
+        raise InputError(f"host must be a str (an address of this machine), got {host!r}")
+    try:
+        family = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0][0]
+        with socket.socket(family, socket.SOCK_STREAM) as probe:
+            probe.bind((host, 0))  # this machine has the address (the port viser checks)
+    except (OSError, UnicodeError) as exc:
+        raise InputError(f"cannot serve on host {host!r}: {exc}") from None
+    return port
+
+
 class Viewer:
     """A running viewer: ``url``, the viser ``server`` and the GUI handles (``grasp_dropdown``,
     ``level_slider``, ``show_object``, ``show_tree``, ``show_contacts``, ``show_ghosts``).
@@ -124,19 +149,22 @@ class Viewer:
             ) from exc
         if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
             raise MeshError("the viewer needs the object as a non-empty trimesh.Trimesh")
+        from .plan import GraspPlan  # not at the top: plan imports this module's users
+
+        _check_kind(plan, GraspPlan, "plan")
+        _check_kind(tree, DecompositionTree, "tree")
         self.mesh = mesh
         self.plan = plan
         self.tree = tree if tree is not None or plan is None else plan.tree
         self.hand = plan_hand(hand, "" if plan is None else plan.hand_name)
-        self.friction = self.hand.friction if friction is None else float(friction)
+        # the core's friction rule (finite, >= 0), as for a simulation
+        given = None if friction is None else SimulateOptions(friction=friction).friction
+        self.friction = self.hand.friction if given is None else given
         self.grasps: list[Grasp] = [] if plan is None else list(plan.grasps[: max(0, listed)])
         for g in self.grasps:
             check_grasp(self.hand, g)
         self.size = float(np.max(mesh.extents))
-        port = as_count(port, "port")
-        if port > MAX_PORT:
-            raise InputError(f"port must be 0 (any free port) to {MAX_PORT}, got {port}")
-        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        self.server = viser.ViserServer(host=host, port=_servable_port(host, port), verbose=False)
         try:
             self._build()
         except BaseException:
