@@ -23,7 +23,7 @@ import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 import trimesh
@@ -444,11 +444,11 @@ def mjcf_string(
     check_grasp(hand, grasp)
     # The scene is the shake test's, so its object and contacts take the shake test's ranges
     # (mass 0.1 g to 1 t, friction finite and >= 0, gravity up to 1000 m/s²), checked there.
-    protocol = _core.ShakeOptions(mass=mass, friction=friction, gravity=gravity)
+    protocol = _core.ShakeOptions(mass=mass, friction=friction, gravity=cast(Any, gravity))
     if "object" in hand.link_names:
         raise HandError("the hand has a link named 'object', the name of the object's body")
     mass, gravity = protocol.mass, protocol.gravity
-    mu = hand.friction if friction is None else protocol.friction
+    mu = hand.friction if protocol.friction is None else protocol.friction
     root = ET.Element("mujoco", model=f"{hand.name} grasp")
     ET.SubElement(root, "compiler", angle="radian", autolimits="true")
     ET.SubElement(
