@@ -99,6 +99,31 @@ def test_a_tree_pickles_with_every_node(mug):
         assert a.superquadric.to_dict() == b.superquadric.to_dict()
 
 
+def test_a_fit_and_a_node_pickle_on_their_own(mug):
+    """A fitted superquadric (its FitReport) and a tree node could not be pickled or copied:
+    'cannot pickle sqgrasp_rs._core.FitReport', so a worker process could not return a fit."""
+    points, _ = sg.sample_surface(mug, 600, seed=2)
+    fit = sg.fit_superquadric(points, seed=0)
+    for again in (pickle.loads(pickle.dumps(fit)), copy.deepcopy(fit), copy.copy(fit)):
+        assert type(again) is type(fit) and again == fit
+        assert again.fit_info == fit.fit_info and again.fit_info.cost == fit.fit_info.cost
+        assert again.fit_info.start_costs == fit.fit_info.start_costs
+    node = sg.decompose(mug, n=3, seed=1).root
+    again = pickle.loads(pickle.dumps(node))
+    assert (again.id, again.parent, again.children, again.fit_error, again.depth, again.level) == (
+        node.id,
+        node.parent,
+        node.children,
+        node.fit_error,
+        node.depth,
+        node.level,
+    )
+    assert np.array_equal(again.point_indices, node.point_indices)
+    assert again.superquadric.to_dict() == node.superquadric.to_dict()
+    with pytest.raises(sg.InputError, match="mean_radial_error"):
+        type(fit.fit_info)(float("nan"), 0.0, 1, "x", [], 11)
+
+
 def _options_far_from_defaults() -> list:
     """Each options class with most of its fields away from the defaults (and the presets)."""
     shake_fields = dict(

@@ -222,6 +222,15 @@ class FitOptions:
 
 @final
 class FitReport:
+    def __new__(
+        cls,
+        mean_radial_error: float,
+        cost: float,
+        iterations: int,
+        start: str,
+        start_costs: list[tuple[str, float]],
+        points_used: int,
+    ) -> FitReport: ...
     @property
     def mean_radial_error(self) -> float: ...
     @property

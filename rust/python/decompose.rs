@@ -7,6 +7,7 @@ use pyo3::prelude::*;
 use super::convert::{finite_points_from, points_from, points_to_py, real_array};
 use super::errors::{guarded, interruptible, to_py_err};
 use super::options::{count_from, keyword_options_methods, seed_from};
+use super::results::{reduce_through_new, Reduced};
 use super::superquadric::PySuperquadric;
 use crate::decompose::{self as core_decompose, DecomposeOptions, DecompositionTree, TreeNode};
 use crate::error::{input_err, Result};
@@ -240,6 +241,21 @@ impl PyTreeNode {
         self.inner.level
     }
     /// Whether the node is a leaf.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
+        reduce_through_new(
+            slf.as_any(),
+            &[
+                "id",
+                "superquadric",
+                "parent",
+                "children",
+                "point_indices",
+                "fit_error",
+                "depth",
+                "level",
+            ],
+        )
+    }
     #[getter]
     fn is_leaf(&self) -> bool {
         self.inner.children.is_none()

@@ -203,11 +203,14 @@ impl PyGraspQuality {
 }
 
 /// What `__reduce__` returns: the callable that rebuilds and its arguments.
-type Reduced<'py> = (Bound<'py, PyAny>, Bound<'py, PyTuple>);
+pub(crate) type Reduced<'py> = (Bound<'py, PyAny>, Bound<'py, PyTuple>);
 
 /// `__reduce__` of a result: its class and the values of `fields`, the constructor's arguments
 /// in order, each read through the getter of the same name (a deferred volume is computed).
-fn reduce_through_new<'py>(result: &Bound<'py, PyAny>, fields: &[&str]) -> PyResult<Reduced<'py>> {
+pub(crate) fn reduce_through_new<'py>(
+    result: &Bound<'py, PyAny>,
+    fields: &[&str],
+) -> PyResult<Reduced<'py>> {
     let values = fields
         .iter()
         .map(|f| result.getattr(*f))

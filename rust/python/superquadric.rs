@@ -11,6 +11,7 @@ use super::convert::{
     pose_from, saturating_int, values_to_py, vectors_to_py,
 };
 use super::errors::{guarded, interruptible, to_py_err};
+use super::results::{reduce_through_new, Reduced};
 use crate::error::input_err;
 use crate::geometry::{farthest_point_sampling, StopRule, SurfaceDraws};
 use crate::superquadric::{self as sq, CutPlane, FitOptions, FitReport, Superquadric};
@@ -314,8 +315,10 @@ fit_options_methods!(
     name = "FitReport",
     module = "sqgrasp_rs._core",
     frozen,
+    eq,
     skip_from_py_object
 )]
+#[derive(PartialEq)]
 pub struct PyFitReport {
     mean_radial_error: f64,
     cost: f64,
@@ -344,6 +347,47 @@ impl From<&FitReport> for PyFitReport {
 
 #[pymethods]
 impl PyFitReport {
+    /// A report from its recorded fields (as `pickle` and `copy` rebuild one).
+    #[new]
+    #[pyo3(signature = (mean_radial_error, cost, iterations, start, start_costs, points_used))]
+    fn new(
+        mean_radial_error: f64,
+        cost: f64,
+        iterations: usize,
+        start: String,
+        start_costs: Vec<(String, f64)>,
+        points_used: usize,
+    ) -> PyResult<Self> {
+        if !(mean_radial_error >= 0.0 && mean_radial_error.is_finite() && cost >= 0.0) {
+            return Err(to_py_err(input_err!(
+                "a fit report needs a finite mean_radial_error >= 0 and a cost >= 0, got {} \
+                 and {}",
+                mean_radial_error,
+                cost
+            )));
+        }
+        Ok(PyFitReport {
+            mean_radial_error,
+            cost,
+            iterations,
+            start,
+            start_costs,
+            points_used,
+        })
+    }
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
+        reduce_through_new(
+            slf.as_any(),
+            &[
+                "mean_radial_error",
+                "cost",
+                "iterations",
+                "start",
+                "start_costs",
+                "points_used",
+            ],
+        )
+    }
     /// Mean |radial distance| over all the input points (m).
     #[getter]
     fn mean_radial_error(&self) -> f64 {
