@@ -300,3 +300,95 @@ def test_an_option_added_later_stays_out_of_the_key_while_unset():
     _, three, three_hash = _canonical_options({"validate_best": 3}, "auto")
     assert plain == none and plain_hash == none_hash and "validate_best" not in plain
     assert '"validate_best": 3' in three and three_hash != plain_hash
+
+
+def test_a_time_limit_of_inf_or_1e300_is_no_overflow_and_nan_or_negative_is_refused(
+    tmp_path, samples, capsys
+):
+    """inf (and 0) mean no limit, 1e300 s is a limit no object reaches; they raised an
+    OverflowError from the workers' wait once the pool had started. NaN and -5 meant no limit
+    on the command line; now they are refused before anything is written."""
+    one = samples[1:2]
+    argv = ["batch", str(one[0]), "--workers", "1", *FAST_ARGS]
+    assert main([*argv, "--out", str(tmp_path / "inf"), "--timeout", "inf"]) == 0
+    assert "1 entries: 1 ok" in capsys.readouterr().out
+    assert read(tmp_path / "inf", "objects").timeout.isna().all()  # no limit
+    huge = sg.plan_dataset(one, out=tmp_path / "huge", workers=1, timeout=1e300, **FAST)
+    assert huge.ok == 1 and list(read(tmp_path / "huge", "objects").timeout) == [1e300]
+    zero = sg.plan_dataset(one, out=tmp_path / "zero", workers=1, timeout=0, **FAST)
+    assert zero.ok == 1 and read(tmp_path / "zero", "objects").timeout.isna().all()
+    for bad in ("nan", "-5"):
+        assert main([*argv, "--out", str(tmp_path / bad), "--timeout", bad]) == 2
+        assert "timeout must be seconds >= 0" in capsys.readouterr().err
+        with pytest.raises(sg.InputError, match="timeout must be"):
+            sg.plan_dataset(one, out=tmp_path / bad, timeout=float(bad))
+        assert not (tmp_path / bad).exists()
+
+
+def test_object_ids_are_unique_when_suffixes_make_names_alike(tmp_path):
+    """x.obj and x.stl clash as "x" and take their suffixes; x.obj.stl was then "x.obj" too
+    (two meshes, one id in the tables). Ids stay bare where nothing clashes, and a rerun
+    gives the same ones."""
+    files = {"x.obj": "bottle", "x.stl": "mug", "x.obj.stl": "flask", "y.ply": "hourglass"}
+    dup = tmp_path / "dup"
+    dup.mkdir()
+    for file, name in files.items():
+        sg.sample_object(name).export(dup / file)
+    out = tmp_path / "out"
+    result = sg.plan_dataset(dup, out=out, workers=2, **FAST)
+    assert (result.entries, result.ok) == (4, 4)
+    objects = read(out, "objects")
+    ids = dict(zip(objects.path, objects.object_id, strict=True))
+    want = {"x.obj": "x.obj", "x.stl": "x.stl", "x.obj.stl": "x.obj.stl", "y.ply": "y"}
+    assert ids == {str(dup / file): oid for file, oid in want.items()}
+    assert set(read(out, "grasps").object_id) == set(want.values())
+    again = sg.plan_dataset(dup, out=out, workers=2, **FAST)
+    assert again.planned == 0 and read(out, "objects").equals(objects)
+
+
+def test_units_and_hands_are_checked_before_anything_is_written(tmp_path, samples, capsys):
+    """A bad units and a hand file that is no hand made every entry a failed row (committed,
+    and the command line exited 0); now they are refused at once and nothing is written."""
+    malformed = tmp_path / "badhand.toml"
+    malformed.write_text("[[[ not toml")
+    notes = tmp_path / "notes.txt"
+    notes.write_text("not a hand")
+    out = tmp_path / "out"
+    with pytest.raises(sg.InputError, match="units must be 'auto' or one of"):
+        sg.plan_dataset(samples, out=out, units="furlong")
+    with pytest.raises(sg.HandError, match="malformed TOML"):
+        sg.plan_dataset(samples, hands=["barrett", str(malformed)], out=out)
+    with pytest.raises(sg.HandError, match="not a shipped hand"):
+        sg.plan_dataset(samples, hands=str(notes), out=out)
+    assert main(["batch", str(samples[0]), "--out", str(out), "--units", "furlong"]) == 2
+    assert "units must be" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_out_must_be_a_folder_and_not_empty(tmp_path, samples, capsys, monkeypatch):
+    """An existing file as out (or a folder under one) raised FileExistsError or
+    NotADirectoryError from the API, and out="" wrote into the current folder."""
+    a_file = tmp_path / "afile"
+    a_file.write_text("x")
+    monkeypatch.chdir(tmp_path)
+    cases = {
+        a_file: f"{a_file}: exists and is not a directory",
+        a_file / "sub": f"{a_file / 'sub'}: {a_file} exists and is not a directory",
+        "": 'out must name a folder, got ""',
+    }
+    for out, message in cases.items():
+        with pytest.raises(sg.InputError) as raised:
+            sg.plan_dataset(samples, out=out)
+        assert str(raised.value) == message
+        assert main(["batch", str(samples[0]), "--out", str(out)]) == 2
+        assert capsys.readouterr().err == f"sqgrasp: error: {message}\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
+def test_a_hand_named_twice_is_planned_once_under_its_first_name(tmp_path, samples):
+    """ "barrett" and "barrett_bh8_280" are one shipped hand: it was planned twice."""
+    out = tmp_path / "out"
+    hands = ["barrett", "barrett_bh8_280", "barrett"]
+    result = sg.plan_dataset(samples[1], hands=hands, out=out, workers=1, **FAST)
+    assert (result.entries, result.ok) == (1, 1)
+    assert list(read(out, "objects").hand) == ["barrett"]

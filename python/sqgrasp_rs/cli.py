@@ -237,7 +237,7 @@ def _batch(args: argparse.Namespace) -> int:
         out=args.out,
         backend=args.backend,
         workers=args.workers,
-        timeout=args.timeout if args.timeout > 0 else None,
+        timeout=args.timeout,
         address=args.address,
         num_cpus=args.num_cpus,
         threads=args.threads,
@@ -464,7 +464,7 @@ def _batch_parser(sub: Any, common: argparse.ArgumentParser) -> None:
     batch.add_argument(
         "meshes", nargs="+", help="a folder or a list file (one path a line); or meshes, folders"
     )
-    batch.add_argument("--out", type=Path, required=True, help="the dataset folder")
+    batch.add_argument("--out", required=True, help="the dataset folder")
     batch.add_argument(
         "--hand",
         action="append",
@@ -476,7 +476,7 @@ def _batch_parser(sub: Any, common: argparse.ArgumentParser) -> None:
     batch.add_argument("--threads", type=int, default=None, help="core threads per process")
     batch.add_argument("--num-cpus", type=int, default=1, help="CPUs per Ray task")
     batch.add_argument(
-        "--timeout", type=float, default=DEFAULT_TIMEOUT, help="seconds per object (0: none)"
+        "--timeout", type=float, default=DEFAULT_TIMEOUT, help="seconds per object (0, inf: none)"
     )
     batch.add_argument("--retry-failed", action="store_true", help="plan failed objects again")
     batch.add_argument("--units", default="auto", help="m, cm, mm, in or auto")
@@ -543,21 +543,14 @@ def _demo_picture(render: Path) -> Path:
     return render.with_name(render.stem + "_grasps.png")
 
 
-def _check_writable(path: Path, folder: bool = False) -> None:
+def _check_writable(path: Path) -> None:
     """InputError unless ``path`` can be written: its directory exists and takes a new file
-    (tried with a temporary file); for a ``folder`` output, its nearest existing ancestor."""
-    if folder:
-        if path.exists() and not path.is_dir():
-            raise InputError(f"{path}: exists and is not a directory")
-        parent = path
-        while not parent.exists():
-            parent = parent.parent
-    else:
-        if path.is_dir():
-            raise InputError(f"{path}: is a directory; give a file name")
-        parent = path.parent
-        if not parent.is_dir():
-            raise InputError(f"{path}: the directory {parent} does not exist")
+    (tried with a temporary file)."""
+    if path.is_dir():
+        raise InputError(f"{path}: is a directory; give a file name")
+    parent = path.parent
+    if not parent.is_dir():
+        raise InputError(f"{path}: the directory {parent} does not exist")
     try:
         fd, probe = tempfile.mkstemp(prefix=".sqgrasp-probe.", dir=parent)
         os.close(fd)
@@ -568,8 +561,7 @@ def _check_writable(path: Path, folder: bool = False) -> None:
 
 def check_outputs(args: argparse.Namespace) -> None:
     """Check every output of the command before it starts (a plan is not lost at its end)."""
-    if args.command == "batch":
-        _check_writable(args.out, folder=True)
+    if args.command == "batch":  # plan_dataset checks its out folder before any work
         return
     paths = [getattr(args, k) for k in OUTPUT_FILES if getattr(args, k, None) is not None]
     if args.command == "demo" and not args.no_plan:

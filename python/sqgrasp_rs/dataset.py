@@ -30,7 +30,7 @@ import tempfile
 import threading
 import time
 import warnings
-from collections import deque
+from collections import Counter, deque
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import asdict, dataclass, field
 from multiprocessing import connection, get_context
@@ -40,8 +40,8 @@ from typing import Any
 import numpy as np
 
 from ._arrays import as_count, as_list, as_path, as_real
-from .errors import InputError, SqgraspError
-from .hand import SHIPPED_HANDS, is_shipped_name
+from .errors import InputError, MeshError, SqgraspError
+from .hand import HAND_ALIASES, SHIPPED_HANDS, is_shipped_name
 from .plan_io import TEMPORARY_SUFFIX, atomic_write
 
 __all__ = [
@@ -57,6 +57,9 @@ __all__ = [
 BACKENDS = ("local", "ray")
 #: Default per-object time limit (seconds): a 15k-triangle tree plan takes under 2 s.
 DEFAULT_TIMEOUT = 600.0
+#: Longest single wait for the workers (seconds): a longer time limit is waited out in turns
+#: (the system's wait refuses a timeout of 1e300 s).
+MAX_WAIT = 3600.0
 #: A worker that dies this many times in a row before taking a task means the pool cannot start.
 MAX_START_FAILURES = 3
 #: How often a worker checks that the batch that started it is still alive (seconds).
@@ -72,7 +75,8 @@ ADDED_OPTIONS = ("validate_best",)
 
 #: The grasps table: one row per grasp, best ε first within each object and hand.
 GRASP_COLUMNS = {
-    "object_id": "the mesh's path relative to the batch's common folder, without suffix",
+    "object_id": "the mesh's path relative to the batch's common folder, without suffix "
+    "(with it where two ids would be the same)",
     "path": "the mesh file as given",
     "mesh_sha256": "SHA-256 of the mesh file's bytes (hex)",
     "hand": "the hand as given: a shipped hand's name or the grasp spec's (or URDF's) path",
@@ -117,7 +121,7 @@ OBJECT_COLUMNS = {
     "plan_seconds": "plan_grasps' own seconds",
     "peak_rss_mb": "peak resident memory of the worker process so far (MiB)",
     "worker": "host:pid of the worker",
-    "timeout": "the time limit the object ran under (s)",
+    "timeout": "the time limit the object ran under (s; null: none)",
     "plan_file": "the plan's NPZ, relative to out (null when not planned)",
     "dof_names": "names of the dofs column's entries",
     "joint_names": "names of the joints column's entries",
@@ -228,12 +232,20 @@ def plan_dataset(
     on a local Ray started (bound to 127.0.0.1) and stopped here when none is given and none is
     running; every node must see the mesh paths and have sqgrasp_rs installed.
 
-    A mesh that fails to load or plan, crashes its worker or runs past ``timeout`` seconds
-    (the worker is killed) becomes an objects row with status "failed" or "timeout" and the
-    reason; the batch goes on. A rerun with the same ``out`` skips committed entries, except
-    those without a content hash (unreadable files), timeouts when ``timeout`` is now larger,
-    and every failure with ``retry_failed=True``. Two batches must not share ``out`` at once.
-    ``progress`` gets a :class:`DatasetProgress` per start, commit and skip.
+    ``hands`` that name one hand twice (``"barrett"`` and ``"barrett_bh8_280"``, or one file by
+    two paths) plan it once, under the name given first. ``out`` is the dataset folder (made
+    if missing; not a file, not ""). The arguments, ``units`` and every hand (loaded once
+    here) are checked before anything is written: an InputError or HandError.
+
+    ``timeout``: seconds per object, any number > 0 (1e300 too); None, 0 or inf: no limit;
+    NaN and negatives are an InputError. A mesh that fails to load or plan, crashes its
+    worker or runs past ``timeout`` seconds (the worker is killed) becomes an objects row with
+    status "failed" or "timeout" and the reason; the batch goes on.
+
+    A rerun with the same ``out`` skips committed entries, except those without a content hash
+    (unreadable files), timeouts when ``timeout`` is now larger, and every failure with
+    ``retry_failed=True``. Two batches must not share ``out`` at once. ``progress`` gets a
+    :class:`DatasetProgress` per start, commit and skip.
     """
     t0 = time.perf_counter()
     if backend not in BACKENDS:
@@ -241,14 +253,16 @@ def plan_dataset(
     for name, value in (("workers", workers), ("threads", threads), ("num_cpus", num_cpus)):
         if value is not None and as_count(value, name) < 1:
             raise InputError(f"{name} must be at least 1, got {value}")
-    if timeout is not None and not as_real(timeout, "timeout") > 0:
-        raise InputError(f"timeout must be positive seconds or None, got {timeout}")
+    timeout = _time_limit(timeout)
     _require_pyarrow()
+    _check_units(units)
     options, options_json, opt_hash = _canonical_options(plan_options, units)
-    out = as_path(out, "out")
+    out = _out_folder(out)
+    paths, hand_keys = _collect(meshes), _hand_keys(hands)
+    _check_hands(hand_keys)
     store = _Store(out)
     with store.locked():
-        entries = _entries(_collect(meshes), _hand_keys(hands), opt_hash)
+        entries = _entries(paths, hand_keys, opt_hash)
         todo = [e for e in entries if not store.is_done(e, timeout, retry_failed)]
         tracker = _Tracker(entries, progress, t0)
         todo_keys = {e.key for e in todo}
@@ -280,6 +294,45 @@ def plan_dataset(
         objects_path=store.objects_path,
         **counts,
     )
+
+
+def _time_limit(timeout: Any) -> float | None:
+    """``timeout`` as plan_dataset's per-object limit: seconds > 0, or None for no limit (None,
+    0 or inf); an InputError for NaN, a negative or anything but a number."""
+    if timeout is None:
+        return None
+    seconds = as_real(timeout, "timeout")
+    if not seconds >= 0:
+        raise InputError(f"timeout must be seconds >= 0 (0 or inf: no limit), got {seconds}")
+    return None if seconds in (0.0, float("inf")) else seconds
+
+
+def _check_units(units: Any) -> None:
+    """load_mesh's own check of ``units``, before any work: load_mesh checks its arguments
+    before it looks at the file, so the null device (not a mesh file) stops it right after."""
+    from .mesh import load_mesh
+
+    with contextlib.suppress(MeshError):
+        load_mesh(os.devnull, units)
+
+
+def _out_folder(out: Any) -> Path:
+    """``out`` as the dataset folder: an InputError for "", an existing file, or a path
+    through a file."""
+    if isinstance(out, (str, os.PathLike)) and not os.fspath(out):
+        raise InputError('out must name a folder, got ""')
+    path = as_path(out, "out")
+    existing = path
+    try:
+        while not existing.exists():
+            existing = existing.parent
+        is_folder = existing.is_dir()
+    except OSError as exc:
+        raise InputError(f"{str(path)[:200]}: cannot be used as out: {exc.strerror}") from None
+    if not is_folder:
+        what = "exists" if existing == path else f"{existing} exists"
+        raise InputError(f"{path}: {what} and is not a directory")
+    return path
 
 
 def _require_pyarrow() -> None:
@@ -334,12 +387,20 @@ def _read_list(path: Path) -> list[Path]:
 
 
 def _object_ids(paths: list[Path]) -> list[str]:
-    """Paths relative to their common folder, without suffix (with it where two would clash)."""
+    """Paths relative to their common folder, without suffix; with it for every path whose id
+    would be another's, until none is (x.obj beside x.stl is "x.obj", and then x.obj.stl is
+    "x.obj.stl"): unique, fixed by the paths alone, and bare wherever nothing clashes."""
     root = Path(os.path.commonpath([p.parent for p in paths]))
     rel = [p.relative_to(root) for p in paths]
-    bare = [r.with_suffix("").as_posix() for r in rel]
-    clash = {b for b in bare if bare.count(b) > 1}
-    return [r.as_posix() if b in clash else b for r, b in zip(rel, bare, strict=True)]
+    whole = [r.as_posix() for r in rel]  # unique: the paths are
+    ids = [r.with_suffix("").as_posix() for r in rel]
+    while True:
+        counts = Counter(ids)
+        clashing = [i for i, oid in enumerate(ids) if counts[oid] > 1 and oid != whole[i]]
+        if not clashing:
+            return ids
+        for i in clashing:
+            ids[i] = whole[i]
 
 
 def _file_sha256(path: Path) -> str | None:
@@ -354,27 +415,41 @@ def _file_sha256(path: Path) -> str | None:
 
 
 def _hand_keys(hands: str | Sequence[str]) -> list[tuple[str, str]]:
-    """(hand as given, file-name-safe key with the spec's content hash)."""
+    """(hand as given, file-name-safe key with the spec's content hash) of each distinct hand,
+    in the order given: a hand named again (an alias of a shipped hand, or a file by another
+    path) is left out."""
     names = [hands] if isinstance(hands, (str, os.PathLike)) else as_list(hands, "hands")
     bad = next((h for h in names if not isinstance(h, (str, os.PathLike))), None)
     if bad is not None:
         raise InputError(f"hands must be names or paths, got {type(bad).__name__}")
     if not names:
         raise InputError("hands must name at least one hand")
-    keys = []
+    keys: dict[str, tuple[str, str]] = {}
     for name in map(str, names):
-        if is_shipped_name(name):
-            keys.append((name, name))
-            continue
-        digest = _file_sha256(Path(name))
-        if digest is None:
-            raise InputError(
-                f"hand {name!r}: neither a shipped hand ({', '.join(SHIPPED_HANDS)}, or "
-                "barrett) nor a readable grasp spec or URDF"
-            )
-        stem = "".join(c if c.isalnum() else "_" for c in Path(name).stem)
-        keys.append((name, f"{stem}{digest[:8]}"))
-    return keys
+        identity = HAND_ALIASES.get(name, name) if is_shipped_name(name) else None
+        identity = identity or os.path.realpath(name)
+        keys.setdefault(identity, (name, _hand_key(name)))
+    return list(keys.values())
+
+
+def _hand_key(name: str) -> str:
+    if is_shipped_name(name):
+        return name
+    digest = _file_sha256(Path(name))
+    if digest is None:
+        raise InputError(
+            f"hand {name!r}: neither a shipped hand ({', '.join(SHIPPED_HANDS)}, or "
+            "barrett) nor a readable grasp spec or URDF"
+        )
+    stem = "".join(c if c.isalnum() else "_" for c in Path(name).stem)
+    return f"{stem}{digest[:8]}"
+
+
+def _check_hands(hand_keys: list[tuple[str, str]]) -> None:
+    """Load every hand once, with the workers' loader (a HandError for a bad one), so that a
+    batch does not start with a hand no worker can load."""
+    for name, _ in hand_keys:
+        _hand(name)
 
 
 def _canonical_options(plan_options: dict[str, Any], units: str) -> tuple[dict, str, str]:
@@ -596,9 +671,7 @@ class _LocalPool:
 
     def _wait(self, timeout: float | None, on_done) -> None:
         busy = [w for w in self.workers if w.task is not None]
-        wait_for = None
-        if timeout is not None and busy:
-            wait_for = max(0.0, min(w.started for w in busy) + timeout - time.monotonic())
+        wait_for = _wait_time([w.started for w in busy], timeout)
         handles = [w.conn for w in self.workers] + [w.process.sentinel for w in self.workers]
         ready = set(connection.wait(handles, timeout=wait_for))
         for i, w in enumerate(self.workers):
@@ -716,10 +789,7 @@ def _ray_loop(ray, tasks, workers, num_cpus, timeout, on_start, on_done) -> None
             task = pending.popleft()
             running[remote.remote(task, num_cpus)] = (task, time.monotonic())
             on_start(task, None)
-        wait_for = None
-        if timeout is not None:
-            first = min(t for _, t in running.values())
-            wait_for = max(0.0, first + timeout - time.monotonic())
+        wait_for = _wait_time([t for _, t in running.values()], timeout)
         done, _ = ray.wait(list(running), num_returns=1, timeout=wait_for)
         for ref in done:
             task, t = running.pop(ref)
@@ -736,6 +806,14 @@ def _ray_loop(ray, tasks, workers, num_cpus, timeout, on_start, on_done) -> None
                 seconds = time.monotonic() - t
                 error = f"ran past the {timeout:g} s time limit"
                 on_done(task, {"status": "timeout", "error": error, "seconds": seconds})
+
+
+def _wait_time(started: list[float], timeout: float | None) -> float | None:
+    """How long to wait for the tasks that started at ``started`` (monotonic clock) before
+    the first runs past ``timeout``; at most MAX_WAIT (None: no limit, nothing running)."""
+    if timeout is None or not started:
+        return None
+    return min(MAX_WAIT, max(0.0, min(started) + timeout - time.monotonic()))
 
 
 def _first_line(exc: BaseException) -> str:
@@ -846,8 +924,12 @@ class _Store:
     @contextlib.contextmanager
     def locked(self) -> Iterator[None]:
         """Hold ``out/.lock`` (released by the system when this process ends in any way)."""
-        self.out.mkdir(parents=True, exist_ok=True)
-        with open(self.out / ".lock", "a") as f:
+        try:
+            self.out.mkdir(parents=True, exist_ok=True)
+            lock = open(self.out / ".lock", "a")  # closed by the with below
+        except OSError as exc:
+            raise InputError(f"{self.out}: cannot write there: {exc.strerror or exc}") from None
+        with lock as f:
             try:
                 import fcntl
 
