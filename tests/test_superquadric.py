@@ -186,6 +186,39 @@ def test_a_cloud_beyond_the_range_says_how_far_it_spans(s):
         sg.decompose(cloud, n=2)
 
 
+def _closed_form_f(scale, shape, local):
+    """F in log space (numpy's logaddexp; a coordinate 0 is log 0 = -inf), so that no power
+    underflows: the reference for extreme sizes and exponents."""
+    e1, e2 = shape
+    with np.errstate(divide="ignore"):
+        logs = np.log(np.abs(local) / np.asarray(scale))
+    ln_g = np.logaddexp(2 / e2 * logs[:, 0], 2 / e2 * logs[:, 1])
+    return np.exp(np.logaddexp(e2 / e1 * ln_g, 2 / e1 * logs[:, 2]))
+
+
+def test_inside_outside_is_exact_across_the_sizes_and_ratios_a_superquadric_may_have():
+    """Sizes of 1e40 or 1e-20 beside 1 gave F several hundred times too large (a coordinate
+    near an axis was clamped at 1e-12 of the mean size, which passed the smallest size); they
+    are refused now, and within the range F matches the closed form."""
+    rng = np.random.default_rng(13)
+    extremes = [(1, 1, 1), (1e6, 1, 1), (1, 1e-6, 1), (1e6, 1e6, 1), (1e-9, 1e-3, 1e-3)]
+    extremes += [(1e9, 1e9, 1e3), (1e-12, 1e-12, 1e-6)]
+    for scale in extremes:
+        for shape in [(0.01, 0.01), (0.1, 0.1), (1, 1), (2, 2), (0.3, 1.7), (2, 0.01)]:
+            local = rng.uniform(-1.5, 1.5, size=(300, 3)) * scale
+            for k in range(3):  # points on each coordinate plane (the clamped coordinates)
+                local[30 * k : 30 * (k + 1), k] = 0.0
+            got = sg.Superquadric(list(scale), list(shape)).inside_outside(local)
+            np.testing.assert_allclose(got, _closed_form_f(scale, shape, local), rtol=1e-7)
+    for scale, message in [
+        ([1e40, 1, 1], "sizes must lie within 1e-12 to 1e9 m"),
+        ([1e-20, 1, 1], "sizes must lie within"),
+        ([1e7, 1, 1], "at most 1e6 times its smallest"),
+    ]:
+        with pytest.raises(sg.InputError, match=message):
+            sg.Superquadric(scale, [1, 1])
+
+
 @pytest.mark.parametrize(
     "points",
     [

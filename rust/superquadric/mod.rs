@@ -17,6 +17,6 @@ pub use fit::{
     DEFAULT_SURFACE_WEIGHT, FIT_SHAPE_MAX, FIT_SHAPE_MIN, MIN_FIT_POINTS,
 };
 pub use kernel::{ParamJacobian, RadialKernel};
-pub use model::{Superquadric, MAX_SHAPE, MIN_SHAPE};
+pub use model::{Superquadric, MAX_ASPECT_RATIO, MAX_SHAPE, MIN_SHAPE, SIZE_RANGE};
 pub use surface::TriangleMesh;
 pub use two_sided::{DEAD_ZONE_SPACINGS, SURFACE_SAMPLES};

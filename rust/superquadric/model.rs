@@ -9,9 +9,21 @@ pub const MIN_SHAPE: f64 = 0.01;
 /// Largest shape exponent: 2 is the convexity limit of superellipsoids (paper §II).
 pub const MAX_SHAPE: f64 = 2.0;
 
+/// Sizes (m) a superquadric may have. Wider than any fit makes (a cloud spans 1 µm to 1000 km,
+/// and a fit keeps its sizes within 1e-3 to 10 times the cloud's diagonal); beyond it the
+/// tessellation's coordinates and the volume overflow.
+pub const SIZE_RANGE: std::ops::RangeInclusive<f64> = 1e-12..=1e9;
+/// Largest ratio of a superquadric's largest size to its smallest. The radial distance clamps a
+/// coordinate near an axis at 1e-12 of the mean size, which stays below 1e-6 of the smallest size
+/// up to this ratio (inside-outside values exact to 5e-8 relative, against the closed form); at
+/// a ratio of 1e20 it reached the smallest size and F came out several hundred times too large.
+/// A fit's sizes lie within a ratio of 1e4.
+pub const MAX_ASPECT_RATIO: f64 = 1e6;
+
 /// A superquadric in the object frame: sizes (a1, a2, a3), shape exponents (ε1, ε2) and a rigid
 /// pose mapping local coordinates to the object frame. The constructor enforces the invariants
-/// (sizes positive and finite, ε in [MIN_SHAPE, MAX_SHAPE]).
+/// (sizes in [`SIZE_RANGE`] within [`MAX_ASPECT_RATIO`] of each other, ε in [MIN_SHAPE,
+/// MAX_SHAPE]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Superquadric {
     scale: Vector3<f64>,
@@ -26,6 +38,21 @@ impl Superquadric {
         if !scale.iter().all(|a| a.is_finite() && *a > 0.0) {
             return Err(input_err!(
                 "superquadric sizes must be positive and finite, got {scale:?}"
+            ));
+        }
+        if !scale.iter().all(|a| SIZE_RANGE.contains(a)) {
+            return Err(input_err!(
+                "superquadric sizes must lie within {:e} to {:e} m, got {scale:?}",
+                SIZE_RANGE.start(),
+                SIZE_RANGE.end()
+            ));
+        }
+        let smallest = scale.iter().copied().fold(f64::INFINITY, f64::min);
+        let largest = scale.iter().copied().fold(0.0, f64::max);
+        if largest > MAX_ASPECT_RATIO * smallest {
+            return Err(input_err!(
+                "a superquadric's largest size may be at most {MAX_ASPECT_RATIO:e} times its \
+                 smallest, got {scale:?}"
             ));
         }
         if !shape.iter().all(|e| (MIN_SHAPE..=MAX_SHAPE).contains(e)) {
