@@ -40,8 +40,9 @@ from typing import Any
 import numpy as np
 
 from ._arrays import as_count, as_list, as_path, as_real
-from .errors import InputError, MeshError, SqgraspError
+from .errors import InputError, SqgraspError
 from .hand import HAND_ALIASES, SHIPPED_HANDS, is_shipped_name
+from .mesh import check_units
 from .plan_io import TEMPORARY_SUFFIX, atomic_write
 
 __all__ = [
@@ -255,7 +256,7 @@ def plan_dataset(
             raise InputError(f"{name} must be at least 1, got {value}")
     timeout = _time_limit(timeout)
     _require_pyarrow()
-    _check_units(units)
+    check_units(units)
     options, options_json, opt_hash = _canonical_options(plan_options, units)
     out = _out_folder(out)
     paths, hand_keys = _collect(meshes), _hand_keys(hands)
@@ -305,15 +306,6 @@ def _time_limit(timeout: Any) -> float | None:
     if not seconds >= 0:
         raise InputError(f"timeout must be seconds >= 0 (0 or inf: no limit), got {seconds}")
     return None if seconds in (0.0, float("inf")) else seconds
-
-
-def _check_units(units: Any) -> None:
-    """load_mesh's own check of ``units``, before any work: load_mesh checks its arguments
-    before it looks at the file, so the null device (not a mesh file) stops it right after."""
-    from .mesh import load_mesh
-
-    with contextlib.suppress(MeshError):
-        load_mesh(os.devnull, units)
 
 
 def _out_folder(out: Any) -> Path:

@@ -164,6 +164,13 @@ def clean_mesh(mesh: trimesh.Trimesh, source: str = "<mesh>") -> dict[str, Any]:
     }
 
 
+def check_units(units: Any) -> None:
+    """An InputError unless ``units`` is ``"auto"`` or a key of :data:`UNIT_SCALES` (the
+    ``units`` of :func:`load_mesh` and of datasets, checked before anything is read)."""
+    if not (isinstance(units, str) and (units == "auto" or units in UNIT_SCALES)):
+        raise InputError(f"units must be 'auto' or one of {sorted(UNIT_SCALES)}, got {units!r}")
+
+
 def load_mesh(
     path: str | Path, units: str = "auto", max_faces: int | None = MAX_FACES
 ) -> trimesh.Trimesh:
@@ -185,8 +192,7 @@ def load_mesh(
     """
     if max_faces is not None:
         max_faces = as_count(max_faces, "max_faces")
-    if not (isinstance(units, str) and (units == "auto" or units in UNIT_SCALES)):
-        raise InputError(f"units must be 'auto' or one of {sorted(UNIT_SCALES)}, got {units!r}")
+    check_units(units)
     path = as_path(path, "path")
     check_file(path, MeshError)
     ext = path.suffix.lower().lstrip(".")
