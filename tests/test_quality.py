@@ -117,6 +117,19 @@ def test_antipodal_frictionless_is_not_force_closed():
     assert q.status == "degenerate" and q.reason
 
 
+def test_raw_wrenches_close_at_any_scale():
+    """Force closure does not depend on units: wrenches scaled by 1e-15 were "not force-closed"
+    with ε 0 (an absolute 1e-12 tolerance); ε and the volume scale as they must."""
+    wrenches = np.random.default_rng(0).normal(size=(100, 6))
+    base = sg.wrench_space_quality(wrenches)
+    assert base.force_closure
+    for s in (1e-15, 1e-6, 1e6, 1e15):
+        q = sg.wrench_space_quality(wrenches * s)
+        assert q.status == "force_closed"
+        assert q.epsilon == pytest.approx(s * base.epsilon, rel=1e-12)
+        assert q.volume == pytest.approx(s**6 * base.volume, rel=1e-9)
+
+
 def test_options_and_outcomes():
     a = 2 * np.pi * np.arange(4) / 4
     points = 0.05 * np.c_[np.cos(a), np.sin(a), np.zeros(4)]

@@ -20,9 +20,16 @@ use wrench::{contact_wrenches, Wrench};
 
 use crate::error::{input_err, Error, Result};
 
-/// ε at or below this counts as "on the boundary", not force-closed. Wrenches are per unit
-/// normal force (dimensionless, of order 1), so this is rounding level.
+/// ε at or below this fraction of the wrenches' size (their largest entry; 1 or so for a
+/// grasp's, which are per unit normal force) counts as "on the boundary", not force-closed:
+/// rounding level, and the same verdict at any scale of raw wrenches.
 pub const CLOSURE_TOLERANCE: f64 = 1e-12;
+
+/// The depth at or below which the hull of `points` does not hold its target strictly: the
+/// [`CLOSURE_TOLERANCE`] of their size.
+fn closure_tolerance(points: &[Wrench]) -> f64 {
+    CLOSURE_TOLERANCE * points.iter().map(|w| w.amax()).fold(0.0, f64::max)
+}
 /// GraspIt!'s friction-cone discretisation.
 pub const DEFAULT_CONE_EDGES: usize = 8;
 /// Rubber fingertips on plastic, the paper's setting.
@@ -330,7 +337,7 @@ pub fn wrench_space_quality(
             )
         }
     };
-    let (epsilon, closure) = if depth > CLOSURE_TOLERANCE {
+    let (epsilon, closure) = if depth > closure_tolerance(&pts) {
         (depth, Closure::ForceClosed)
     } else {
         (0.0, Closure::NotForceClosed)
@@ -377,9 +384,9 @@ pub fn wrench_space_epsilon_at_least(
         return true;
     }
     let (pts, target) = hull_input(wrenches, task_wrench);
-    // ε is the depth when that exceeds CLOSURE_TOLERANCE and 0 otherwise, so ε ≥ t (t > 0)
+    // ε is the depth when that exceeds the closure tolerance and 0 otherwise, so ε ≥ t (t > 0)
     // exactly when the depth is at least t and above the tolerance.
-    let just_above_tolerance = f64::from_bits(CLOSURE_TOLERANCE.to_bits() + 1);
+    let just_above_tolerance = f64::from_bits(closure_tolerance(&pts).to_bits() + 1);
     hull_depth_at_least(&pts, &target, threshold.max(just_above_tolerance)).unwrap_or(false)
 }
 
