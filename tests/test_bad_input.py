@@ -308,6 +308,37 @@ def test_a_mesh_in_the_wrong_units_is_refused_before_the_tree():
                 sg.plan_grasps(mesh, n=2, strategy=strategy)
 
 
+def test_pictures_and_trees_by_cause(tmp_path):
+    """A picture named .svg got PNG bytes; levels=0 or 100 were clamped to 1 or n; a mesh given
+    as a path or None was an AttributeError, k=0 a PlanError (export_gltf's is an InputError);
+    DecompositionTree.load(5) and radial_distance(signed="no") were TypeErrors."""
+    bottle = _bottle()
+    plan = sg.plan_grasps(bottle, n=2, refine=0)
+    tree = plan.tree
+    bad = {
+        "svg": (lambda: plan.render(tmp_path / "x.svg", bottle), "pictures are PNG"),
+        "jpg": (lambda: tree.render(tmp_path / "x.jpg"), "must end in .png"),
+        "levels=0": (lambda: tree.render(tmp_path / "x.png", levels=0), "levels must be 1 to n"),
+        "levels=100": (lambda: tree.render(tmp_path / "x.png", levels=100), "1 to n = 2, got"),
+        "mesh a path": (
+            lambda: tree.render(tmp_path / "x.png", mesh="b.obj"),
+            "mesh must be a trimesh.Trimesh, got str",
+        ),
+        "mesh None": (lambda: plan.render(tmp_path / "x.png", None), "got NoneType"),
+        "k=0": (lambda: plan.render(tmp_path / "x.png", bottle, k=0), "k must be at least 1"),
+        "load(5)": (lambda: sg.DecompositionTree.load(5), "path must be a file path"),
+        "signed='no'": (
+            lambda: tree.root.superquadric.radial_distance([[0, 0, 0]], signed="no"),
+            "signed must be True or False",
+        ),
+    }
+    for name, (call, message) in bad.items():
+        with pytest.raises(sg.InputError, match=message):
+            call()
+            pytest.fail(name)
+    assert not list(tmp_path.iterdir())
+
+
 def test_a_count_given_as_text_shows_it_quoted():
     """n='3' read "got 3", as if the 3 were refused."""
     for call in (

@@ -77,6 +77,8 @@ def test_every_output_is_checked(bottle, tmp_path):
         ["fit", str(bottle), "--render", str(tmp_path / "no" / "f.png")],
         ["demo", "--render", str(tmp_path / "no" / "d.png")],
         ["batch", str(bottle), "--out", str(a_file)],
+        ["decompose", str(bottle), "--render", str(tmp_path / "t.svg")],  # pictures are PNG
+        ["plan", str(bottle), "--render", str(tmp_path / "g.jpg")],
     ]
     for argv in bad:
         assert main(argv) == 2, argv

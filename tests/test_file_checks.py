@@ -7,6 +7,7 @@ from __future__ import annotations
 import copy
 import functools
 import json
+import pickle
 import struct
 import zipfile
 
@@ -310,6 +311,28 @@ def test_a_grasp_takes_lists_and_refuses_what_is_not_real():
             sg.Grasp(**{**_fields(g), field: value})
     with pytest.raises(sg.InputError, match=r"pose must be numeric.*complex"):
         g.replace(pose=g.pose.astype(complex))
+
+
+def test_grasps_compare_by_value_and_replace_names_its_errors(tmp_path):
+    """A grasp had no equality (a pickled or reloaded one was never == the original), and
+    replace(joints={k: "x"}), joints=[1, 2] or validation=5 were PyO3's unnamed TypeErrors."""
+    plan = _plan()
+    g = plan.grasps[0]
+    assert pickle.loads(pickle.dumps(g)) == g and g.replace() == g
+    assert g != plan.grasps[1] and g.replace(dofs=g.dofs + 1e-3) != g
+    # a plan file keeps every field but the quality's wrench count (a diagnostic)
+    again = sg.load_plan(plan.save(tmp_path / "p.json")).grasps[0]
+    assert again != g and again.quality.wrenches == 0 and again.epsilon == g.epsilon
+    bad = {
+        "joint of text": (dict(joints={k: "x" for k in g.joints}), "joints must map joint names"),
+        "joints a list": (dict(joints=[1, 2]), "joints must map joint names"),
+        "no joints": (dict(joints={}), "at least one joint"),
+        "validation 5": (dict(validation=5), "validation must be a sg.Validation, got 5"),
+    }
+    for name, (given, message) in bad.items():
+        with pytest.raises(sg.InputError, match=message):
+            g.replace(**given)
+            pytest.fail(name)
 
 
 def test_a_grasp_entry_error_names_the_field_not_a_python_repr(tmp_path):

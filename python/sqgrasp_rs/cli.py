@@ -18,6 +18,7 @@ from ._interrupt import INTERRUPTED_STATUS, interrupted_exit
 from .dataset import DEFAULT_TIMEOUT
 from .errors import InputError, SqgraspError
 from .hand import SHIPPED_HANDS
+from .render import picture_path
 
 if TYPE_CHECKING:
     from .hand import Hand
@@ -536,6 +537,8 @@ def _count(text: str) -> int:
 
 #: Options naming files a command writes, checked before any work starts.
 OUTPUT_FILES = ("out", "render", "grasp_render", "glb", "mjcf", "screenshot")
+#: The outputs that are PNG pictures.
+PICTURE_FILES = ("render", "grasp_render")
 
 
 def _demo_picture(render: Path) -> Path:
@@ -568,6 +571,9 @@ def check_outputs(args: argparse.Namespace) -> None:
         paths.append(_demo_picture(args.render))
     for path in paths:
         _check_writable(path)
+    for name in PICTURE_FILES:
+        if getattr(args, name, None) is not None:
+            picture_path(getattr(args, name))
 
 
 class _CtrlC:

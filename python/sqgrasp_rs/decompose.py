@@ -175,8 +175,9 @@ class DecompositionTree(_core.DecompositionTree):
 
     @classmethod
     def load(cls, path: str | Path) -> DecompositionTree:
+        path = as_path(path, "path")
         try:
-            data = json.loads(Path(path).read_bytes())
+            data = json.loads(path.read_bytes())
         except (OSError, ValueError, RecursionError) as exc:
             raise FitError(f"{path}: cannot read a decomposition tree: {exc}") from exc
         return cls.from_dict(data)
@@ -199,10 +200,14 @@ class DecompositionTree(_core.DecompositionTree):
     ) -> Path:
         """PNG of the object (mesh or points) beside the cuts 1..levels (default n), each
         superquadric in its own colour, as in the paper's Fig. 1 and 3. Headless."""
-        from .render import render_panels
+        from .render import check_picture_mesh, render_panels
 
-        levels = self.n if levels is None else max(1, min(as_count(levels, "levels"), self.n))
-        first = (mesh, "#BBBBBB", 1.0) if mesh is not None else (self.points, "#555555", 1.0)
+        levels = self.n if levels is None else as_count(levels, "levels")
+        if not 1 <= levels <= self.n:
+            raise InputError(f"levels must be 1 to n = {self.n}, got {levels}")
+        first: tuple[Any, str, float] = (self.points, "#555555", 1.0)
+        if mesh is not None:
+            first = (check_picture_mesh(mesh), "#BBBBBB", 1.0)
         panels: list[tuple[str, list[tuple[Any, str, float]]]] = [("object", [first])]
         colour_of = self.node_colours()
         for m in range(1, levels + 1):

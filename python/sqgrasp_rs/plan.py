@@ -14,7 +14,7 @@ import numpy as np
 import trimesh
 
 from . import _core
-from ._arrays import as_options
+from ._arrays import as_count, as_options
 from ._docs import quote_defaults
 from .decompose import DecompositionTree, DecompositionWarning, decompose
 from .errors import InputError, MeshError, PlanError
@@ -105,9 +105,12 @@ class GraspPlan:
     ) -> Path:
         """PNG of the ``k`` best distinct grasps, the posed hand on the object, one panel each,
         titled with the level and ε (like the paper's Fig. 3). Headless."""
-        from .render import render_panels
+        from .render import check_picture_mesh, render_panels
 
         hand = plan_hand(hand, self.hand_name)
+        mesh = check_picture_mesh(mesh)
+        if as_count(k, "k") < 1:
+            raise InputError(f"k must be at least 1, got {k}")
         panels = []
         for g in self.distinct(k, hand=hand):
             items = [(mesh, "#BBBBBB", 1.0)]

@@ -7,8 +7,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import trimesh
 
 from ._arrays import as_path
+from .errors import InputError
+from .mesh import check_mesh
 from .plan_io import atomic_write
 
 __all__ = ["PALETTE", "render_panels", "shaded_colors"]
@@ -40,6 +43,24 @@ def shaded_colors(normals: np.ndarray, color: str, alpha: float = 1.0) -> np.nda
     return np.column_stack([rgb, np.full(len(rgb), alpha)])
 
 
+def picture_path(path: Any) -> Path:
+    """``path`` as a picture's file: an InputError for a suffix other than ``.png`` (the
+    pictures are PNG: ``x.svg`` got PNG bytes); a name without a suffix is written as given."""
+    out = as_path(path, "path")
+    if out.suffix.lower() not in ("", ".png"):
+        raise InputError(f"pictures are PNG: the path must end in .png, got {str(out)!r}")
+    return out
+
+
+def check_picture_mesh(mesh: Any) -> trimesh.Trimesh:
+    """``mesh`` if a picture can draw it: an InputError unless a ``trimesh.Trimesh`` (a path or
+    None was an AttributeError deep in the drawing), a MeshError unless a usable one."""
+    if not isinstance(mesh, trimesh.Trimesh):
+        raise InputError(f"mesh must be a trimesh.Trimesh, got {type(mesh).__name__}")
+    check_mesh(mesh, "the picture's mesh", outward=False)
+    return mesh
+
+
 def render_panels(
     panels: Sequence[tuple[str, Sequence[tuple[Any, str, float]]]],
     path: str | Path,
@@ -51,10 +72,10 @@ def render_panels(
     shared_bounds: bool = True,
 ) -> Path:
     """Draw one 3-D panel per ``(title, [(trimesh or (N, 3) points, colour, alpha), ...])`` in a
-    row (or rows of ``columns``) and save a PNG at ``path`` (atomically, whatever its suffix).
+    row (or rows of ``columns``) and save a PNG at ``path`` (atomically; ``.png`` or no suffix).
     With ``shared_bounds`` all panels share the bounds of everything drawn, so sizes compare;
     otherwise each panel fits its own."""
-    out = as_path(path, "path")
+    out = picture_path(path)
     import matplotlib
 
     matplotlib.use("Agg")

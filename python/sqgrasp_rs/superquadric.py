@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._arrays import as_list, as_options, as_points, as_pose, as_real, as_vector
+from ._arrays import as_flag, as_list, as_options, as_points, as_pose, as_real, as_vector
 from .errors import InputError
 
 __all__ = ["FitInfo", "FitOptions", "FitReport", "Superquadric", "fit_superquadric"]
@@ -58,7 +58,7 @@ class Superquadric(_core.Superquadric):
 
     def radial_distance(self, points: Any, signed: bool = False) -> np.ndarray:
         """Distance to the surface along the ray from the centre (signed: positive outside)."""
-        return super().radial_distance(as_points(points), signed)
+        return super().radial_distance(as_points(points), as_flag(signed, "signed"))
 
     def normals(self, points: Any) -> np.ndarray:
         """Outward unit normals of the level sets of F through the points."""

@@ -433,9 +433,10 @@ impl PyValidation {
     name = "Grasp",
     module = "sqgrasp_rs._core",
     frozen,
+    eq,
     skip_from_py_object
 )]
-#[derive(Clone)]
+#[derive(Clone, PartialEq)]
 pub struct PyGrasp {
     start: Matrix4<f64>,
     pose: Matrix4<f64>,
@@ -611,6 +612,23 @@ fn mass_arg(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
         .ok_or_else(|| to_py_err(input_err!("mass must be a real number, got None")))
 }
 
+/// Joint name -> value, as a dict or as (name, value) pairs: the names and the values, or an
+/// `InputError` saying what the entries must be (PyO3's unnamed `TypeError` before).
+fn joint_pairs(joints: &Bound<'_, PyAny>) -> PyResult<(Vec<String>, Vec<f64>)> {
+    let pairs = match joints.cast::<PyDict>() {
+        Ok(d) => d.items().extract::<Vec<(String, f64)>>(),
+        Err(_) => joints.extract::<Vec<(String, f64)>>(),
+    };
+    let pairs = pairs.map_err(|_| {
+        to_py_err(input_err!(
+            "joints must map joint names to angles (a dict of str to float, or (name, angle) \
+             pairs), got {}",
+            super::convert::shown_py(joints)
+        ))
+    })?;
+    Ok(pairs.into_iter().unzip())
+}
+
 /// DOF or joint values: every one finite.
 fn finite_values(values: Vec<f64>, name: &str) -> Result<Vec<f64>> {
     match values.iter().position(|v| !v.is_finite()) {
@@ -656,11 +674,7 @@ impl PyGrasp {
             .filter(|p| !p.is_none())
             .map(|p| real_array(&p, "preshape"))
             .transpose()?;
-        // Joint name -> value, as a dict or as (name, value) pairs.
-        let joints: Vec<(String, f64)> = match joints.cast::<PyDict>() {
-            Ok(d) => d.items().extract()?,
-            Err(_) => joints.extract()?,
-        };
+        let (joint_names, joint_values) = joint_pairs(&joints)?;
         guarded(|| {
             let points = finite_points_from(&contact_points, "contact_points")?;
             let normals = finite_points_from(&contact_normals, "contact_normals")?;
@@ -675,8 +689,7 @@ impl PyGrasp {
             if !["ok", "start_collision", "no_contact"].contains(&status.as_str()) {
                 return Err(input_err!("unknown grasp status {status:?}"));
             }
-            let (names, values): (Vec<String>, Vec<f64>) = joints.into_iter().unzip();
-            let values = finite_values(values, "joints")?;
+            let (names, values) = (joint_names, finite_values(joint_values, "joints")?);
             let dofs = finite_values(dofs.as_array().to_vec(), "dofs")?;
             let preshape = preshape.map(|p| p.as_array().to_vec());
             if let Some(p) = &preshape {
@@ -806,8 +819,8 @@ impl PyGrasp {
         &self,
         pose: Option<Bound<'_, PyAny>>,
         dofs: Option<Bound<'_, PyAny>>,
-        joints: Option<Bound<'_, PyDict>>,
-        validation: Option<PyRef<'_, PyValidation>>,
+        joints: Option<Bound<'_, PyAny>>,
+        validation: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let mut g = self.clone();
         if let Some(p) = pose.filter(|p| !p.is_none()) {
@@ -826,14 +839,22 @@ impl PyGrasp {
             }
             g.dofs = guarded(|| finite_values(values, "dofs"))?;
         }
-        if let Some(j) = joints {
-            let pairs: Vec<(String, f64)> = j.items().extract()?;
-            let (names, values): (Vec<String>, Vec<f64>) = pairs.into_iter().unzip();
+        if let Some(j) = joints.filter(|j| !j.is_none()) {
+            let (names, values) = joint_pairs(&j)?;
+            if names.is_empty() {
+                return Err(to_py_err(input_err!("joints must name at least one joint")));
+            }
             g.joint_names = Arc::new(names);
             g.joints = guarded(|| finite_values(values, "joints"))?;
         }
-        if let Some(v) = validation {
-            g.validation = Some(v.clone());
+        if let Some(v) = validation.filter(|v| !v.is_none()) {
+            let v = v.cast::<PyValidation>().map_err(|_| {
+                to_py_err(input_err!(
+                    "validation must be a sg.Validation, got {}",
+                    super::convert::shown_py(&v)
+                ))
+            })?;
+            g.validation = Some(v.get().clone());
         }
         Ok(g)
     }
