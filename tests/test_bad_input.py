@@ -339,6 +339,31 @@ def test_pictures_and_trees_by_cause(tmp_path):
     assert not list(tmp_path.iterdir())
 
 
+def test_tree_ids_and_arguments_by_cause(tmp_path):
+    """tree[2.0], tree[None] and tree["a"] were TypeErrors, tree[10**20] an OverflowError;
+    to_mjcf("barrett", ...) an AttributeError; simulate_grasp(scene="x") a TypeError;
+    object_pieces(mesh, -1) vhacd's TypeError."""
+    bottle = _bottle()
+    plan = sg.plan_grasps(bottle, n=2, refine=0)
+    tree = plan.tree
+    for bad in (2.0, None, "a", True):
+        with pytest.raises(sg.InputError, match="node ids are integers"):
+            tree[bad]
+    for beyond in (10**20, len(tree), -len(tree) - 1):
+        with pytest.raises(IndexError, match="out of range"):  # as for any sequence
+            tree[beyond]
+    assert tree[-1].id == tree.root.id and [n.id for n in tree] == list(range(len(tree)))
+    path = plan.grasps[0].to_mjcf("barrett", bottle, tmp_path / "g.xml")  # a shipped name
+    assert path.read_text().startswith("<mujoco")
+    with pytest.raises(sg.InputError, match=r"hand must be an sg\.Hand"):
+        plan.grasps[0].to_mjcf(5, bottle, tmp_path / "h.xml")
+    with pytest.raises(sg.InputError, match=r"scene must come from sg\.grasp\.make_scene"):
+        sg.simulate_grasp(_barrett(), bottle, plan.grasps[0].start_pose, scene="x")
+    for pieces in (-1, 0, "x"):
+        with pytest.raises(sg.InputError, match="max_pieces"):
+            sg.export.object_pieces(bottle, pieces)
+
+
 def test_a_count_given_as_text_shows_it_quoted():
     """n='3' read "got 3", as if the 3 were refused."""
     for call in (

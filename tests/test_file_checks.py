@@ -379,6 +379,19 @@ TREE_CASES = {
     "warnings a number": lambda d: d.__setitem__("warnings", 5),
     "id text": lambda d: d["nodes"][0].__setitem__("id", "x"),
     "version 99": lambda d: d.__setitem__("version", 99),
+    # read before as given, or an "internal" message
+    "a node merged twice": lambda d: d["nodes"][-1].__setitem__("children", [0, 0]),
+    "a child after its parent": lambda d: d["nodes"][3].__setitem__("children", [0, 4]),
+    "fit error NaN": lambda d: d["nodes"][0].__setitem__("fit_error", float("nan")),
+    "fit error negative": lambda d: d["nodes"][0].__setitem__("fit_error", -1.0),
+    "a point in two leaves": lambda d: d["nodes"][0]["point_indices"].append(
+        d["nodes"][1]["point_indices"][0]
+    ),
+    "a fractional point index": lambda d: d["nodes"][0]["point_indices"].__setitem__(0, 1.5),
+    "warnings a str": lambda d: d.__setitem__("warnings", "abc"),
+    "n not the nodes'": lambda d: d.__setitem__("n", 7),
+    "version 0": lambda d: d.__setitem__("version", 0),
+    "version True": lambda d: d.__setitem__("version", True),
 }
 
 
@@ -390,7 +403,7 @@ def test_malformed_tree_json_is_a_fit_error(case, tmp_path):
     path.write_text(json.dumps(doc))
     with pytest.raises(sg.FitError) as err:
         sg.DecompositionTree.load(path)
-    assert "\n" not in str(err.value)
+    assert "\n" not in str(err.value) and "internal" not in str(err.value)
 
 
 @pytest.mark.parametrize("suffix", [".json", ".npz"])

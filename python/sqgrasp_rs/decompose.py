@@ -74,6 +74,14 @@ def _node_to_dict(node: TreeNode) -> dict[str, Any]:
     }
 
 
+def _indices(value: Any) -> np.ndarray:
+    """A node's point indices as int64, refusing fractions (1.5 was read as 1)."""
+    indices = np.asarray(value)
+    if indices.size and indices.dtype.kind not in "iu":
+        raise InputError(f"point_indices must be whole numbers, got {indices.dtype} values")
+    return indices.astype(np.int64).reshape(-1)
+
+
 def _node_from_dict(d: dict[str, Any]) -> TreeNode:
     children = d["children"]
     return TreeNode(
@@ -81,7 +89,7 @@ def _node_from_dict(d: dict[str, Any]) -> TreeNode:
         Superquadric.from_dict(d["superquadric"]),
         None if d["parent"] is None else int(d["parent"]),
         None if children is None else (int(children[0]), int(children[1])),
-        np.asarray(d["point_indices"], dtype=np.int64).reshape(-1),
+        _indices(d["point_indices"]),
         float(d["fit_error"]),
         int(d["depth"]),
         int(d["level"]),
@@ -141,18 +149,21 @@ class DecompositionTree(_core.DecompositionTree):
         if not isinstance(data, dict) or data.get("format") != TREE_FORMAT:
             found = data.get("format") if isinstance(data, dict) else type(data).__name__
             raise FitError(f"not a decomposition tree (format {found!r})")
-        if not isinstance(data.get("version"), int) or data["version"] > TREE_VERSION:
-            raise FitError(f"tree format version {data.get('version')!r} is not supported")
+        version = data.get("version")
+        if isinstance(version, bool) or not isinstance(version, int):
+            raise FitError(f"tree format version {version!r} is not supported")
+        if not 1 <= version <= TREE_VERSION:
+            raise FitError(f"tree format version {version!r} is not supported")
+        notes = data.get("warnings", [])
+        if not (isinstance(notes, list) and all(isinstance(w, str) for w in notes)):
+            raise FitError(
+                f"malformed decomposition tree: warnings must be a list of str, got {notes!r}"
+            )
         try:
             nodes = [_node_from_dict(d) for d in data["nodes"]]
             points = np.asarray(data["points"], dtype=np.float64).reshape(-1, 3)
             split = data.get("split_regions")
-            return cls(
-                nodes,
-                points,
-                [str(w) for w in data.get("warnings", ())],
-                None if split is None else int(split),
-            )
+            tree = cls(nodes, points, notes, None if split is None else int(split))
         except (
             KeyError,
             TypeError,
@@ -165,6 +176,11 @@ class DecompositionTree(_core.DecompositionTree):
             if isinstance(exc, InputError):
                 raise FitError(f"malformed decomposition tree: {exc}") from None
             raise FitError(f"malformed decomposition tree: {exc!r}") from None
+        if data.get("n", tree.n) != tree.n:
+            raise FitError(
+                f"malformed decomposition tree: n is {data['n']!r}, its nodes make {tree.n}"
+            )
+        return tree
 
     def save(self, path: str | Path) -> Path:
         """Write the tree as JSON (exact: floats round-trip), atomically."""

@@ -208,6 +208,8 @@ def object_pieces(mesh: trimesh.Trimesh, max_pieces: int = MAX_PIECES) -> list[t
     the optional ``vhacdx`` package is installed and the mesh is watertight, else the convex
     hull of the whole mesh (with a warning: concavities are filled)."""
     mesh = _check_mesh(mesh)
+    if as_count(max_pieces, "max_pieces") < 1:
+        raise InputError(f"max_pieces must be at least 1, got {max_pieces}")
     if mesh.is_watertight:
         try:
             parts = trimesh.decomposition.convex_decomposition(
@@ -436,6 +438,7 @@ def mjcf_string(
     gravity: Sequence[float] = DEFAULT_GRAVITY,
 ) -> str:
     """The MJCF text :func:`grasp_to_mjcf` writes."""
+    hand = as_hand(hand, default=False)
     mesh = _check_mesh(mesh)
     if is_flat(mesh):
         raise MeshError(

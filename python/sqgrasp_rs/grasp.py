@@ -107,7 +107,8 @@ def simulate_grasp(
     and ``self_collision`` laid over it; ``None`` keeps the core's default, friction the
     hand's). With ``self_collision`` a closing finger also stops on the rest of the hand
     (pieces that already touch when it starts closing, like neighbours at a joint, are exempt).
-    ``scene`` (from :func:`make_scene`) saves rebuilding the mesh's collision structures.
+    ``scene`` (from :func:`sqgrasp_rs.grasp.make_scene`) saves rebuilding the mesh's collision
+    structures.
     """
     hand = as_hand(hand, default=False)
     start = as_pose(pose)
@@ -127,6 +128,8 @@ def simulate_grasp(
     given = {k: v for k, v in given.items() if v is not None}
     base = as_options(options, SimulateOptions)
     opts = base.replace(**given) if given else base
+    if scene is not None and not isinstance(scene, _core.Scene):
+        raise InputError(f"scene must come from sg.grasp.make_scene, got {type(scene).__name__}")
     scene = make_scene(mesh, obstacles) if scene is None else scene
     # One candidate through the same batch path the planner uses.
     (grasp,) = _core.simulate_grasps(

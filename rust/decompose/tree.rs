@@ -116,6 +116,7 @@ impl DecompositionTree {
                 )));
             }
         }
+        check_structure(&nodes, n)?;
         let leaves = nodes[..n]
             .iter()
             .map(|l| (l.superquadric.clone(), l.point_indices.clone()))
@@ -181,5 +182,57 @@ impl DecompositionTree {
                 node.level <= m && m < until
             })
             .collect())
+    }
+}
+
+/// The invariants a tree read back must keep (each is what [`DecompositionTree::from_merges`]
+/// builds): every fit error finite and ≥ 0; each merge joins two distinct earlier nodes that
+/// no other merge took; the leaves' points are disjoint; a merge covers exactly its children's
+/// points.
+fn check_structure(nodes: &[TreeNode], n: usize) -> Result<()> {
+    let mut taken = vec![false; nodes.len()];
+    for node in nodes {
+        if !(node.fit_error.is_finite() && node.fit_error >= 0.0) {
+            return Err(Error::Fit(format!(
+                "node {}: fit error {} must be finite and at least 0",
+                node.id, node.fit_error
+            )));
+        }
+        let Some([a, b]) = node.children else {
+            continue;
+        };
+        if a == b || a.max(b) >= node.id || taken[a] || taken[b] {
+            return Err(Error::Fit(format!(
+                "node {}: its children ({a}, {b}) must be two distinct earlier nodes that no \
+                 other node merges",
+                node.id
+            )));
+        }
+        (taken[a], taken[b]) = (true, true);
+        let mut children: Vec<u32> = [a, b]
+            .iter()
+            .flat_map(|&c| nodes[c].point_indices.iter().copied())
+            .collect();
+        let mut own = node.point_indices.clone();
+        children.sort_unstable();
+        own.sort_unstable();
+        if children != own {
+            return Err(Error::Fit(format!(
+                "node {}: its points are not exactly those of its children {a} and {b}",
+                node.id
+            )));
+        }
+    }
+    let mut leaf_points: Vec<u32> = nodes[..n]
+        .iter()
+        .flat_map(|l| l.point_indices.iter().copied())
+        .collect();
+    leaf_points.sort_unstable();
+    match leaf_points.windows(2).find(|w| w[0] == w[1]) {
+        Some(w) => Err(Error::Fit(format!(
+            "point {} lies in two leaves (a leaf's points are its own)",
+            w[0]
+        ))),
+        None => Ok(()),
     }
 }

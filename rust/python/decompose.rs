@@ -404,16 +404,31 @@ impl PyDecompositionTree {
     fn __len__(&self) -> usize {
         self.nodes.len()
     }
-    fn __getitem__(&self, py: Python<'_>, id: isize) -> PyResult<Py<PyTreeNode>> {
-        let len = self.nodes.len() as isize;
-        let i = if id < 0 { id + len } else { id };
-        if !(0..len).contains(&i) {
-            return Err(pyo3::exceptions::PyIndexError::new_err(format!(
-                "node {id} out of range 0..{len}"
+    /// The node of id `id` (negative: from the end); an `InputError` for anything but an
+    /// integer, an `IndexError` (as for any sequence) for an id out of range.
+    fn __getitem__(&self, py: Python<'_>, id: Bound<'_, PyAny>) -> PyResult<Py<PyTreeNode>> {
+        let len = self.nodes.len() as i128;
+        let integer = id.is_instance_of::<pyo3::types::PyInt>()
+            && !id.is_instance_of::<pyo3::types::PyBool>();
+        let Some(given) = integer.then(|| id.extract::<i128>().ok()).flatten() else {
+            if integer {
+                return Err(out_of_range(&id, len));
+            }
+            return Err(to_py_err(input_err!(
+                "node ids are integers, got {}",
+                super::convert::shown_py(&id)
             )));
+        };
+        let i = if given < 0 { given + len } else { given };
+        if !(0..len).contains(&i) {
+            return Err(out_of_range(&id, len));
         }
         Ok(self.nodes[i as usize].clone_ref(py))
     }
+}
+
+fn out_of_range(id: &Bound<'_, PyAny>, len: i128) -> PyErr {
+    pyo3::exceptions::PyIndexError::new_err(format!("node {id} out of range 0..{len}"))
 }
 
 /// Split–merge decomposition of an (N, 3) cloud into a tree of 2n − 1 superquadrics.
