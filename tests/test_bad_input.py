@@ -298,9 +298,9 @@ def test_arguments_and_paths_by_cause(tmp_path):
 
 
 def test_a_mesh_in_the_wrong_units_is_refused_before_the_tree():
-    """A mesh 1e9 times too large was a FitError from the decomposition (the planner's own
+    """A mesh 1e5 times too large was a FitError from the decomposition (the planner's own
     size check came after it); it is the planner's MeshError, with the size readable."""
-    for scale, across in ((1e9, r"\d\.\d\de8 m across"), (1e-4, r"\d\.\d\de-5 m across")):
+    for scale, across in ((1e5, r"\d\.\d\de4 m across"), (1e-4, r"\d\.\d\de-5 m across")):
         mesh = _bottle().copy()
         mesh.apply_scale(scale)
         for strategy in ("tree", "uniform"):
@@ -441,6 +441,9 @@ BAD_MESHES = {
     "inside out": (lambda: _box_with(faces=lambda f: f[:, ::-1]), "inside out"),
     "NaN vertex": (lambda: _box_with(vertices=_nan_first), "NaN or infinite"),
     "face beyond the vertices": (lambda: _box_with(faces=_beyond), "faces refer to vertices"),
+    # trimesh's areas and volumes overflowed ("zero surface area", numpy warnings, NaN centres)
+    "1e201 across": (lambda: _box_with(vertices=lambda v: v * 1e202), r"1\.08e\+201 m across"),
+    "1e-199 across": (lambda: _box_with(vertices=lambda v: v * 1e-198), r"1\.08e-199 m across"),
 }
 MESH_ENTRIES = {
     "plan_grasps": lambda m, hand: sg.plan_grasps(m, hand, n=1),

@@ -8,6 +8,7 @@ import numpy.typing as npt
 from typing_extensions import Self, disjoint_base
 
 __all__ = [
+    "CLOUD_SPAN",
     "CONTACT_THRESHOLD",
     "DEFAULT_CONE_EDGES",
     "DEFAULT_FINGER_FORCE",
@@ -71,6 +72,7 @@ __all__ = [
 
 __version__: str
 CONTACT_THRESHOLD: float
+CLOUD_SPAN: tuple[float, float]
 DEFAULT_CONE_EDGES: int
 MAX_GWS_POINTS: int
 DEFAULT_FINGER_FORCE: float

@@ -32,6 +32,9 @@ UNIT_SCALES = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254}
 #: Largest extent (metres) of an object a robot hand can plausibly grasp. ``units="auto"`` picks
 #: the first unit of AUTO_ORDER that brings the mesh into this range.
 GRASPABLE_EXTENT = _core.GRASPABLE_EXTENT
+#: Bounding-box diagonals (metres) a mesh or point cloud may span: 1 µm to 1000 km; outside it
+#: the units are wrong (and trimesh's areas and volumes overflow). From the core.
+CLOUD_SPAN: tuple[float, float] = _core.CLOUD_SPAN
 #: Default limit on the samples of one ``sample_surface`` call (see there); from the core.
 MAX_SURFACE_SAMPLES: int = _core.MAX_SURFACE_SAMPLES
 
@@ -116,11 +119,44 @@ def _pick_units(extent: float, units: str, path: Path) -> tuple[str, bool]:
     )
 
 
-def check_mesh(mesh: trimesh.Trimesh, source: str = "the mesh", outward: bool = True) -> None:
+def _diagonal(vertices: np.ndarray) -> float:
+    """The bounding-box diagonal, scaled by its longest side so that 1e200 and 1e-200 sides
+    neither overflow nor underflow (inf only beyond the floats)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        sides = np.asarray(vertices.max(axis=0) / 2 - vertices.min(axis=0) / 2, dtype=np.float64)
+        longest = float(sides.max())
+        return 0.0 if longest == 0 else 2 * longest * float(np.linalg.norm(sides / longest))
+
+
+def _check_span(span: float, source: str, file_units: bool) -> None:
+    """A MeshError unless a mesh ``span`` across (metres, or with ``file_units`` a file's
+    units, which one of :data:`UNIT_SCALES` must bring into :data:`CLOUD_SPAN`) is a size
+    this package handles; 0 (a point) is left to the area check."""
+    lo, hi = CLOUD_SPAN
+    if file_units:
+        lo, hi = lo / max(UNIT_SCALES.values()), hi / min(UNIT_SCALES.values())
+    if span == 0 or lo <= span <= hi:
+        return
+    if file_units:
+        raise MeshError(
+            f"{source}: the mesh is {span:.3g} units across, which fits no unit in "
+            f"{sorted(UNIT_SCALES)} as {CLOUD_SPAN[0]:.0e} to {CLOUD_SPAN[1]:.0e} m"
+        )
+    raise MeshError(
+        f"{source}: {span:.3g} m across (its bounding-box diagonal), outside the {lo:.0e} "
+        f"to {hi:.0e} m a mesh may span: coordinates are metres (load_mesh's units= "
+        "converts a file)"
+    )
+
+
+def check_mesh(
+    mesh: trimesh.Trimesh, source: str = "the mesh", outward: bool = True, file_units: bool = False
+) -> None:
     """MeshError unless ``mesh`` is a usable triangle mesh: faces, (N, 3) vertices, face
-    indices in range, finite coordinates, and with ``outward`` not inside out (a watertight,
-    consistently wound mesh of negative volume: its normals point into the object, so every
-    approach would come from inside). :func:`load_mesh` repairs the winding; a mesh made in
+    indices in range, finite coordinates spanning :data:`CLOUD_SPAN` (with ``file_units``, a
+    span some unit of :data:`UNIT_SCALES` brings there), and with ``outward`` not
+    inside out (a watertight, consistently wound mesh of negative volume: its normals point
+    into the object, so every approach would come from inside). :func:`load_mesh` repairs the winding; a mesh made in
     code can be turned with ``mesh.invert()``."""
     vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
     if len(faces) == 0 or len(vertices) == 0:
@@ -138,6 +174,7 @@ def check_mesh(mesh: trimesh.Trimesh, source: str = "the mesh", outward: bool = 
     if not np.all(np.isfinite(vertices)):
         bad = int(np.count_nonzero(~np.all(np.isfinite(vertices), axis=1)))
         raise MeshError(f"{source}: {bad} vertices have NaN or infinite coordinates")
+    _check_span(_diagonal(vertices), source, file_units)
     if outward and mesh.is_watertight and mesh.is_winding_consistent and mesh.volume < 0:
         raise MeshError(
             f"{source}: inside out (watertight with volume {mesh.volume:.3g} m³): "
@@ -149,7 +186,7 @@ def clean_mesh(mesh: trimesh.Trimesh, source: str = "<mesh>") -> dict[str, Any]:
     """Clean ``mesh`` in place: merge duplicate vertices (texture seams), drop degenerate and
     duplicate faces and unused vertices, orient faces consistently (outward where watertight).
     Returns what it did. Raises MeshError for NaN coordinates or a mesh with no area."""
-    check_mesh(mesh, source, outward=False)  # the winding is repaired below
+    check_mesh(mesh, source, outward=False, file_units=True)  # the winding is repaired below
     n_vertices, n_faces = len(mesh.vertices), len(mesh.faces)
     mesh.merge_vertices(merge_tex=True, merge_norm=True)
     mesh.update_faces(mesh.nondegenerate_faces())

@@ -13,6 +13,7 @@ mod surface_draws;
 
 pub use cloud::{
     is_flat, principal_axes, validate_cloud, CloudStats, PrincipalAxes, Spread, DEGENERATE_RATIO,
+    DIAGONAL_RANGE,
 };
 pub use free_space::FreeSpace;
 pub use kdtree::KdTree;

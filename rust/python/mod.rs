@@ -51,6 +51,8 @@ mod _core {
         m.add("MAX_GWS_POINTS", crate::quality::MAX_GWS_POINTS)?;
         m.add("DEFAULT_FINGER_FORCE", crate::hand::DEFAULT_FINGER_FORCE)?;
         m.add("DEGENERATE_RATIO", crate::geometry::DEGENERATE_RATIO)?;
+        let span = crate::geometry::DIAGONAL_RANGE;
+        m.add("CLOUD_SPAN", (*span.start(), *span.end()))?;
         m.add(
             "DEFAULT_SURFACE_SAMPLES",
             crate::geometry::DEFAULT_SURFACE_SAMPLES,
