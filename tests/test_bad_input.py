@@ -353,6 +353,9 @@ def test_tree_ids_and_arguments_by_cause(tmp_path):
         with pytest.raises(IndexError, match="out of range"):  # as for any sequence
             tree[beyond]
     assert tree[-1].id == tree.root.id and [n.id for n in tree] == list(range(len(tree)))
+    errors = [node.fit_error for node in tree.nodes]
+    assert tree[np.argmin(errors)].fit_error == min(errors)  # numpy's integers are ids too
+    assert tree[np.int32(1)].id == 1
     path = plan.grasps[0].to_mjcf("barrett", bottle, tmp_path / "g.xml")  # a shipped name
     assert path.read_text().startswith("<mujoco")
     with pytest.raises(sg.InputError, match=r"hand must be an sg\.Hand"):
@@ -442,7 +445,7 @@ BAD_MESHES = {
     "NaN vertex": (lambda: _box_with(vertices=_nan_first), "NaN or infinite"),
     "face beyond the vertices": (lambda: _box_with(faces=_beyond), "faces refer to vertices"),
     # trimesh's areas and volumes overflowed ("zero surface area", numpy warnings, NaN centres)
-    "1e201 across": (lambda: _box_with(vertices=lambda v: v * 1e202), r"1\.08e\+201 m across"),
+    "1e201 across": (lambda: _box_with(vertices=lambda v: v * 1e202), r"1\.08e201 m across"),
     "1e-199 across": (lambda: _box_with(vertices=lambda v: v * 1e-198), r"1\.08e-199 m across"),
 }
 MESH_ENTRIES = {

@@ -319,6 +319,11 @@ def test_grasps_compare_by_value_and_replace_names_its_errors(tmp_path):
     plan = _plan()
     g = plan.grasps[0]
     assert pickle.loads(pickle.dumps(g)) == g and g.replace() == g
+    assert hash(pickle.loads(pickle.dumps(g))) == hash(g)  # still usable in sets and as keys
+    assert len({g, g.replace(), plan.grasps[1]}) == 2
+    points, _ = sg.sample_surface(sg.sample_object("bottle"), 200)
+    report = sg.fit_superquadric(points).fit_info
+    assert hash(pickle.loads(pickle.dumps(report))) == hash(report)
     assert g != plan.grasps[1] and g.replace(dofs=g.dofs + 1e-3) != g
     # a plan file keeps every field but the quality's wrench count (a diagnostic)
     again = sg.load_plan(plan.save(tmp_path / "p.json")).grasps[0]
@@ -392,6 +397,10 @@ TREE_CASES = {
     "n not the nodes'": lambda d: d.__setitem__("n", 7),
     "version 0": lambda d: d.__setitem__("version", 0),
     "version True": lambda d: d.__setitem__("version", True),
+    "id 0.5": lambda d: d["nodes"][0].__setitem__("id", 0.5),  # int() read it as 0
+    "level 1.5": lambda d: d["nodes"][0].__setitem__("level", 1.5),
+    "children of three": lambda d: d["nodes"][-1].__setitem__("children", [0, 1, 2]),
+    "points of text": lambda d: d.__setitem__("points", [["1", "2", "3"]] * 800),
 }
 
 

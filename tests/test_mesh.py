@@ -69,6 +69,19 @@ def test_no_unit_fits_an_absurd_size(tmp_path):
     path = _write(tmp_path / "huge.obj", cube_obj(1e9))
     with pytest.raises(sg.MeshError, match="fits no unit"):
         sg.load_mesh(path)
+    # 1e200 read as "zero surface area" (trimesh's area overflowed)
+    with pytest.raises(sg.MeshError, match=r"1\.73e\+200 units across, which fits no unit"):
+        sg.load_mesh(_write(tmp_path / "absurd.obj", cube_obj(1e200)))
+
+
+def test_units_given_must_make_a_size_in_metres(tmp_path):
+    """units= given skips the guess, so a 5e8 file read in metres came back 866 000 km
+    across and failed later, elsewhere; it is refused where it is read."""
+    path = _write(tmp_path / "far.obj", cube_obj(5e8))
+    with pytest.warns(sg.UnitsWarning), pytest.raises(sg.MeshError, match="m across"):
+        sg.load_mesh(path, units="m")
+    with pytest.warns(sg.UnitsWarning):
+        assert np.max(sg.load_mesh(path, units="mm").extents) == pytest.approx(5e5)
 
 
 def test_seam_duplicates_are_merged(tmp_path):

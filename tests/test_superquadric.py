@@ -180,9 +180,9 @@ def test_a_cloud_beyond_the_range_says_how_far_it_spans(s):
     cloud = rng.normal(size=(200, 3)) * [0.05, 0.03, 0.02] * s
     mantissa, exponent = f"{np.linalg.norm(np.ptp(cloud / s, axis=0)) * s:.2e}".split("e")
     shown = f"{mantissa}e{int(exponent)}"  # as Rust writes it: 3.44e6, 1.21e-200
-    with pytest.raises(sg.FitError, match=f"span {shown} m .* 1e-6 to 1e6 m"):
+    with pytest.raises(sg.FitError, match=f"the points are {shown} m across .* 1e-6 to 1e6 m"):
         sg.fit_superquadric(cloud)
-    with pytest.raises(sg.FitError, match="span"):
+    with pytest.raises(sg.FitError, match="m across"):
         sg.decompose(cloud, n=2)
 
 

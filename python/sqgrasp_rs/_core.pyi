@@ -51,6 +51,7 @@ __all__ = [
     "__version__",
     "check_sample_budget",
     "check_seed",
+    "cloud_diagonal",
     "decompose",
     "distinct",
     "epsilon_at_least",
@@ -65,6 +66,7 @@ __all__ = [
     "screen_candidates",
     "shake_axis",
     "simulate_grasps",
+    "span_problem",
     "superquadric_candidates",
     "validate_grasps",
     "wrench_space_quality",
@@ -259,6 +261,8 @@ def farthest_point_sample(
     points: npt.NDArray[np.float64], count: int, first: int = 0
 ) -> npt.NDArray[np.int64]: ...
 def is_flat(points: npt.NDArray[np.float64]) -> bool: ...
+def cloud_diagonal(points: npt.NDArray[np.float64]) -> float: ...
+def span_problem(diagonal: float) -> str | None: ...
 def even_surface_samples(
     vertices: npt.NDArray[np.float64],
     triangles: npt.NDArray[np.int64],
@@ -501,7 +505,7 @@ class Grasp:
         *,
         pose: npt.ArrayLike | None = None,
         dofs: npt.ArrayLike | None = None,
-        joints: dict[str, float] | None = None,
+        joints: dict[str, float] | list[tuple[str, float]] | None = None,
         validation: Validation | None = None,
     ) -> Grasp: ...
     def to_mjcf(self, hand: object, mesh: object, path: object, mass: float = 0.2) -> object: ...

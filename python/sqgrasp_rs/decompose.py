@@ -15,7 +15,7 @@ import numpy as np
 import trimesh
 
 from . import _core
-from ._arrays import as_count, as_options, as_path, as_points
+from ._arrays import as_count, as_float_array, as_options, as_path, as_points, as_real
 from ._docs import quote_defaults
 from .errors import FitError, InputError
 from .plan_io import atomic_write
@@ -83,16 +83,20 @@ def _indices(value: Any) -> np.ndarray:
 
 
 def _node_from_dict(d: dict[str, Any]) -> TreeNode:
-    children = d["children"]
+    children, parent = d["children"], d["parent"]
+    if children is not None and len(children) != 2:
+        raise InputError(f"children must be two node ids, got {children!r}")
     return TreeNode(
-        int(d["id"]),
+        as_count(d["id"], "id"),
         Superquadric.from_dict(d["superquadric"]),
-        None if d["parent"] is None else int(d["parent"]),
-        None if children is None else (int(children[0]), int(children[1])),
+        None if parent is None else as_count(parent, "parent"),
+        None
+        if children is None
+        else (as_count(children[0], "child"), as_count(children[1], "child")),
         _indices(d["point_indices"]),
-        float(d["fit_error"]),
-        int(d["depth"]),
-        int(d["level"]),
+        as_real(d["fit_error"], "fit_error"),
+        as_count(d["depth"], "depth"),
+        as_count(d["level"], "level"),
     )
 
 
@@ -161,9 +165,9 @@ class DecompositionTree(_core.DecompositionTree):
             )
         try:
             nodes = [_node_from_dict(d) for d in data["nodes"]]
-            points = np.asarray(data["points"], dtype=np.float64).reshape(-1, 3)
+            points = as_float_array(data["points"], "points").reshape(-1, 3)
             split = data.get("split_regions")
-            tree = cls(nodes, points, notes, None if split is None else int(split))
+            tree = cls(nodes, points, notes, None if split is None else as_count(split, "split"))
         except (
             KeyError,
             TypeError,

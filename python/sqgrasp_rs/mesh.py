@@ -119,34 +119,24 @@ def _pick_units(extent: float, units: str, path: Path) -> tuple[str, bool]:
     )
 
 
-def _diagonal(vertices: np.ndarray) -> float:
-    """The bounding-box diagonal, scaled by its longest side so that 1e200 and 1e-200 sides
-    neither overflow nor underflow (inf only beyond the floats)."""
-    with np.errstate(over="ignore", invalid="ignore"):
-        sides = np.asarray(vertices.max(axis=0) / 2 - vertices.min(axis=0) / 2, dtype=np.float64)
-        longest = float(sides.max())
-        return 0.0 if longest == 0 else 2 * longest * float(np.linalg.norm(sides / longest))
-
-
-def _check_span(span: float, source: str, file_units: bool) -> None:
-    """A MeshError unless a mesh ``span`` across (metres, or with ``file_units`` a file's
-    units, which one of :data:`UNIT_SCALES` must bring into :data:`CLOUD_SPAN`) is a size
-    this package handles; 0 (a point) is left to the area check."""
-    lo, hi = CLOUD_SPAN
-    if file_units:
-        lo, hi = lo / max(UNIT_SCALES.values()), hi / min(UNIT_SCALES.values())
-    if span == 0 or lo <= span <= hi:
+def _check_span(vertices: np.ndarray, source: str, file_units: bool) -> None:
+    """A MeshError unless the mesh spans a size this package handles, by the core's rule
+    (``_core.span_problem``): in metres, or with ``file_units`` in a file's units, which one of
+    :data:`UNIT_SCALES` must bring into :data:`CLOUD_SPAN`. A point (span 0) is left to the
+    area check."""
+    span = _core.cloud_diagonal(vertices)
+    if span == 0:
         return
-    if file_units:
+    if not file_units:
+        problem = _core.span_problem(span)
+        if problem is not None:
+            raise MeshError(f"{source}: {problem}")
+    elif all(_core.span_problem(span * scale) for scale in UNIT_SCALES.values()):
+        lo, hi = CLOUD_SPAN
         raise MeshError(
             f"{source}: the mesh is {span:.3g} units across, which fits no unit in "
-            f"{sorted(UNIT_SCALES)} as {CLOUD_SPAN[0]:.0e} to {CLOUD_SPAN[1]:.0e} m"
+            f"{sorted(UNIT_SCALES)} as {lo:g} to {hi:g} m"
         )
-    raise MeshError(
-        f"{source}: {span:.3g} m across (its bounding-box diagonal), outside the {lo:.0e} "
-        f"to {hi:.0e} m a mesh may span: coordinates are metres (load_mesh's units= "
-        "converts a file)"
-    )
 
 
 def check_mesh(
@@ -174,7 +164,7 @@ def check_mesh(
     if not np.all(np.isfinite(vertices)):
         bad = int(np.count_nonzero(~np.all(np.isfinite(vertices), axis=1)))
         raise MeshError(f"{source}: {bad} vertices have NaN or infinite coordinates")
-    _check_span(_diagonal(vertices), source, file_units)
+    _check_span(vertices, source, file_units)
     if outward and mesh.is_watertight and mesh.is_winding_consistent and mesh.volume < 0:
         raise MeshError(
             f"{source}: inside out (watertight with volume {mesh.volume:.3g} m³): "
@@ -253,6 +243,7 @@ def load_mesh(
     scale = UNIT_SCALES[unit]
     if scale != 1.0:
         mesh.apply_scale(scale)
+    _check_span(np.asarray(mesh.vertices), str(path), file_units=False)  # units= given
     mesh.metadata["sqgrasp"] = {
         "source": str(path),
         "units": unit,

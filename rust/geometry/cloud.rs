@@ -31,10 +31,42 @@ pub struct PrincipalAxes {
 pub const DEGENERATE_RATIO: f64 = 1e-6;
 
 /// Bounding-box diagonals (m) a cloud may span: 1 µm to 1000 km. Coordinates are metres, so a
-/// cloud outside this range is a unit mistake; the fit is checked to be scale-invariant well
-/// beyond it (to 1e-3 relative from 1e-9 to 1e12 times a 0.3 m object), and fails past it
-/// (its tolerances fall under rounding, and a 1e300 cloud's covariance overflows).
+/// cloud outside this range is a unit mistake. The fit is scale-invariant well beyond it
+/// (measured to 1e-3 relative from 1e-9 to 1e12 times a 0.3 m object; tested from 1e-4 to
+/// 1e4) and fails past that (its tolerances fall under rounding, and a 1e300 cloud's
+/// covariance overflows).
 pub const DIAGONAL_RANGE: std::ops::RangeInclusive<f64> = 1e-6..=1e6;
+
+/// The diagonal of the box from `min` to `max`, halved and scaled by its longest side so that
+/// sides of 1e200 or 1e-200 neither overflow nor underflow (inf only beyond the floats).
+pub fn box_diagonal(min: &Point3<f64>, max: &Point3<f64>) -> f64 {
+    let half = max.coords * 0.5 - min.coords * 0.5;
+    let longest = half.amax();
+    if longest == 0.0 {
+        return 0.0;
+    }
+    2.0 * longest * (half / longest).norm()
+}
+
+/// The corners of the bounding box of `points` (which must not be empty).
+pub fn bounding_box(points: &[Point3<f64>]) -> (Point3<f64>, Point3<f64>) {
+    points
+        .iter()
+        .fold((points[0], points[0]), |(lo, hi), p| (lo.inf(p), hi.sup(p)))
+}
+
+/// Why a cloud or mesh whose bounding-box diagonal is `diagonal` metres is outside
+/// [`DIAGONAL_RANGE`] (a unit mistake), or `None`: the one rule for clouds and meshes.
+pub fn span_problem(diagonal: f64) -> Option<String> {
+    (!DIAGONAL_RANGE.contains(&diagonal)).then(|| {
+        format!(
+            "{diagonal:.2e} m across (the bounding-box diagonal), outside the {:e} to {:e} m a \
+             cloud or mesh may span: coordinates are metres (load_mesh's units= converts a file)",
+            DIAGONAL_RANGE.start(),
+            DIAGONAL_RANGE.end(),
+        )
+    })
+}
 
 /// Whether the cloud spreads along principal axis `k` (0 widest, 2 thinnest).
 fn spreads_along(pa: &PrincipalAxes, k: usize) -> bool {
@@ -58,8 +90,9 @@ pub enum Spread {
 }
 
 /// Checks that a cloud can carry a shape: at least `min_points` points, all finite, not all
-/// identical, spanning [`DIAGONAL_RANGE`], not collinear, and (for [`Spread::Solid`]) not
-/// coplanar. `make_err` chooses the
+/// identical, not collinear, and for [`Spread::Solid`] (a whole object) not coplanar and of a
+/// size in metres ([`span_problem`]; a decomposition's regions, [`Spread::Surface`], were
+/// checked as the whole cloud). `make_err` chooses the
 /// error variant for the caller's stage (a fit reports `Error::Fit`, a mesh `Error::Mesh`).
 pub fn validate_cloud(
     points: &[Point3<f64>],
@@ -81,29 +114,16 @@ pub fn validate_cloud(
             "point {i} has a NaN or infinite coordinate; clean the input first"
         )));
     }
-    let mut min = points[0];
-    let mut max = points[0];
-    for p in points {
-        min = min.inf(p);
-        max = max.sup(p);
-    }
+    let (min, max) = bounding_box(points);
     let extent = max - min;
     if extent.amax() == 0.0 {
         return Err(make_err("all points are identical".into()));
     }
     let diagonal = extent.norm();
-    if !DIAGONAL_RANGE.contains(&diagonal) {
-        // Halved and scaled by the largest side, so that the message shows 1e300 and 1e-200,
-        // not inf (or NaN) and 0.
-        let half = max.coords * 0.5 - min.coords * 0.5;
-        let shown = 2.0 * half.amax() * (half / half.amax()).norm();
-        return Err(make_err(format!(
-            "the points span {shown:.2e} m (their bounding-box diagonal), outside the {:e} to \
-             {:e} m a cloud may span: coordinates are metres (load_mesh's units= converts a \
-             file)",
-            DIAGONAL_RANGE.start(),
-            DIAGONAL_RANGE.end(),
-        )));
+    if spread_needed == Spread::Solid {
+        if let Some(problem) = span_problem(box_diagonal(&min, &max)) {
+            return Err(make_err(format!("the points are {problem}")));
+        }
     }
     let pa = principal_axes(points);
     if !spreads_along(&pa, 1) {

@@ -152,13 +152,16 @@ impl<'a, 'py> FromPyObject<'a, 'py> for Count {
     type Error = PyErr;
 
     fn extract(obj: pyo3::Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
-        let shown = shown_py(&obj.to_owned());
+        let shown = || shown_py(&obj.to_owned());
         if obj.is_instance_of::<pyo3::types::PyBool>() {
-            return Err(to_py_err(input_err!("expected a count, got {shown}")));
+            return Err(to_py_err(input_err!("expected a count, got {}", shown())));
         }
-        obj.extract::<usize>()
-            .map(Count)
-            .map_err(|_| to_py_err(input_err!("expected a non-negative integer, got {shown}")))
+        obj.extract::<usize>().map(Count).map_err(|_| {
+            to_py_err(input_err!(
+                "expected a non-negative integer, got {}",
+                shown()
+            ))
+        })
     }
 }
 
@@ -201,6 +204,9 @@ pub(crate) fn real_array<'py, D: Dimension>(
     value: &Bound<'py, PyAny>,
     name: &str,
 ) -> PyResult<PyReadonlyArray<'py, f64, D>> {
+    if let Ok(a) = value.cast::<PyArray<f64, D>>() {
+        return Ok(a.readonly()); // float64 already: what plan files and pickles pass
+    }
     let array = value
         .py()
         .import("sqgrasp_rs._arrays")?

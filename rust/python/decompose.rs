@@ -240,7 +240,6 @@ impl PyTreeNode {
     fn level(&self) -> usize {
         self.inner.level
     }
-    /// Whether the node is a leaf.
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
         reduce_through_new(
             slf.as_any(),
@@ -256,6 +255,7 @@ impl PyTreeNode {
             ],
         )
     }
+    /// Whether the node is a leaf.
     #[getter]
     fn is_leaf(&self) -> bool {
         self.inner.children.is_none()
@@ -404,20 +404,25 @@ impl PyDecompositionTree {
     fn __len__(&self) -> usize {
         self.nodes.len()
     }
-    /// The node of id `id` (negative: from the end); an `InputError` for anything but an
-    /// integer, an `IndexError` (as for any sequence) for an id out of range.
+    /// The node of id `id` (negative: from the end): any integer (numpy's too); an
+    /// `InputError` for anything else, an `IndexError` (as for any sequence) out of range.
     fn __getitem__(&self, py: Python<'_>, id: Bound<'_, PyAny>) -> PyResult<Py<PyTreeNode>> {
         let len = self.nodes.len() as i128;
-        let integer = id.is_instance_of::<pyo3::types::PyInt>()
-            && !id.is_instance_of::<pyo3::types::PyBool>();
-        let Some(given) = integer.then(|| id.extract::<i128>().ok()).flatten() else {
-            if integer {
-                return Err(out_of_range(&id, len));
-            }
-            return Err(to_py_err(input_err!(
+        let not_an_id = || {
+            to_py_err(input_err!(
                 "node ids are integers, got {}",
                 super::convert::shown_py(&id)
-            )));
+            ))
+        };
+        if id.is_instance_of::<pyo3::types::PyBool>() {
+            return Err(not_an_id()); // True is an int to Python, not a node id
+        }
+        let given = match id.extract::<i128>() {
+            Ok(v) => v,
+            Err(e) if e.is_instance_of::<pyo3::exceptions::PyOverflowError>(py) => {
+                return Err(out_of_range(&id, len));
+            }
+            Err(_) => return Err(not_an_id()),
         };
         let i = if given < 0 { given + len } else { given };
         if !(0..len).contains(&i) {

@@ -34,8 +34,8 @@ mod _core {
     use super::results::{grasp_volumes, PyGrasp, PyGraspQuality, PyValidation};
     #[pymodule_export]
     use super::superquadric::{
-        check_sample_budget, even_surface_samples, farthest_point_sample, fit_superquadric,
-        is_flat, PyFitOptions, PyFitReport, PySuperquadric,
+        check_sample_budget, cloud_diagonal, even_surface_samples, farthest_point_sample,
+        fit_superquadric, is_flat, span_problem, PyFitOptions, PyFitReport, PySuperquadric,
     };
     #[pymodule_export]
     use super::validate::{shake_axis, validate_grasps, PyDynamicObject, PyShakeOptions};

@@ -721,6 +721,17 @@ impl PyGrasp {
         })
     }
 
+    /// A hash of the pose, DOFs and status, consistent with `==` (grasps stay usable in sets
+    /// and as dict keys).
+    fn __hash__(&self) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut hasher = std::collections::hash_map::DefaultHasher::new();
+        for v in self.pose.iter().chain(&self.dofs) {
+            (v + 0.0).to_bits().hash(&mut hasher); // + 0.0: -0 and 0 are equal, so hash alike
+        }
+        self.status.hash(&mut hasher);
+        hasher.finish()
+    }
     /// The candidate's start pose (4×4), exactly as simulated.
     #[getter]
     fn start_pose<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {

@@ -358,10 +358,11 @@ impl PyFitReport {
         start_costs: Vec<(String, f64)>,
         points_used: usize,
     ) -> PyResult<Self> {
-        if !(mean_radial_error >= 0.0 && mean_radial_error.is_finite() && cost >= 0.0) {
+        let measure = |v: f64| v.is_finite() && v >= 0.0;
+        if !(measure(mean_radial_error) && measure(cost)) {
             return Err(to_py_err(input_err!(
-                "a fit report needs a finite mean_radial_error >= 0 and a cost >= 0, got {} \
-                 and {}",
+                "a fit report needs a finite mean_radial_error and cost, each >= 0, got {} and \
+                 {}",
                 mean_radial_error,
                 cost
             )));
@@ -374,6 +375,15 @@ impl PyFitReport {
             start_costs,
             points_used,
         })
+    }
+    /// A hash consistent with `==`.
+    fn __hash__(&self) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut hasher = std::collections::hash_map::DefaultHasher::new();
+        (self.mean_radial_error + 0.0).to_bits().hash(&mut hasher);
+        (self.cost + 0.0).to_bits().hash(&mut hasher);
+        (self.iterations, &self.start, self.points_used).hash(&mut hasher);
+        hasher.finish()
     }
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
         reduce_through_new(
@@ -537,6 +547,24 @@ pub fn even_surface_samples<'py>(
 pub fn is_flat(points: PyReadonlyArray2<'_, f64>) -> PyResult<bool> {
     let pts = guarded(|| finite_points_from(&points, "points"))?;
     Ok(crate::geometry::is_flat(&pts))
+}
+
+/// The bounding-box diagonal of (N, 3) `points` (m; 0 for none), measured without overflow.
+#[pyfunction]
+pub fn cloud_diagonal(points: PyReadonlyArray2<'_, f64>) -> PyResult<f64> {
+    let pts = guarded(|| finite_points_from(&points, "points"))?;
+    if pts.is_empty() {
+        return Ok(0.0);
+    }
+    let (min, max) = crate::geometry::bounding_box(&pts);
+    Ok(crate::geometry::box_diagonal(&min, &max))
+}
+
+/// Why a cloud or mesh `diagonal` metres across is a unit mistake (outside `CLOUD_SPAN`), or
+/// `None`: the core's one rule.
+#[pyfunction]
+pub fn span_problem(diagonal: f64) -> Option<String> {
+    crate::geometry::span_problem(diagonal)
 }
 
 /// Indices of an even farthest-point subsample of `count` points, starting at index `first`.

@@ -194,7 +194,7 @@ pub fn grasp_wrenches(
         })
         .collect();
     let wrenches: Vec<Wrench> = match opts.space {
-        WrenchSpace::L1 => union(per_contact)?,
+        WrenchSpace::L1 => l1_points(per_contact)?,
         WrenchSpace::LInf => minkowski_sum(&per_contact)?,
     };
     Ok(wrenches
@@ -204,7 +204,7 @@ pub fn grasp_wrenches(
 }
 
 /// The L1 wrench space's points: every contact's wrenches.
-fn union(per_contact: Vec<Vec<Wrench>>) -> Result<Vec<Wrench>> {
+fn l1_points(per_contact: Vec<Vec<Wrench>>) -> Result<Vec<Wrench>> {
     let total: usize = per_contact.iter().map(Vec::len).sum();
     if total > MAX_GWS_POINTS {
         return Err(input_err!(

@@ -117,7 +117,8 @@ pub struct FitOptions {
     /// Run the starts on rayon's pool (results do not depend on it).
     pub parallel: bool,
     /// Accept coplanar clouds (fitted by a flat superquadric at the size floor). Off for user
-    /// fits, where a flat cloud is almost always a mistake; on for decomposition regions.
+    /// fits, where a flat cloud is almost always a mistake (and whose size in metres is
+    /// checked); on for decomposition regions (their cloud was checked as a whole).
     pub allow_flat: bool,
     /// Refine on the radial distance plus a term that charges surface outside the cloud and
     /// away from every point (off: the paper's one-sided fit).
