@@ -74,6 +74,19 @@ def test_no_unit_fits_an_absurd_size(tmp_path):
         sg.load_mesh(_write(tmp_path / "absurd.obj", cube_obj(1e200)))
 
 
+def test_a_byte_order_mark_is_read_past(tmp_path):
+    """An OBJ that a Windows tool began with a UTF-8 byte-order mark lost its first vertex in
+    trimesh and failed with 'index 3 is out of bounds'; it reads as the same file without."""
+    lines = ["v 0 0 0", "v 0.05 0 0", "v 0 0.05 0", "v 0 0 0.05"]
+    text = "\n".join(lines + ["f 1 3 2", "f 1 2 4", "f 1 4 3", "f 2 3 4"]).encode()
+    plain, marked = tmp_path / "plain.obj", tmp_path / "marked.obj"
+    plain.write_bytes(text)
+    marked.write_bytes(b"\xef\xbb\xbf" + text)
+    a, b = sg.load_mesh(marked), sg.load_mesh(plain)
+    np.testing.assert_array_equal(a.vertices, b.vertices)
+    np.testing.assert_array_equal(a.faces, b.faces)
+
+
 def test_units_given_must_make_a_size_in_metres(tmp_path):
     """units= given skips the guess, so a 5e8 file read in metres came back 866 000 km
     across and failed later, elsewhere; it is refused where it is read."""

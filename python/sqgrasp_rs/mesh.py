@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import warnings
 from pathlib import Path
 from typing import Any
@@ -191,6 +192,26 @@ def clean_mesh(mesh: trimesh.Trimesh, source: str = "<mesh>") -> dict[str, Any]:
     }
 
 
+#: A UTF-8 byte-order mark, which some Windows tools write at the start of text files.
+UTF8_BOM = b"\xef\xbb\xbf"
+#: The formats that may be text (trimesh reads a BOM into the first line: an OBJ then lost its
+#: first vertex and failed with "index out of bounds").
+TEXT_FORMATS = ("obj", "off", "ply", "gltf")
+
+
+def _load_file(path: Path, ext: str) -> Any:
+    """trimesh's load of ``path``, past a UTF-8 byte-order mark if a text format starts with
+    one (read from memory then, with the file's folder resolving what it refers to)."""
+    if ext in TEXT_FORMATS:
+        with open(path, "rb") as f:
+            marked = f.read(len(UTF8_BOM)) == UTF8_BOM
+        if marked:
+            body = io.BytesIO(path.read_bytes()[len(UTF8_BOM) :])
+            resolver = trimesh.resolvers.FilePathResolver(str(path))
+            return trimesh.load(body, file_type=ext, process=False, resolver=resolver)
+    return trimesh.load(str(path), file_type=ext, process=False)
+
+
 def check_units(units: Any) -> None:
     """An InputError unless ``units`` is ``"auto"`` or a key of :data:`UNIT_SCALES` (the
     ``units`` of :func:`load_mesh` and of datasets, checked before anything is read)."""
@@ -233,7 +254,7 @@ def load_mesh(
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            loaded = trimesh.load(str(path), file_type=ext, process=False)
+            loaded = _load_file(path, ext)
     except Exception as exc:  # trimesh raises many kinds of error on corrupt files
         raise MeshError(f"{path}: cannot be read as {ext.upper()}: {exc}") from exc
     mesh = _single_mesh(loaded, path, max_faces)
