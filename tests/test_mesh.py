@@ -78,7 +78,7 @@ def test_a_byte_order_mark_is_read_past(tmp_path):
     """An OBJ that a Windows tool began with a UTF-8 byte-order mark lost its first vertex in
     trimesh and failed with 'index 3 is out of bounds'; it reads as the same file without."""
     lines = ["v 0 0 0", "v 0.05 0 0", "v 0 0.05 0", "v 0 0 0.05"]
-    text = "\n".join(lines + ["f 1 3 2", "f 1 2 4", "f 1 4 3", "f 2 3 4"]).encode()
+    text = "\n".join([*lines, "f 1 3 2", "f 1 2 4", "f 1 4 3", "f 2 3 4"]).encode()
     plain, marked = tmp_path / "plain.obj", tmp_path / "marked.obj"
     plain.write_bytes(text)
     marked.write_bytes(b"\xef\xbb\xbf" + text)
