@@ -28,6 +28,14 @@ def assert_same_grasp(a: sg.Grasp, b: sg.Grasp) -> None:
     assert a.epsilon == b.epsilon and a.volume == b.volume
 
 
+def assert_same_node(a, b) -> None:
+    """Every field a tree node's constructor takes, the superquadric's floats included."""
+    fields = ("id", "parent", "children", "fit_error", "depth", "level")
+    assert [getattr(a, f) for f in fields] == [getattr(b, f) for f in fields]
+    assert np.array_equal(a.point_indices, b.point_indices)
+    assert a.superquadric.to_dict() == b.superquadric.to_dict()
+
+
 @pytest.fixture(scope="module")
 def mug():
     return sg.sample_object("mug")
@@ -89,14 +97,7 @@ def test_a_tree_pickles_with_every_node(mug):
     assert type(again) is type(tree) and len(again) == len(tree)
     assert np.array_equal(again.points, tree.points)
     for a, b in zip(tree.nodes, again.nodes, strict=True):
-        assert (a.id, a.parent, a.children, a.fit_error) == (
-            b.id,
-            b.parent,
-            b.children,
-            b.fit_error,
-        )
-        assert np.array_equal(a.point_indices, b.point_indices)
-        assert a.superquadric.to_dict() == b.superquadric.to_dict()
+        assert_same_node(a, b)
 
 
 def test_a_fit_and_a_node_pickle_on_their_own(mug):
@@ -109,17 +110,7 @@ def test_a_fit_and_a_node_pickle_on_their_own(mug):
         assert again.fit_info == fit.fit_info and again.fit_info.cost == fit.fit_info.cost
         assert again.fit_info.start_costs == fit.fit_info.start_costs
     node = sg.decompose(mug, n=3, seed=1).root
-    again = pickle.loads(pickle.dumps(node))
-    assert (again.id, again.parent, again.children, again.fit_error, again.depth, again.level) == (
-        node.id,
-        node.parent,
-        node.children,
-        node.fit_error,
-        node.depth,
-        node.level,
-    )
-    assert np.array_equal(again.point_indices, node.point_indices)
-    assert again.superquadric.to_dict() == node.superquadric.to_dict()
+    assert_same_node(pickle.loads(pickle.dumps(node)), node)
     with pytest.raises(sg.InputError, match="mean_radial_error"):
         type(fit.fit_info)(float("nan"), 0.0, 1, "x", [], 11)
 
