@@ -836,9 +836,12 @@ class Hand:
                 f"{unknown[0]!r} is not a joint of {self.name} (joints: "
                 f"{', '.join(self.joint_names)})"
             )
-        rest = {j.name: min(max(0.0, j.limits[0]), j.limits[1]) for j in self.joint_specs}
+        rest = self._model.rest_joints()  # the core's rest values, in URDF joint order
         q = np.array(
-            [as_real(joints.get(name, rest[name]), f"joint {name!r}") for name in self.joint_names]
+            [
+                as_real(joints[name], f"joint {name!r}") if name in joints else rest[i]
+                for i, name in enumerate(self.joint_names)
+            ]
         )
         poses = self._model.link_poses_from_joints(as_pose(pose), q)
         return dict(zip(self.link_names, poses, strict=True))

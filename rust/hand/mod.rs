@@ -59,6 +59,11 @@ pub struct Joint {
 }
 
 impl Joint {
+    /// The value an undriven joint rests at: 0, or its nearer limit when 0 lies outside them.
+    pub fn rest(&self) -> f64 {
+        0.0_f64.clamp(self.lower, self.upper)
+    }
+
     /// The motion of the child frame relative to the joint frame at joint value `q`.
     pub fn motion(&self, q: f64) -> Isometry3<f64> {
         match self.kind {
@@ -619,9 +624,15 @@ impl HandModel {
                 Some((d, ratio, offset)) => {
                     (ratio * dofs[*d] + offset).clamp(joint.lower, joint.upper)
                 }
-                None => 0.0_f64.clamp(joint.lower, joint.upper),
+                None => joint.rest(),
             })
             .collect())
+    }
+
+    /// Every joint's rest value ([`Joint::rest`]), in joint order: where a joint no DOF drives
+    /// stays, and what a caller may take for a joint it does not name.
+    pub fn rest_joint_values(&self) -> Vec<f64> {
+        self.joints.iter().map(Joint::rest).collect()
     }
 
     /// Poses of every link in the object frame for the palm at `palm_pose`, from joint angles
@@ -671,6 +682,18 @@ mod tests {
 
     fn names(n: usize) -> Vec<String> {
         (0..n).map(|i| format!("l{i}")).collect()
+    }
+
+    #[test]
+    fn a_joint_rests_at_zero_or_its_nearer_limit() {
+        let with = |lower: f64, upper: f64| Joint {
+            lower,
+            upper,
+            ..joint("a", 0, 1, 1.0)
+        };
+        assert_eq!(with(-1.0, 1.0).rest(), 0.0);
+        assert_eq!(with(0.5, 1.0).rest(), 0.5);
+        assert_eq!(with(-1.0, -0.2).rest(), -0.2);
     }
 
     #[test]

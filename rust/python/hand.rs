@@ -210,6 +210,11 @@ impl PyHandModel {
         Ok(guarded(|| self.inner.joint_values(&v))?.into_pyarray(py))
     }
 
+    /// (J,) the joints' rest values (0, or the nearer limit when 0 lies outside them).
+    fn rest_joints<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.inner.rest_joint_values().into_pyarray(py)
+    }
+
     /// (L, 4, 4) link poses for the palm at `pose` and joint angles (J,) in URDF joint order.
     fn link_poses_from_joints<'py>(
         &self,

@@ -150,11 +150,6 @@ pub fn epsilon_at_least<'py>(
 ) -> PyResult<bool> {
     let (p, n, c) = guarded(|| contacts(&points, &normals, &centre))?;
     let opts = guarded(|| options(friction, cone_edges, gws, torsion, &gravity, &task_wrench))?;
-    if threshold.is_nan() {
-        return Err(super::errors::to_py_err(input_err!(
-            "threshold must be a number, got NaN"
-        )));
-    }
     interruptible_if(py, is_long(p.len(), cone_edges, gws), || {
         quality::epsilon_at_least(&p, &n, &c, max_radius, &opts, threshold)
     })

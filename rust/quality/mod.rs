@@ -391,7 +391,8 @@ pub fn wrench_space_epsilon_at_least(
 }
 
 /// Whether the grasp's ε is at least `threshold`: the same answer as
-/// `grasp_quality(..)?.epsilon >= threshold` (with `opts.volume` false), for screening.
+/// `grasp_quality(..)?.epsilon >= threshold` (with `opts.volume` false), for screening. A NaN
+/// threshold is an input error.
 pub fn epsilon_at_least(
     points: &[Point3<f64>],
     normals: &[Vector3<f64>],
@@ -400,6 +401,9 @@ pub fn epsilon_at_least(
     opts: &QualityOptions,
     threshold: f64,
 ) -> Result<bool> {
+    if threshold.is_nan() {
+        return Err(input_err!("threshold must be a number, got NaN"));
+    }
     let wrenches = grasp_wrenches(points, normals, centre, max_radius, opts)?;
     Ok(wrench_space_epsilon_at_least(
         &wrenches,
