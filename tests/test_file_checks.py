@@ -340,6 +340,52 @@ def test_grasps_compare_by_value_and_replace_names_its_errors(tmp_path):
             pytest.fail(name)
 
 
+def _as_read_back(g: sg.Grasp) -> sg.Grasp:
+    """``g`` as a plan file gives it back: its quality without the wrench count."""
+    q = g.quality
+    quality = None if q is None else sg.GraspQuality(q.epsilon, q.volume, q.status, q.reason)
+    return sg.Grasp(
+        **{**_fields(g), "quality": quality},
+        node=g.node,
+        level=g.level,
+        validation=g.validation,
+        refined=g.refined,
+    )
+
+
+@pytest.mark.parametrize("suffix", [".json", ".npz"])
+def test_a_plan_file_keeps_every_kind_of_grasp(suffix, tmp_path):
+    """NPZ plans dropped the no-load control's verdict, slip and rotation; both formats read a
+    degenerate quality back as 'not_force_closed' without its reason, a grasp with no quality
+    (a start in collision) with a made-up one, and a volume never computed as 0."""
+    hand, bottle = sg.Hand.barrett(), sg.sample_object("bottle")
+    planned = _plan().grasps[:2]
+    controls = sg.validate_grasps(hand, bottle, planned, control=True, mass=0.2)
+    below = np.eye(4)
+    below[2, 3] = -0.1
+    kinds = {
+        "controlled": [g.replace(validation=v) for g, v in zip(planned, controls, strict=True)],
+        "degenerate": [
+            sg.simulate_grasp(hand, trimesh.creation.icosphere(3, 0.01), below, spread=0.0)
+        ],
+        "no quality": [sg.simulate_grasp(hand, trimesh.creation.icosphere(3, 0.04), np.eye(4))],
+        "no volume": [
+            sg.simulate_grasp(
+                hand, bottle, planned[0].start_pose, options=sg.SimulateOptions(volume=False)
+            )
+        ],
+    }
+    assert kinds["controlled"][0].validation.control_held is not None
+    assert kinds["degenerate"][0].quality.status == "degenerate"
+    assert kinds["no quality"][0].quality is None
+    assert kinds["no volume"][0].quality.volume is None
+    grasps = [g for group in kinds.values() for g in group]
+    again = sg.load_plan(sg.GraspPlan(grasps).save(tmp_path / f"p{suffix}")).grasps
+    for name, group in kinds.items():
+        for g in group:
+            assert again[grasps.index(g)] == _as_read_back(g), name
+
+
 def test_a_grasp_entry_error_names_the_field_not_a_python_repr(tmp_path):
     doc = copy.deepcopy(_plan().to_dict())
     del doc["grasps"][0]["epsilon"]

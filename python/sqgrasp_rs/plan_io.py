@@ -2,15 +2,21 @@
 
 JSON holds ``{"format", "version", "hand", "stats", "grasps": [...]}`` with one object per
 grasp (its ``preshape`` optional: null or absent where unknown; its ``refined`` optional:
-false where absent). NPZ holds stacked arrays over the N grasps: ``start_poses``/``poses``
+false where absent; its ``volume`` null where not computed; its ``quality_status`` and
+``quality_reason`` optional, as in NPZ). Everything a grasp holds is kept but its quality's
+wrench count, a diagnostic of the computation. NPZ holds stacked arrays over the N grasps: ``start_poses``/``poses``
 (N, 4, 4), ``dofs`` (N, D), ``preshapes`` (N, D: the DOF values each grasp closed from; NaN
 where unknown, and optional: plans written before it have none), ``refined`` (N,: whether
 refinement found the grasp; optional, all false where absent), ``joints`` (N, J) with
-``joint_names``, ``epsilon``, ``volume``,
-``force_closure``, ``status``, ``node`` and ``level`` (−1 for none), contacts concatenated in
+``joint_names``, ``epsilon``, ``volume`` (NaN where not computed), ``force_closure``,
+``quality_status`` and ``quality_reason`` (the quality's outcome, ``""`` for a grasp with no
+quality, and why it is degenerate; optional: plans written before them derive the outcome from
+``force_closure``), ``status``, ``node`` and ``level`` (−1 for none), contacts concatenated in
 ``contact_points``/``contact_normals`` (M, 3) and ``contact_links`` (M,) with grasp g's rows in
 ``contact_offsets[g]:contact_offsets[g+1]``, ``validated``, ``held``, ``slip``, ``rotation``,
-``time_held``, ``lost_in``, ``duration``, and ``meta`` (a JSON string with format, version, hand
+``time_held``, ``lost_in``, ``duration``, the no-load control's ``control_tested``,
+``control_held``, ``control_slip`` and ``control_rotation`` (optional, as the preshapes are),
+and ``meta`` (a JSON string with format, version, hand
 and stats: the fields of :class:`~sqgrasp_rs.plan_stats.PlanStats`, the rejected candidates under
 ``"rejected"``).
 """
@@ -119,8 +125,10 @@ def _grasp_to_dict(g: _core.Grasp) -> dict[str, Any]:
         "contact_links": g.contact_links,
         "status": g.status,
         "epsilon": g.epsilon,
-        "volume": g.volume,
+        "volume": None if g.quality is None else g.quality.volume,
         "force_closure": bool(g.quality and g.quality.force_closure),
+        "quality_status": None if g.quality is None else g.quality.status,
+        "quality_reason": None if g.quality is None else g.quality.reason,
         "node": g.node,
         "level": g.level,
         "validation": None if v is None else v.to_dict(),
@@ -157,14 +165,7 @@ def _index(value: Any, key: str) -> int | None:
 def _grasp_from_dict(d: dict[str, Any]) -> _core.Grasp:
     if not isinstance(d, dict):
         raise PlanError(f"a grasp must be an object, got {type(d).__name__}")
-    closed = d["force_closure"]
-    if not isinstance(closed, bool | np.bool_):
-        raise PlanError(f"force_closure must be true or false, got {closed!r}")
-    quality = _core.GraspQuality(
-        float(d["epsilon"]),
-        float(d["volume"]),
-        "force_closed" if closed else "not_force_closed",
-    )
+    quality = _quality(d)
     v = d.get("validation")
     if v is not None and not isinstance(v, dict):
         raise PlanError(f"validation must be an object or null, got {type(v).__name__}")
@@ -189,6 +190,32 @@ def _grasp_from_dict(d: dict[str, Any]) -> _core.Grasp:
         _preshape(d),
         _refined(d),
     )
+
+
+def _quality(d: dict[str, Any]) -> _core.GraspQuality | None:
+    """A grasp's quality: None for a grasp that has none; the outcome from ``quality_status``
+    where the file has it, else (plans that predate it) from ``force_closure``."""
+    closed = d["force_closure"]
+    if not isinstance(closed, bool | np.bool_):
+        raise PlanError(f"force_closure must be true or false, got {closed!r}")
+    outcome = d.get("quality_status", _NO_FIELD)
+    if outcome is None:
+        return None
+    if outcome is _NO_FIELD:
+        outcome = "force_closed" if closed else "not_force_closed"
+    elif not isinstance(outcome, str) or bool(closed) != (outcome == "force_closed"):
+        raise PlanError(f"quality_status {outcome!r} does not match force_closure {closed!r}")
+    reason = d.get("quality_reason")
+    if reason is not None and not isinstance(reason, str):
+        raise PlanError(f"quality_reason must be text or null, got {type(reason).__name__}")
+    volume = d["volume"]
+    return _core.GraspQuality(
+        float(d["epsilon"]), None if volume is None else float(volume), outcome, reason
+    )
+
+
+#: Marks a field a file does not have (``None`` is a value of some fields).
+_NO_FIELD = object()
 
 
 def _refined(d: dict[str, Any]) -> bool:
@@ -245,8 +272,12 @@ def plan_arrays(grasps: list[_core.Grasp], hand: str, stats: PlanStats) -> dict[
             len(gs), len(names)
         ),
         "epsilon": np.array([g.epsilon for g in gs], float),
-        "volume": _core.grasp_volumes(gs),
+        "volume": _volumes(gs),
         "force_closure": np.array([bool(g.quality and g.quality.force_closure) for g in gs]),
+        _OPTIONAL_QUALITY[0]: np.array(
+            ["" if g.quality is None else g.quality.status for g in gs], str
+        ),
+        _OPTIONAL_QUALITY[1]: np.array([(g.quality and g.quality.reason) or "" for g in gs], str),
         "status": np.array([g.status for g in gs], dtype=str),
         "node": np.array([-1 if g.node is None else g.node for g in gs], int),
         "level": np.array([-1 if g.level is None else g.level for g in gs], int),
@@ -261,7 +292,21 @@ def plan_arrays(grasps: list[_core.Grasp], hand: str, stats: PlanStats) -> dict[
         "time_held": per(lambda v: np.nan if v is None else v.time_held, float),
         "lost_in": per(lambda v: "" if v is None else (v.lost_in or ""), str),
         "duration": per(lambda v: np.nan if v is None else v.duration, float),
+        _OPTIONAL_CONTROL[0]: per(lambda v: v is not None and v.control_held is not None, bool),
+        _OPTIONAL_CONTROL[1]: per(lambda v: bool(v and v.control_held), bool),
+        _OPTIONAL_CONTROL[2]: per(lambda v: _or_nan(v and v.control_slip), float),
+        _OPTIONAL_CONTROL[3]: per(lambda v: _or_nan(v and v.control_rotation), float),
     }
+
+
+def _or_nan(value: float | None) -> float:
+    return np.nan if value is None else value
+
+
+def _volumes(grasps: list[_core.Grasp]) -> np.ndarray:
+    """The grasps' GWS volumes, NaN where not computed (the deferred ones in parallel)."""
+    _core.grasp_volumes(grasps)
+    return np.array([_or_nan(g.quality and g.quality.volume) for g in grasps], float)
 
 
 def plan_document(grasps: list[_core.Grasp], hand: str, stats: PlanStats) -> dict[str, Any]:
@@ -316,6 +361,11 @@ _MEMBERS = {
 _OPTIONAL_PRESHAPES = "preshapes"
 #: The NPZ member of the refined flags, optional (plans written before it lack it).
 _OPTIONAL_REFINED = "refined"
+#: The NPZ members of the quality's outcome and reason, optional (as the preshapes are).
+_OPTIONAL_QUALITY = ("quality_status", "quality_reason")
+#: The NPZ members of the no-load control: whether it ran, its verdict, slip and rotation;
+#: optional (as the preshapes are).
+_OPTIONAL_CONTROL = ("control_tested", "control_held", "control_slip", "control_rotation")
 #: Members with one row per grasp (the first dimension is the grasp count).
 _PER_GRASP = [k for k in _MEMBERS if k not in ("meta", "joint_names") and "contact" not in k]
 
@@ -398,6 +448,14 @@ def _dicts_from_npz(z: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     refined = _optional_member(z, _OPTIONAL_REFINED, (n,), "b")
     if refined is None:
         refined = np.zeros(n, bool)
+    quality = [_optional_member(z, k, (n,), "U") for k in _OPTIONAL_QUALITY]
+    members = [
+        _optional_member(z, k, (n,), kind)
+        for k, kind in zip(_OPTIONAL_CONTROL, "bbff", strict=True)
+    ]
+    control = [c for c in members if c is not None]
+    if len(control) < len(members):
+        control = []  # a plan that predates the no-load control
     meta = json.loads(str(a["meta"]))
     names = [str(x) for x in a["joint_names"]]
     off = a["contact_offsets"].astype(int)
@@ -416,6 +474,10 @@ def _dicts_from_npz(z: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
                 "lost_in": str(lists["lost_in"][g]) or None,
                 "duration": lists["duration"][g],
             }
+            if control and control[0][g]:
+                validation["control_held"] = bool(control[1][g])
+                validation["control_slip"] = float(control[2][g])
+                validation["control_rotation"] = float(control[3][g])
         out.append(
             {
                 "start_pose": a["start_poses"][g],
@@ -429,14 +491,27 @@ def _dicts_from_npz(z: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
                 "contact_links": lists["contact_links"][lo:hi],
                 "status": lists["status"][g],
                 "epsilon": lists["epsilon"][g],
-                "volume": lists["volume"][g],
+                "volume": None if math.isnan(lists["volume"][g]) else lists["volume"][g],
                 "force_closure": lists["force_closure"][g],
+                **_npz_quality(quality, g),
                 "node": None if lists["node"][g] < 0 else lists["node"][g],
                 "level": None if lists["level"][g] < 0 else lists["level"][g],
                 "validation": validation,
             }
         )
     return meta, out
+
+
+def _npz_quality(members: list[np.ndarray | None], g: int) -> dict[str, Any]:
+    """Grasp g's ``quality_status`` and ``quality_reason`` fields (none where the plan
+    predates them; ``""`` is None)."""
+    status, reason = members
+    if status is None:
+        return {}
+    return {
+        "quality_status": str(status[g]) or None,
+        "quality_reason": None if reason is None else str(reason[g]) or None,
+    }
 
 
 def _read_document(path: Path, max_bytes: int) -> tuple[Any, Any]:
