@@ -90,7 +90,7 @@ def test_unwritable_directory_fails_before_planning(bottle, tmp_path, capsys, mo
     def refuse(*args, **kwargs):
         raise PermissionError(13, "Permission denied")
 
-    monkeypatch.setattr("sqgrasp_rs.cli.tempfile.mkstemp", refuse)
+    monkeypatch.setattr("sqgrasp_rs.plan_io.tempfile.mkstemp", refuse)
     out = tmp_path / "plan.npz"
     assert main(["plan", str(bottle), "--out", str(out)]) == 2
     printed = capsys.readouterr()

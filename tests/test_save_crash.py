@@ -13,6 +13,7 @@ import json
 import os
 import resource
 import signal
+import stat
 import subprocess
 import sys
 import time
@@ -22,6 +23,7 @@ import numpy as np
 import pytest
 
 import sqgrasp_rs as sg
+from sqgrasp_rs.plan_io import TEMPORARY_SUFFIX
 
 HERE = Path(__file__).resolve()
 PYTHON_DIR = Path(sg.__file__).resolve().parents[1]
@@ -277,6 +279,27 @@ def test_a_folder_a_missing_folder_or_no_path_is_the_savers_error(tmp_path):
         with pytest.raises(sg.InputError, match="must be a file path, got int"):
             save(5)
         assert sorted(p.name for p in tmp_path.iterdir()) == [], name  # nothing left behind
+
+
+def test_a_pipe_a_link_loop_or_an_unwritable_place_is_refused_and_left_alone(tmp_path):
+    """A save renamed its file over a named pipe (or a device: as root, `--out /dev/null`
+    would have replaced /dev/null) and over a link that points at itself; a place where no
+    file can be made (/proc) raised the raw FileNotFoundError of the temporary file."""
+    for name, (save, suffix, error) in _savers().items():
+        pipe = tmp_path / f"pipe {name}{suffix}"
+        os.mkfifo(pipe)
+        with pytest.raises(error, match="not a regular file"):
+            save(pipe)
+        assert stat.S_ISFIFO(os.lstat(pipe).st_mode), name
+        loop = tmp_path / f"loop {name}{suffix}"
+        loop.symlink_to(loop.name)
+        with pytest.raises(error, match="cannot be written"):
+            save(loop)
+        assert os.readlink(loop) == loop.name, name
+        if Path("/proc/self").is_dir():
+            with pytest.raises(error, match="cannot write in /proc"):
+                save(Path("/proc") / f"x{suffix}")
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(TEMPORARY_SUFFIX)]
 
 
 if __name__ == "__main__":

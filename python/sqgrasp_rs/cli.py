@@ -6,7 +6,6 @@ import argparse
 import os
 import signal
 import sys
-import tempfile
 import threading
 import time
 import traceback
@@ -18,6 +17,7 @@ from ._interrupt import INTERRUPTED_STATUS, interrupted_exit
 from .dataset import DEFAULT_TIMEOUT
 from .errors import InputError, SqgraspError
 from .hand import SHIPPED_HANDS
+from .plan_io import check_writable
 from .render import picture_path
 
 if TYPE_CHECKING:
@@ -547,19 +547,8 @@ def _demo_picture(render: Path) -> Path:
 
 
 def _check_writable(path: Path) -> None:
-    """InputError unless ``path`` can be written: its directory exists and takes a new file
-    (tried with a temporary file)."""
-    if path.is_dir():
-        raise InputError(f"{path}: is a directory; give a file name")
-    parent = path.parent
-    if not parent.is_dir():
-        raise InputError(f"{path}: the directory {parent} does not exist")
-    try:
-        fd, probe = tempfile.mkstemp(prefix=".sqgrasp-probe.", dir=parent)
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        raise InputError(f"{path}: cannot write in {parent}: {exc.strerror or exc}") from None
+    """InputError unless ``path`` can be written (see :func:`plan_io.check_writable`)."""
+    check_writable(path, InputError)
 
 
 def check_outputs(args: argparse.Namespace) -> None:

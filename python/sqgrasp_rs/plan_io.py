@@ -71,21 +71,41 @@ def process_umask() -> int:
 def _write_target(path: str | Path, error: type[Exception]) -> tuple[Path, int]:
     """Where a save to ``path`` lands and the mode it gets: through a symbolic link to the
     file it names (the link stays), with an existing file's mode (else what open() gives).
-    ``error`` for a path that is no path, a folder, or in a folder that does not exist."""
+    ``error`` for a path that is no path, a folder, something else that is not a regular file
+    (a device, a pipe, a socket: renaming over it would replace it), a loop of links, or in a
+    folder that does not exist."""
     if not isinstance(path, (str, os.PathLike)):
         raise error(f"the path to write must be a file path, got {type(path).__name__}")
     given = Path(path)
     target = Path(os.path.realpath(given)) if given.is_symlink() else given
-    if target.is_dir():
+    try:
+        existing: os.stat_result | None = os.stat(target)
+    except FileNotFoundError:
+        existing = None  # a new file (or a link to one not made yet)
+    except OSError as exc:  # a loop of links, a name too long, a folder not searchable ...
+        raise error(f"{given}: cannot be written: {exc.strerror}") from None
+    if existing is not None and stat.S_ISDIR(existing.st_mode):
         raise error(f"{given}: is a folder, not a file")
+    if existing is not None and not stat.S_ISREG(existing.st_mode):
+        raise error(f"{given}: is not a regular file (a device, pipe or socket); not replaced")
     folder = target.parent if str(target.parent) else Path(".")
     if not folder.is_dir():
         raise error(f"{given}: the directory {folder} does not exist")
+    if existing is not None:
+        return target, stat.S_IMODE(existing.st_mode)
+    return target, 0o666 & ~process_umask()
+
+
+def check_writable(path: str | Path, error: type[Exception] = InputError) -> None:
+    """``error`` unless :func:`atomic_write` could write ``path``: its checks, and a file made
+    and removed in its folder (for callers that check their outputs before long work)."""
+    target, _ = _write_target(path, error)
     try:
-        mode = stat.S_IMODE(target.stat().st_mode)
-    except OSError:
-        mode = 0o666 & ~process_umask()
-    return target, mode
+        fd, probe = tempfile.mkstemp(prefix=".sqgrasp-probe.", dir=target.parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise error(f"{path}: cannot write in {target.parent}: {exc.strerror or exc}") from None
 
 
 @contextmanager
@@ -95,9 +115,16 @@ def atomic_write(
     """Open a temporary file beside ``path`` for writing; on success it is flushed, synced and
     renamed over ``path``, so an existing file survives any interruption intact (its mode is
     kept; a symbolic link is written through). ``error`` (the caller's class) for a path that
-    cannot be written: not a path, a folder, a missing folder."""
+    cannot be written: not a path, a folder or another file that is not a regular one, a
+    missing folder, a folder where no file can be made (read-only, ``/proc``); errors while
+    writing (a full disk) are the ``OSError`` they are."""
     path, file_mode = _write_target(path, error)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=TEMPORARY_SUFFIX, dir=path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(
+            prefix=f".{path.name}.", suffix=TEMPORARY_SUFFIX, dir=path.parent
+        )
+    except OSError as exc:
+        raise error(f"{path}: cannot write in {path.parent}: {exc.strerror or exc}") from None
     try:
         # mkstemp makes the file private; give it the mode open() would, or the old file's.
         os.chmod(tmp, file_mode)
