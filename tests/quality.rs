@@ -395,7 +395,8 @@ fn threshold_form_on_degenerate_sets() {
     let n = [-Vector3::x()];
     assert!(!epsilon_at_least(&one, &n, &Point3::origin(), 0.05, &opts, 1e-9).unwrap());
     assert!(epsilon_at_least(&one, &n, &Point3::origin(), 0.05, &opts, 0.0).unwrap());
-    assert!(!epsilon_at_least(&one, &n, &Point3::origin(), 0.05, &opts, f64::NAN).unwrap());
+    // No answer is true of a NaN threshold: it is an input error.
+    assert!(epsilon_at_least(&one, &n, &Point3::origin(), 0.05, &opts, f64::NAN).is_err());
     let flat: Vec<V6> = (0..10)
         .map(|i| V6::new(i as f64, 1.0, 0.0, 0.0, (i % 3) as f64, 0.0))
         .collect();

@@ -137,8 +137,11 @@ def test_mjcf_checks_its_input(tmp_path, plan, bottle, hand):
         g.to_mjcf(hand, bottle, tmp_path / "a.xml", mass=0.0)
     # NaN, negative or infinite friction and NaN gravity were written into the scene
     bad = {
-        "friction NaN": (dict(friction=float("nan")), "friction must be non-negative"),
-        "friction -1": (dict(friction=-1.0), "friction must be non-negative"),
+        "friction NaN": (
+            dict(friction=float("nan")),
+            "friction must be a coefficient from 0 to 1000",
+        ),
+        "friction -1": (dict(friction=-1.0), "friction must be a coefficient from 0 to 1000"),
         "friction text": (dict(friction="x"), "friction must be a real number"),
         "gravity NaN": (dict(gravity=[0, 0, float("nan")]), "gravity's magnitude"),
         "gravity of 2": (dict(gravity=[0, 0]), "gravity must be 3 real numbers"),

@@ -169,7 +169,7 @@ def test_spec_offsets_and_torsion_are_checked(tmp_path):
         ("", "offsets = { j9 = 0.1 }", "offsets names joint 'j9'"),
         ("", 'offsets = { j1 = "a" }', "offset must be a number"),
         ("", "offsets = 3", "offsets must be a table"),
-        ("torsion = -0.01", "", "torsion must be a non-negative"),
+        ("torsion = -0.01", "", "torsion must be a radius from 0 to 1e6 m"),
     ]
     for hand, dof, match in cases:
         spec = tmp_path / "toy.toml"

@@ -130,6 +130,32 @@ def test_raw_wrenches_close_at_any_scale():
         assert q.volume == pytest.approx(s**6 * base.volume, rel=1e-9)
 
 
+def test_normals_of_any_size_are_directions_and_friction_is_bounded():
+    """Normals scaled by 1e300 or 1e-300 overflowed or underflowed their norm and read as
+    "degenerate"; friction 1e100 gave an infinite volume (which plan files then refused to
+    load) and 1e200 a flat wrench space: friction beyond MAX_FRICTION (1000) and torsion
+    beyond MAX_TORSION (1e6 m) are refused."""
+    a = 2 * np.pi * np.arange(4) / 4
+    points = 0.05 * np.c_[np.cos(a), np.sin(a), 0.01 * np.arange(4)]
+    normals = -points / np.linalg.norm(points, axis=1, keepdims=True)
+    base = sg.grasp_quality(points, normals, np.zeros(3), 0.05)
+    assert base.force_closure
+    for s in (1e300, 1e-300):
+        q = sg.grasp_quality(points, normals * s, np.zeros(3), 0.05)
+        assert q.status == "force_closed" and q.epsilon == pytest.approx(base.epsilon, rel=1e-12)
+    assert (sg.quality.MAX_FRICTION, sg.quality.MAX_TORSION) == (1e3, 1e6)
+    assert sg.grasp_quality(points, normals, np.zeros(3), 0.05, friction=1e3).force_closure
+    for options, message in [
+        (dict(friction=1000.5), "friction must be a coefficient from 0 to 1000, got 1000.5"),
+        (dict(friction=1e100), "friction must be a coefficient from 0 to 1000, got 1e100"),
+        (dict(torsion=2e6), r"torsion must be a radius from 0 to 1e6 m, got 2000000"),
+    ]:
+        with pytest.raises(sg.InputError, match=message):
+            sg.grasp_quality(points, normals, np.zeros(3), 0.05, **options)
+    with pytest.raises(sg.InputError, match="friction must be a coefficient from 0 to 1000"):
+        sg.SimulateOptions(friction=1e100)
+
+
 def test_options_and_outcomes():
     a = 2 * np.pi * np.arange(4) / 4
     points = 0.05 * np.c_[np.cos(a), np.sin(a), np.zeros(4)]

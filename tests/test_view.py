@@ -138,7 +138,10 @@ def test_viewer_refuses_what_it_cannot_draw(bottle, plan):
             Viewer(bottle, plan, host=host, port=0)
     bad = {
         "host": (dict(host=5), "host must be a str"),
-        "friction NaN": (dict(friction=float("nan")), "friction must be non-negative"),
+        "friction NaN": (
+            dict(friction=float("nan")),
+            "friction must be a coefficient from 0 to 1000",
+        ),
         "friction text": (dict(friction="x"), "friction must be a real number"),
         "plan a path": (dict(plan="plan.json"), "plan must be a sg.GraspPlan or None, got str"),
         "tree a number": (dict(tree=5), "tree must be a sg.DecompositionTree or None, got int"),

@@ -12,7 +12,9 @@ from ._arrays import as_flag, as_list, as_points, as_real, as_vector
 from .errors import InputError
 
 __all__ = [
+    "MAX_FRICTION",
     "MAX_GWS_POINTS",
+    "MAX_TORSION",
     "STABLE_EPSILON",
     "GraspQuality",
     "epsilon_at_least",
@@ -32,6 +34,10 @@ DEFAULT_CONE_EDGES: int = _core.DEFAULT_CONE_EDGES
 #: Most points a grasp wrench space may have (L1: one per cone edge; L∞: every sum of one edge
 #: per contact) before it is refused with an ``InputError``: its 6-D hull grows fast with them.
 MAX_GWS_POINTS: int = _core.MAX_GWS_POINTS
+#: The largest friction coefficient (1000, far past any real pair of materials) and soft-finger
+#: torsion radius (1e6 m) taken anywhere: beyond them the wrenches near overflow.
+MAX_FRICTION: float = _core.MAX_FRICTION
+MAX_TORSION: float = _core.MAX_TORSION
 #: ε, volume and outcome of a grasp wrench space: ``status`` is ``"force_closed"`` (ε > 0),
 #: ``"not_force_closed"`` (ε = 0) or ``"degenerate"`` (no 6-D hull; ``reason`` says why).
 GraspQuality = _core.GraspQuality

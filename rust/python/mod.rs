@@ -49,6 +49,8 @@ mod _core {
         m.add("DEFAULT_FRICTION", crate::quality::DEFAULT_FRICTION)?;
         m.add("DEFAULT_CONE_EDGES", crate::quality::DEFAULT_CONE_EDGES)?;
         m.add("MAX_GWS_POINTS", crate::quality::MAX_GWS_POINTS)?;
+        m.add("MAX_FRICTION", crate::quality::MAX_FRICTION)?;
+        m.add("MAX_TORSION", crate::quality::MAX_TORSION)?;
         m.add("DEFAULT_FINGER_FORCE", crate::hand::DEFAULT_FINGER_FORCE)?;
         m.add("DEGENERATE_RATIO", crate::geometry::DEGENERATE_RATIO)?;
         let span = crate::geometry::DIAGONAL_RANGE;

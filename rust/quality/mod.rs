@@ -173,11 +173,11 @@ pub fn grasp_wrenches(
         .enumerate()
         .map(|(i, (p, n))| {
             let mut w = Vec::with_capacity(2 * edges);
-            if n.norm() > 0.0 && n.iter().all(|x| x.is_finite()) {
+            if let Some(n) = unit_normal(n) {
                 let other = farthest(i);
                 contact_wrenches(
                     &p.coords,
-                    n,
+                    &n,
                     &c,
                     other.as_ref(),
                     max_radius,
@@ -201,6 +201,18 @@ pub fn grasp_wrenches(
         .iter()
         .map(|w| [w[0], w[1], w[2], w[3], w[4], w[5]])
         .collect())
+}
+
+/// `n` at unit length, scaled by its largest entry first so that no size overflows or
+/// underflows the norm (1e300 and 1e-300 normals are directions too); `None` for a zero or
+/// non-finite one.
+fn unit_normal(n: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let largest = n.amax();
+    if !(largest > 0.0 && largest.is_finite()) {
+        return None;
+    }
+    let scaled = n / largest;
+    Some(scaled / scaled.norm())
 }
 
 /// The L1 wrench space's points: every contact's wrenches.
@@ -241,23 +253,41 @@ fn minkowski_sum(per_contact: &[Vec<Wrench>]) -> Result<Vec<Wrench>> {
     }
 }
 
-/// Why `friction` is not a Coulomb friction coefficient (finite and ≥ 0), or `None`: the one
-/// rule for every friction the package takes (quality options, hand specs, simulation), each
-/// caller raising it as its own kind of error.
+/// The largest friction coefficient taken: far past any real pair of materials (rubber on a
+/// dry surface reaches about 1–4), so a larger one is a mistake; up to it the wrenches stay
+/// far from overflow (at 1e100 the volume was infinite, at 1e200 the wrench space flat).
+pub const MAX_FRICTION: f64 = 1e3;
+
+/// The largest soft-finger torsional friction radius taken (metres): the largest object's
+/// size, [`crate::geometry::cloud::DIAGONAL_RANGE`]'s end.
+pub const MAX_TORSION: f64 = 1e6;
+
+/// Why `friction` is not a Coulomb friction coefficient (finite, 0 to [`MAX_FRICTION`]), or
+/// `None`: the one rule for every friction the package takes (quality options, hand specs,
+/// simulation), each caller raising it as its own kind of error.
 pub fn friction_problem(friction: f64) -> Option<String> {
-    (!(friction.is_finite() && friction >= 0.0))
-        .then(|| format!("friction must be non-negative and finite, got {friction}"))
+    (!(0.0..=MAX_FRICTION).contains(&friction)).then(|| {
+        format!(
+            "friction must be a coefficient from 0 to {MAX_FRICTION}, got {}",
+            crate::error::shown(friction)
+        )
+    })
 }
 
-/// Why `torsion` is not a soft-finger torsional friction radius (finite and ≥ 0, metres), or
-/// `None` (the rule for quality options and hand specs alike).
+/// Why `torsion` is not a soft-finger torsional friction radius (metres, 0 to
+/// [`MAX_TORSION`]), or `None` (the rule for quality options and hand specs alike).
 pub fn torsion_problem(torsion: f64) -> Option<String> {
-    (!(torsion.is_finite() && torsion >= 0.0))
-        .then(|| format!("torsion must be a non-negative radius in metres, got {torsion}"))
+    (!(0.0..=MAX_TORSION).contains(&torsion)).then(|| {
+        format!(
+            "torsion must be a radius from 0 to {MAX_TORSION:e} m, got {}",
+            crate::error::shown(torsion)
+        )
+    })
 }
 
 impl QualityOptions {
-    /// Checks friction (≥ 0), the cone's edge count (3 to 64) and the torsion radius (≥ 0).
+    /// Checks friction ([`friction_problem`]), the cone's edge count (3 to 64) and the torsion
+    /// radius ([`torsion_problem`]).
     pub fn check(&self) -> Result<()> {
         if let Some(problem) = friction_problem(self.friction) {
             return Err(Error::Input(problem));
