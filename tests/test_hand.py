@@ -249,6 +249,21 @@ def test_a_toy_hand_loads(tmp_path):
             {"spec": '[hand]\npalm_link = "palm"\n[[dof]]\nname = " "\njoints = { j1 = 1.0 }\n'},
             "is empty or names an earlier dof",
         ),
+        # Misspelt keys were ignored: the default stood in for what the author meant.
+        (
+            _spec_with(hand_line="frction = 0.2"),
+            r"unknown key 'frction' in \[hand\] \(did you mean 'friction'",
+        ),
+        (
+            _spec_with(dof_line="defualt = 0.5"),
+            r"dof 0 .*unknown key 'defualt' in \[\[dof\]\] \(did you mean 'default'",
+        ),
+        (
+            {
+                "spec": '[hnd]\n[hand]\npalm_link = "palm"\n[[dof]]\nname = "a"\njoints = { j1 = 1.0 }\n'
+            },
+            r"unknown key 'hnd' in the spec \(did you mean 'hand'",
+        ),
     ],
     ids=[
         "unknown-joint",
@@ -273,6 +288,9 @@ def test_a_toy_hand_loads(tmp_path):
         "thumb-of-two",
         "duplicate-dof-name",
         "blank-dof-name",
+        "misspelt-hand-key",
+        "misspelt-dof-key",
+        "misspelt-table",
     ],
 )
 def test_bad_hand_input_raises_hand_error(tmp_path, kwargs, match):

@@ -28,6 +28,9 @@ Grasp spec format (TOML)::
     force = 20.0                # fingertip force limit in newtons (the shake test's motors;
                                 #   DEFAULT_FINGER_FORCE if absent)
 
+A key the tables do not have (``frction = 0.2``) is a :class:`HandError` that names it and the
+nearest key (:data:`SPEC_KEYS`).
+
 Joints are revolute, continuous, prismatic (limits in metres, moving along ``axis``) or fixed;
 revolute and prismatic joints need a ``<limit>``. Joint limits come from the URDF; negative
 ratios handle joints whose limits have the opposite sign (a mirrored finger), or a closing DOF
@@ -59,6 +62,7 @@ Errors name the file and the element and raise :class:`HandError`.
 
 from __future__ import annotations
 
+import difflib
 import sys
 import warnings
 from collections.abc import Mapping
@@ -424,6 +428,37 @@ def _spec_preshapes(d: dict[str, Any], where: str) -> tuple[float, ...]:
     return tuple(float(v) for v in values)
 
 
+#: The keys a grasp spec's tables may hold (anything else, e.g. a misspelt ``frction``, is a
+#: HandError that names it, not a default silently kept).
+SPEC_KEYS = {
+    "": ("hand", "packages", "dof"),
+    "[hand]": ("name", "urdf", "palm_link", "approach", "thumb", "friction", "torsion"),
+    "[[dof]]": (
+        "name",
+        "joints",
+        "offsets",
+        "closes",
+        "breakaway",
+        "default",
+        "preshapes",
+        "force",
+    ),
+}
+
+
+def _check_keys(table: dict[str, Any], kind: str, where: str) -> None:
+    """HandError naming the first key of ``table`` a spec's ``kind`` of table does not have."""
+    known = SPEC_KEYS[kind]
+    for key in table:
+        if key not in known:
+            close = difflib.get_close_matches(str(key), known, n=1)
+            hint = f"did you mean {close[0]!r}? " if close else ""
+            raise HandError(
+                f"{where}: unknown key {key!r} in {kind or 'the spec'} ({hint}keys: "
+                f"{', '.join(known)})"
+            )
+
+
 def _spec_dofs(entries: Any, source: str) -> list[DofSpec]:
     """The [[dof]] tables of a grasp spec, checked."""
     if not isinstance(entries, list) or not all(isinstance(d, dict) for d in entries):
@@ -433,6 +468,7 @@ def _spec_dofs(entries: Any, source: str) -> list[DofSpec]:
         where = f"{source}: dof {k} ({d.get('name', '?')!r})"
         if not isinstance(d.get("name"), str) or not isinstance(d.get("joints"), dict):
             raise HandError(f"{where}: needs a name and a joints table")
+        _check_keys(d, "[[dof]]", where)
         for joint, ratio in d["joints"].items():
             if isinstance(ratio, bool) or not isinstance(ratio, (int, float)):
                 raise HandError(f"{where}: joint {joint!r} ratio must be a number, got {ratio!r}")
@@ -744,6 +780,8 @@ class Hand:
         hand = data.get("hand")
         if not isinstance(hand, dict):
             raise HandError(f"{spec_path}: missing [hand] table")
+        _check_keys(data, "", source)
+        _check_keys(hand, "[hand]", source)
         base = spec_path.parent
         if urdf is None:
             if not isinstance(hand.get("urdf"), str):
