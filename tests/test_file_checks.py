@@ -409,6 +409,63 @@ def test_a_plan_takes_grasps_of_one_hand_only():
     assert sg.GraspPlan((barrett,)).grasps == [barrett]
 
 
+def test_a_file_of_two_hands_and_bad_load_arguments_by_cause(tmp_path):
+    """A file whose grasps name two hands' joints was the caller's InputError, without the
+    path; load_plan(None) and load_plan(5) raised pathlib's TypeError, and max_bytes of 1.5 or
+    True was taken as 1."""
+    doc = copy.deepcopy(_plan().to_dict())
+    doc["grasps"][1]["joints"] = {"finger_joint1": 0.01, "finger_joint2": 0.01}
+    path = tmp_path / "two hands.json"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(sg.PlanError, match=r"two hands.json: malformed grasp plan: .*2 hands"):
+        sg.load_plan(path)
+    for given in (None, 5, b"p.json"):
+        with pytest.raises(sg.InputError, match="path must be a file path"):
+            sg.load_plan(given)
+    for given in ("x", None, float("nan"), 1.5, True, 0):
+        with pytest.raises(sg.InputError, match="max_bytes must be a whole number of bytes"):
+            sg.load_plan(path, max_bytes=given)
+
+
+def test_result_constructors_name_a_wrong_field():
+    """Grasp(...), GraspQuality(...) and Validation(...) raised PyO3's unnamed TypeError or
+    OverflowError for a wrong type (node=-1, status=5, refined="yes"), and Grasp(joints={})
+    was taken although replace(joints={}) is refused."""
+    g = _plan().grasps[0]
+    fields = {**_fields(g), "validation": None}
+    for field, value, message in [
+        ("node", -1, "node must be a whole number >= 0 or None, got -1"),
+        ("level", True, "level must be a whole number >= 0 or None, got True"),
+        ("contact_links", "abc", "contact_links must be a list of link names, got 'abc'"),
+        ("status", 5, "status must be text, got 5"),
+        ("quality", 5, "quality must be a sg.GraspQuality or None, got 5"),
+        ("validation", {}, "validation must be a sg.Validation or None"),
+        ("refined", "yes", "expected True or False, got 'yes'"),
+        ("joints", {}, "joints must name at least one joint"),
+    ]:
+        with pytest.raises(sg.InputError, match=message):
+            sg.Grasp(**{**fields, field: value})
+    quality = dict(epsilon=0.1, volume=None, status="force_closed")
+    for field, value, message in [
+        ("epsilon", "x", "epsilon must be a real number, got 'x'"),
+        ("volume", "x", "volume must be a real number or None"),
+        ("status", 3, "status must be text, got 3"),
+        ("wrenches", -1, "expected a non-negative integer, got -1"),
+    ]:
+        with pytest.raises(sg.InputError, match=message):
+            sg.GraspQuality(**{**quality, field: value})
+    shaken = dict(held=True, slip=0.0, rotation=0.0, time_held=1.0, lost_in=None, duration=1.0)
+    for field, value, message in [
+        ("held", 1, "held must be True or False, got 1"),
+        ("lost_in", 5, "lost_in must be a phase's name or None, got 5"),
+        ("slip", "x", "slip must be a real number"),
+        ("control_held", "x", "control_held must be True or False"),
+    ]:
+        with pytest.raises(sg.InputError, match=message):
+            sg.Validation(**{**shaken, field: value})
+    assert sg.Validation(**shaken).held and sg.GraspQuality(**quality).epsilon == 0.1
+
+
 @pytest.mark.parametrize("suffix", [".json", ".npz"])
 def test_an_empty_plan_saves_and_loads(suffix, tmp_path):
     """A plan in which every candidate collided has no grasps; its NPZ arrays are (0, 0)

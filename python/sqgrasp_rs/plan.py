@@ -148,7 +148,10 @@ def load_plan(path: str | Path, max_bytes: int = MAX_PLAN_BYTES) -> GraspPlan:
     ``max_bytes`` (default 1 GiB) bounds a JSON file's size and the sizes an NPZ's members
     declare, checked before anything is read or decompressed; raise it for a bigger plan."""
     grasps, stats, hand = read_plan(path, max_bytes)
-    return GraspPlan(grasps, stats, hand)
+    try:
+        return GraspPlan(grasps, stats, hand)
+    except InputError as exc:  # grasps of two hands: the file's fault, not the caller's
+        raise PlanError(f"{path}: malformed grasp plan: {exc}") from None
 
 
 def base_options(paper: bool) -> PlanOptions:

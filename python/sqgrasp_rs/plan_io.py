@@ -26,6 +26,7 @@ from __future__ import annotations
 import functools
 import json
 import math
+import numbers
 import os
 import stat
 import tempfile
@@ -565,7 +566,9 @@ def read_plan(
     """(grasps, stats, hand name) of a plan file written by :func:`save_plan`; a
     :class:`PlanError` for anything that is not a well-formed plan, or one larger than
     ``max_bytes`` (see :data:`MAX_PLAN_BYTES`)."""
-    path = Path(path)
+    path = as_path(path, "path")
+    if isinstance(max_bytes, bool) or not isinstance(max_bytes, numbers.Integral) or max_bytes < 1:
+        raise InputError(f"max_bytes must be a whole number of bytes >= 1, got {max_bytes!r}")
     try:
         data, grasp_dicts = _read_document(path, int(max_bytes))
     except PlanError as exc:

@@ -190,6 +190,39 @@ pub(crate) fn optional_real(obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
         .map_err(|_| to_py_err(input_err!("expected a real number, got {}", shown_py(obj))))
 }
 
+/// `value` as a `T`, or an `InputError` "`name` must be `what`, got …" in place of PyO3's
+/// unnamed `TypeError` or `OverflowError`: for the fields of the classes users build
+/// themselves (`Grasp(...)`, `GraspQuality(...)`, `Validation(...)`).
+pub(crate) fn field<'a, 'py, T>(value: &'a Bound<'py, PyAny>, name: &str, what: &str) -> PyResult<T>
+where
+    T: FromPyObject<'a, 'py>,
+{
+    let wrong = || to_py_err(input_err!("{name} must be {what}, got {}", shown_py(value)));
+    if value.is_instance_of::<pyo3::types::PyBool>() && !what.contains("True or False") {
+        return Err(wrong()); // True is an int to Python, never a count, an id or a number here
+    }
+    value.extract::<T>().map_err(|_| wrong())
+}
+
+/// [`field`] for an argument that defaults to `None`: `None` when not given or `None`.
+pub(crate) fn optional_field<'a, 'py, T>(
+    value: &'a Option<Bound<'py, PyAny>>,
+    name: &str,
+    what: &str,
+) -> PyResult<Option<T>>
+where
+    T: FromPyObject<'a, 'py>,
+{
+    value.as_ref().map(|v| field(v, name, what)).transpose()
+}
+
+/// A True / False argument with the package's errors, for `#[pyo3(from_py_with = flag_arg)]`
+/// (PyO3's own conversion raises an unnamed `TypeError` for `"yes"` or 1).
+pub(crate) fn flag_arg(obj: &Bound<'_, PyAny>) -> PyResult<bool> {
+    obj.extract::<bool>()
+        .map_err(|_| to_py_err(input_err!("expected True or False, got {}", shown_py(obj))))
+}
+
 /// A count argument with the package's errors, for `#[pyo3(from_py_with = count_arg)]` (keeps a
 /// literal default visible in the signature, unlike a [`Count`] parameter).
 pub(crate) fn count_arg(obj: &Bound<'_, PyAny>) -> PyResult<usize> {

@@ -9,7 +9,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2}
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use super::convert::{finite_points_from, real_array};
+use super::convert::{count_arg, field, finite_points_from, flag_arg, optional_field, real_array};
 use super::convert::{matrix4_to_py, points_to_py, py_bool, py_option, vectors_to_py};
 use super::errors::{guarded, to_py_err};
 use crate::error::{input_err, Result};
@@ -106,13 +106,17 @@ impl PyGraspQuality {
     #[new]
     #[pyo3(signature = (epsilon, volume, status, reason=None, wrenches=0))]
     fn new(
-        epsilon: f64,
-        volume: Option<f64>,
-        status: &str,
-        reason: Option<String>,
-        wrenches: usize,
+        epsilon: Bound<'_, PyAny>,
+        volume: Bound<'_, PyAny>,
+        status: Bound<'_, PyAny>,
+        reason: Option<Bound<'_, PyAny>>,
+        #[pyo3(from_py_with = count_arg)] wrenches: usize,
     ) -> PyResult<Self> {
-        let closure = match (status, reason) {
+        let epsilon: f64 = field(&epsilon, "epsilon", "a real number")?;
+        let volume: Option<f64> = field(&volume, "volume", "a real number or None")?;
+        let status: String = field(&status, "status", "text")?;
+        let reason: Option<String> = optional_field(&reason, "reason", "text or None")?;
+        let closure = match (status.as_str(), reason) {
             ("force_closed", _) => Closure::ForceClosed,
             ("not_force_closed", _) => Closure::NotForceClosed,
             ("degenerate", r) => Closure::Degenerate(r.unwrap_or_default()),
@@ -290,16 +294,28 @@ impl PyValidation {
                         control_slip=None, control_rotation=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        held: bool,
-        slip: f64,
-        rotation: f64,
-        time_held: f64,
-        lost_in: Option<&str>,
-        duration: f64,
-        control_held: Option<bool>,
-        control_slip: Option<f64>,
-        control_rotation: Option<f64>,
+        held: Bound<'_, PyAny>,
+        slip: Bound<'_, PyAny>,
+        rotation: Bound<'_, PyAny>,
+        time_held: Bound<'_, PyAny>,
+        lost_in: Bound<'_, PyAny>,
+        duration: Bound<'_, PyAny>,
+        control_held: Option<Bound<'_, PyAny>>,
+        control_slip: Option<Bound<'_, PyAny>>,
+        control_rotation: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let (flag, real) = ("True or False", "a real number");
+        let held: bool = field(&held, "held", flag)?;
+        let slip: f64 = field(&slip, "slip", real)?;
+        let rotation: f64 = field(&rotation, "rotation", real)?;
+        let time_held: f64 = field(&time_held, "time_held", real)?;
+        let lost_in: Option<String> = field(&lost_in, "lost_in", "a phase's name or None")?;
+        let lost_in = lost_in.as_deref();
+        let duration: f64 = field(&duration, "duration", real)?;
+        let control_held: Option<bool> = optional_field(&control_held, "control_held", flag)?;
+        let control_slip: Option<f64> = optional_field(&control_slip, "control_slip", real)?;
+        let control_rotation: Option<f64> =
+            optional_field(&control_rotation, "control_rotation", real)?;
         let measures = [
             ("slip", Some(slip)),
             ("rotation", Some(rotation)),
@@ -626,6 +642,9 @@ fn joint_pairs(joints: &Bound<'_, PyAny>) -> PyResult<(Vec<String>, Vec<f64>)> {
             super::convert::shown_py(joints)
         ))
     })?;
+    if pairs.is_empty() {
+        return Err(to_py_err(input_err!("joints must name at least one joint")));
+    }
     Ok(pairs.into_iter().unzip())
 }
 
@@ -655,15 +674,25 @@ impl PyGrasp {
         joints: Bound<'_, PyAny>,
         contact_points: Bound<'_, PyAny>,
         contact_normals: Bound<'_, PyAny>,
-        contact_links: Vec<String>,
-        status: String,
-        quality: Option<PyRef<'_, PyGraspQuality>>,
-        node: Option<usize>,
-        level: Option<usize>,
-        validation: Option<PyRef<'_, PyValidation>>,
+        contact_links: Bound<'_, PyAny>,
+        status: Bound<'_, PyAny>,
+        quality: Option<Bound<'_, PyAny>>,
+        node: Option<Bound<'_, PyAny>>,
+        level: Option<Bound<'_, PyAny>>,
+        validation: Option<Bound<'_, PyAny>>,
         preshape: Option<Bound<'_, PyAny>>,
-        refined: bool,
+        #[pyo3(from_py_with = flag_arg)] refined: bool,
     ) -> PyResult<Self> {
+        let contact_links: Vec<String> =
+            field(&contact_links, "contact_links", "a list of link names")?;
+        let status: String = field(&status, "status", "text")?;
+        let quality: Option<PyRef<'_, PyGraspQuality>> =
+            optional_field(&quality, "quality", "a sg.GraspQuality or None")?;
+        let id = "a whole number >= 0 or None";
+        let node: Option<usize> = optional_field(&node, "node", id)?;
+        let level: Option<usize> = optional_field(&level, "level", id)?;
+        let validation: Option<PyRef<'_, PyValidation>> =
+            optional_field(&validation, "validation", "a sg.Validation or None")?;
         let start_pose: PyReadonlyArray2<f64> = real_array(&start_pose, "start_pose")?;
         let pose: PyReadonlyArray2<f64> = real_array(&pose, "pose")?;
         let dofs: PyReadonlyArray1<f64> = real_array(&dofs, "dofs")?;
@@ -852,9 +881,6 @@ impl PyGrasp {
         }
         if let Some(j) = joints.filter(|j| !j.is_none()) {
             let (names, values) = joint_pairs(&j)?;
-            if names.is_empty() {
-                return Err(to_py_err(input_err!("joints must name at least one joint")));
-            }
             g.joint_names = Arc::new(names);
             g.joints = guarded(|| finite_values(values, "joints"))?;
         }
