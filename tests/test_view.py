@@ -157,7 +157,7 @@ def test_friction_cones_open_out_of_the_object():
         start_pose=np.eye(4),
         pose=np.eye(4),
         dofs=np.zeros(4),
-        joints={},
+        joints={"f1_proximal": 0.0},
         contact_points=np.array([[0.0, 0.0, 0.1]]),
         contact_normals=np.array([[0.0, 0.0, -1.0]]),  # pushing down into the object
         contact_links=["f1_tip"],
