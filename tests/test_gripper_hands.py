@@ -233,6 +233,12 @@ def test_shipped_names_and_bad_names():
             call("franka")
     with pytest.raises(sg.HandError, match="a spec goes with a URDF"):
         load_hand(HANDS_DIR / "franka_hand.toml", spec=HANDS_DIR / "franka_hand.toml")
+    # A spec beside a shipped name said the name was no shipped hand; None was a TypeError.
+    with pytest.raises(sg.HandError, match="'barrett' is a shipped hand with its own spec"):
+        load_hand("barrett", spec=HANDS_DIR / "franka_hand.toml")
+    for given in (None, 5):
+        with pytest.raises(sg.InputError, match="hand must be a shipped hand's name or a file"):
+            load_hand(given)
 
 
 def test_the_generator_script_reproduces_the_shipped_grippers():

@@ -76,6 +76,10 @@ def test_distinct_grasps_differ(bottle_plan):
                 np.arccos(np.clip(a.pose[:3, 2] @ b.pose[:3, 2], -1, 1)) > sg.plan.DISTINCT_ANGLE
             )
             assert far or turned
+    # More than the plan holds is every distinct grasp (10**21 was "k must be a non-negative
+    # integer", after `sqgrasp plan --top` had planned).
+    every = bottle_plan.distinct(len(bottle_plan.grasps))
+    assert bottle_plan.distinct(10**21) == every and every[:3] == best
 
 
 @pytest.mark.parametrize("suffix", [".json", ".npz"])

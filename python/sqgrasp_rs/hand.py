@@ -63,6 +63,7 @@ Errors name the file and the element and raise :class:`HandError`.
 from __future__ import annotations
 
 import difflib
+import os
 import sys
 import warnings
 from collections.abc import Mapping
@@ -935,8 +936,15 @@ def is_shipped_name(name: Any) -> bool:
 def load_hand(hand: str | Path, spec: str | Path | None = None) -> Hand:
     """The hand a command line names: a shipped hand's name (or ``barrett``), a URDF path
     (with an optional grasp spec, else the inferred spec) or a grasp spec path (``.toml``)."""
-    if spec is None and is_shipped_name(hand):
-        return Hand.shipped(str(hand))
+    if not isinstance(hand, (str, os.PathLike)):
+        raise InputError(f"hand must be a shipped hand's name or a file path, got {hand!r}")
+    if is_shipped_name(hand):
+        if spec is None:
+            return Hand.shipped(str(hand))
+        raise HandError(
+            f"hand {str(hand)!r} is a shipped hand with its own spec; a spec ({spec}) goes with "
+            "a URDF hand only"
+        )
     path = Path(hand)
     suffix = path.suffix.lower()
     if suffix == ".urdf":

@@ -87,7 +87,8 @@ class GraspPlan:
     ) -> list[Grasp]:
         """The ``k`` best grasps that are visually distinguishable: a grasp is skipped when a
         better one has its palm within ``position`` metres and its approach axis (the hand's
-        approach direction, posed) within ``angle`` radians. ``k = 0`` gives an empty list."""
+        approach direction, posed) within ``angle`` radians. ``k = 0`` gives an empty list,
+        a ``k`` beyond the plan's size every distinct grasp."""
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
             raise InputError(f"k must be an integer >= 0, got {k!r}")
         if k == 0 or not self.grasps:
@@ -97,7 +98,8 @@ class GraspPlan:
         else:
             approach = np.asarray(plan_hand(hand, self.hand_name).approach, dtype=float)
         poses = np.stack([g.pose for g in self.grasps])
-        picked = _core.distinct(poses, tuple(approach), int(k), position, angle)
+        k = min(int(k), len(self.grasps))  # more than the plan holds: every distinct grasp
+        picked = _core.distinct(poses, tuple(approach), k, position, angle)
         return [self.grasps[i] for i in picked]
 
     def render(
