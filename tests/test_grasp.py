@@ -154,6 +154,33 @@ def test_a_table_blocks_fingers_that_would_pass_below_it(barrett):
     assert blocked.status in ("ok", "no_contact")
 
 
+def test_a_closed_obstacle_mesh_is_a_solid(barrett):
+    """A closed obstacle had no inside: a hand started inside a table's slab was "no_contact"
+    after moving through the solid up to its top face. Now it is a start in collision, for the
+    slab wound either way; an open mesh is still a sheet, and a hand outside the slab meets it
+    as it meets the same faces as a sheet."""
+    box = trimesh.creation.box(extents=(0.03, 0.03, 0.03))
+    box.apply_translation([0, 0, 0.015])
+    slab = trimesh.creation.box(extents=(0.6, 0.6, 0.1))
+    slab.apply_translation([0, 0, -0.05])  # the table's top face at z = 0
+    inward = slab.copy()
+    inward.invert()
+    sheet = trimesh.Trimesh(slab.vertices, slab.faces[slab.face_normals[:, 2] > -0.5])
+    assert slab.is_watertight and inward.volume < 0 and not sheet.is_watertight
+    below = np.eye(4)
+    below[:3, 3] = (0.0, 0.0, -0.06)  # the palm in the slab, facing up at the cube
+
+    def grasp(pose, table):
+        return sg.simulate_grasp(barrett, box, pose, spread=np.radians(60), obstacles=[table])
+
+    assert grasp(below, slab).status == "start_collision"
+    assert grasp(below, inward).status == "start_collision"
+    assert grasp(below, sheet).status != "start_collision"
+    above, on_sheet = grasp(palm_down(0.2), slab), grasp(palm_down(0.2), sheet)
+    assert above.status == on_sheet.status and above.joints == on_sheet.joints
+    np.testing.assert_array_equal(above.pose, on_sheet.pose)
+
+
 def test_a_planes_normal_is_a_direction_at_any_length(barrett):
     """A table normal of 1e200 (its norm overflows) or 1e-300 (its norm underflows) is the
     unit normal's table; a zero normal is refused."""

@@ -740,7 +740,7 @@ class Scene:
         faces: npt.NDArray[np.int64],
         closed: bool,
         planes: list[tuple[tuple[float, float, float], tuple[float, float, float]]] = ...,
-        meshes: list[tuple[npt.NDArray[np.float64], npt.NDArray[np.int64]]] = ...,
+        meshes: list[tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], bool]] = ...,
         centre: tuple[float, float, float] | None = None,
         max_radius: float | None = None,
     ) -> Scene: ...

@@ -49,9 +49,23 @@ class Plane:
     normal: tuple[float, float, float] = (0.0, 0.0, 1.0)
 
 
+def _obstacle_mesh(mesh: trimesh.Trimesh) -> tuple[np.ndarray, np.ndarray, bool]:
+    """An obstacle mesh as the core takes it: vertices, faces and whether it is closed (a
+    watertight, consistently wound mesh: a solid with an inside, its faces turned outward
+    here if they wind inward; the user's mesh is not changed). An open mesh is a sheet."""
+    faces = np.asarray(mesh.faces, np.int64)
+    closed = bool(mesh.is_watertight and mesh.is_winding_consistent)
+    if closed and mesh.volume < 0:
+        faces = faces[:, ::-1]
+    return np.asarray(mesh.vertices, float), np.ascontiguousarray(faces), closed
+
+
 def make_scene(mesh: trimesh.Trimesh, obstacles: Sequence[Any] = ()) -> _core.Scene:
     """The collision scene of a mesh and its obstacles, with the mesh's torque reference
-    (:func:`object_frame`); build it once and reuse it for many grasps."""
+    (:func:`object_frame`); build it once and reuse it for many grasps. Obstacles are
+    planes (:class:`Plane`, the normal side free) and meshes: a closed (watertight,
+    consistently wound) mesh is a solid a hand may not start in, wound either way; an open
+    one a sheet."""
     if not isinstance(mesh, trimesh.Trimesh):
         raise InputError(f"the object must be a trimesh.Trimesh, got {type(mesh).__name__}")
     check_mesh(mesh, "the object mesh")
@@ -65,8 +79,8 @@ def make_scene(mesh: trimesh.Trimesh, obstacles: Sequence[Any] = ()) -> _core.Sc
                 )
             )
         elif isinstance(ob, trimesh.Trimesh):
-            check_mesh(ob, f"obstacle {k}", outward=False)  # an open sheet has no inside
-            meshes.append((np.asarray(ob.vertices, float), np.asarray(ob.faces, np.int64)))
+            check_mesh(ob, f"obstacle {k}", outward=False)  # wound either way (turned below)
+            meshes.append(_obstacle_mesh(ob))
         else:
             raise InputError(
                 f"obstacles must be sg.Plane or trimesh.Trimesh, got {type(ob).__name__}"

@@ -38,8 +38,8 @@ pub(super) fn approach_travel(
             let p = to_pose(&(pose * local));
             for ob in &scene.obstacles {
                 match ob {
-                    Obstacle::Mesh(m) => {
-                        if let Some(t) = mesh_cast(m, &p, vel, piece, options) {
+                    Obstacle::Mesh { mesh, .. } => {
+                        if let Some(t) = mesh_cast(mesh, &p, vel, piece, options) {
                             travel = travel.min(t);
                         }
                     }

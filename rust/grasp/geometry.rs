@@ -271,8 +271,14 @@ pub enum Obstacle {
         /// The plane's normal, pointing into the free side.
         normal: Vector3<f64>,
     },
-    /// A closed or open triangle mesh.
-    Mesh(Box<TriMesh>),
+    /// A triangle mesh: `closed` (watertight, wound outward, built with inside tests) has an
+    /// inside a hand may not start in; an open one is a sheet.
+    Mesh {
+        /// The mesh, object frame.
+        mesh: Box<TriMesh>,
+        /// Whether it encloses a solid.
+        closed: bool,
+    },
 }
 
 /// A cheap outer bound of the object: the convex hull of a few farthest-point-sampled hull
@@ -532,6 +538,26 @@ fn mesh_closest_points(
     best.map_or(ClosestPoints::Disjoint, |(_, (_, points))| points)
 }
 
+/// Whether a closed mesh holds a piece that does not cross its surface: then the whole piece
+/// is inside or outside, so one point decides. The piece's closest point is the cheapest to
+/// test (the search stops at the gap); without one, the piece's origin.
+fn swallows(mesh: &TriMesh, pose: &Pose, near: &Near) -> bool {
+    let nearest = near.witness.and_then(|(a, _)| {
+        mesh.project_local_point_and_get_location_with_max_dist(
+            to_glam(&a),
+            true,
+            near.gap * (1.0 + 1e-9) + 1e-12,
+        )
+    });
+    match nearest {
+        Some((proj, _)) => proj.is_inside,
+        None => {
+            mesh.project_point(&Pose::IDENTITY, pose.translation, true)
+                .is_inside
+        }
+    }
+}
+
 /// Builds a parry mesh, cleaning what real files need cleaned.
 pub fn trimesh(vertices: &[Point3<f64>], faces: &[[u32; 3]], closed: bool) -> Result<TriMesh> {
     let verts: Vec<Vector> = vertices.iter().map(to_vec).collect();
@@ -663,32 +689,10 @@ impl Scene {
             },
             ClosestPoints::Intersecting => return overlap,
         };
-        if self.closed && self.swallows(pose, &near) {
+        if self.closed && swallows(&self.object, pose, &near) {
             return overlap;
         }
         near
-    }
-
-    /// Whether a closed object holds a piece that does not cross its surface: then the whole
-    /// piece is inside or outside, so one point decides. The piece's closest point is the
-    /// cheapest to test (the search stops at the gap); without one, the piece's origin.
-    fn swallows(&self, pose: &Pose, near: &Near) -> bool {
-        let nearest = near.witness.and_then(|(a, _)| {
-            self.object
-                .project_local_point_and_get_location_with_max_dist(
-                    to_glam(&a),
-                    true,
-                    near.gap * (1.0 + 1e-9) + 1e-12,
-                )
-        });
-        match nearest {
-            Some((proj, _)) => proj.is_inside,
-            None => {
-                self.object
-                    .project_point(&Pose::IDENTITY, pose.translation, true)
-                    .is_inside
-            }
-        }
     }
 
     /// Gap between a posed piece and the nearest obstacle (∞ without obstacles); negative when
@@ -708,12 +712,26 @@ impl Scene {
                 let lowest = from_vec(piece.support(pose, Vector::new(-n.x, -n.y, -n.z)));
                 n.dot(&(lowest - point.coords))
             }
-            Obstacle::Mesh(mesh) => match mesh_closest_points(mesh, pose, piece, f64::MAX) {
-                ClosestPoints::WithinMargin(a, b) => (b - a).length(),
-                ClosestPoints::Intersecting => 0.0,
-                // Only an empty mesh leaves nothing within an unbounded margin.
-                ClosestPoints::Disjoint => f64::INFINITY,
-            },
+            Obstacle::Mesh { mesh, closed } => {
+                match mesh_closest_points(mesh, pose, piece, f64::MAX) {
+                    ClosestPoints::WithinMargin(a, b) => {
+                        let gap = (b - a).length();
+                        let d = from_vec(b) - from_vec(a);
+                        let near = Near {
+                            gap,
+                            witness: (gap > 0.0).then(|| (from_vec(a), d / gap)),
+                        };
+                        if *closed && swallows(mesh, pose, &near) {
+                            0.0 // a piece inside a closed obstacle (a table's slab)
+                        } else {
+                            gap
+                        }
+                    }
+                    ClosestPoints::Intersecting => 0.0,
+                    // Only an empty mesh leaves nothing within an unbounded margin.
+                    ClosestPoints::Disjoint => f64::INFINITY,
+                }
+            }
         }
     }
 

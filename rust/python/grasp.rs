@@ -36,7 +36,8 @@ pub struct PyScene {
 #[pymethods]
 impl PyScene {
     /// The object mesh (closed: a watertight, consistently wound mesh), obstacle planes
-    /// (point, normal: the normal side is free) and meshes, and the object's torque reference
+    /// (point, normal: the normal side is free) and meshes (vertices, faces, closed: wound
+    /// outward with an inside a hand may not start in), and the object's torque reference
     /// (`centre` of mass and `max_radius`; default: the vertex centroid and its farthest
     /// vertex).
     #[new]
@@ -49,7 +50,7 @@ impl PyScene {
         faces: PyReadonlyArray2<'_, i64>,
         closed: bool,
         planes: Vec<([f64; 3], [f64; 3])>,
-        meshes: Vec<(PyReadonlyArray2<'_, f64>, PyReadonlyArray2<'_, i64>)>,
+        meshes: Vec<(PyReadonlyArray2<'_, f64>, PyReadonlyArray2<'_, i64>, bool)>,
         centre: Option<[f64; 3]>,
         #[pyo3(from_py_with = optional_real)] max_radius: Option<f64>,
     ) -> PyResult<Self> {
@@ -70,10 +71,10 @@ impl PyScene {
                 });
             }
             let mut obstacle_meshes = Vec::new();
-            for (mv, mf) in &meshes {
+            for (mv, mf, mesh_closed) in &meshes {
                 let ov = points_from(mv, "obstacle vertices")?;
                 let of = faces_from(mf, ov.len())?;
-                obstacle_meshes.push((ov, of));
+                obstacle_meshes.push((ov, of, *mesh_closed));
             }
             let frame = match (centre, max_radius) {
                 (None, None) => None,
@@ -86,8 +87,11 @@ impl PyScene {
         // The bounding structures of a large mesh take a while: without the GIL, interruptible.
         let scene = interruptible_owned(py, move || {
             let object = grasp::trimesh(&v, &f, closed)?;
-            for (ov, of) in &obstacle_meshes {
-                obstacles.push(Obstacle::Mesh(Box::new(grasp::trimesh(ov, of, false)?)));
+            for (ov, of, mesh_closed) in &obstacle_meshes {
+                obstacles.push(Obstacle::Mesh {
+                    mesh: Box::new(grasp::trimesh(ov, of, *mesh_closed)?),
+                    closed: *mesh_closed,
+                });
             }
             let scene = Scene::new(object, obstacles, closed);
             Ok(match frame {
