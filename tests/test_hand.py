@@ -249,6 +249,8 @@ def test_a_toy_hand_loads(tmp_path):
             {"spec": '[hand]\npalm_link = "palm"\n[[dof]]\nname = " "\njoints = { j1 = 1.0 }\n'},
             "is empty or names an earlier dof",
         ),
+        # A default outside the DOF's range was clamped into it (10 on a 0..pi spread: pi).
+        (_spec_with(dof_line="default = 10.0"), r"dof close: default 10 lies outside its range"),
         # Misspelt keys were ignored: the default stood in for what the author meant.
         (
             _spec_with(hand_line="frction = 0.2"),
@@ -288,6 +290,7 @@ def test_a_toy_hand_loads(tmp_path):
         "thumb-of-two",
         "duplicate-dof-name",
         "blank-dof-name",
+        "default-out-of-range",
         "misspelt-hand-key",
         "misspelt-dof-key",
         "misspelt-table",
@@ -348,4 +351,16 @@ def test_prismatic_joints_need_limits(tmp_path):
     text = urdf.read_text().replace('type="revolute"', 'type="prismatic"')
     urdf.write_text(text.replace('<limit lower="0" upper="1.5" effort="1" velocity="1"/>', ""))
     with pytest.raises(sg.HandError, match="prismatic joint 'j1' has no <limit>"):
+        sg.Hand.from_urdf(urdf, spec=toml)
+
+
+def test_a_dof_without_a_default_rests_at_zero_or_the_nearer_end(tmp_path):
+    """joint = dof - 0.5 on a 0..1.5 joint: the DOF's range is 0.5..2, which 0 is not in."""
+    offset = "offsets = { j1 = -0.5 }"
+    for dof_line, rest in [(offset, 0.5), (offset + "\ndefault = 1.25", 1.25), ("", 0.0)]:
+        urdf, toml = _toy(tmp_path, **_spec_with(dof_line=dof_line))
+        hand = sg.Hand.from_urdf(urdf, spec=toml)
+        assert hand.default_dofs.tolist() == [rest], dof_line
+    urdf, toml = _toy(tmp_path, **_spec_with(dof_line=offset + "\ndefault = 0.2"))
+    with pytest.raises(sg.HandError, match=r"default 0.2 lies outside its range \[0.5, 2\]"):
         sg.Hand.from_urdf(urdf, spec=toml)

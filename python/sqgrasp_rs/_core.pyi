@@ -151,7 +151,7 @@ class HandModel:
         dof_joints: list[list[tuple[int, float]]],
         dof_closes: list[bool],
         dof_breakaway: list[bool],
-        dof_defaults: list[float],
+        dof_defaults: list[float | None],
         dof_forces: list[float],
         pieces: list[
             tuple[int, str, npt.NDArray[np.float64], list[float], npt.NDArray[np.float64] | None]

@@ -22,7 +22,8 @@ Grasp spec format (TOML)::
     offsets = { f1_proximal = 0.0 }   # optional: joint -> offset (q = ratio * dof + offset)
     closes = true               # advances while grasping (false: holds a preshape)
     breakaway = true            # a contact on an earlier link stops only that joint
-    default = 0.0               # preshape / open value (clamped to the joint limits)
+    default = 0.0               # preshape / open value, within the DOF's range (absent: 0,
+                                #   or the nearer end of the range)
     preshapes = [0.0, 1.571]    # optional, a DOF that does not close: further preshape values
                                 #   the planner tries (PlanOptions.preshapes; within the limits)
     force = 20.0                # fingertip force limit in newtons (the shake test's motors;
@@ -48,8 +49,8 @@ instead, with one :class:`HandWarning` per hand listing those links.
 With no spec, ``Hand.from_urdf(urdf)`` infers one (:func:`infer_spec`): the palm is the URDF's
 root link; every movable joint that is not a mimic is a DOF (with its mimic followers), friction
 ``DEFAULT_FRICTION``, no torsion, force the leader's ``<limit effort>`` (else
-``DEFAULT_FINGER_FORCE``); a revolute DOF holds 0
-(clamped to its limits) and does not close; a prismatic DOF closes towards the end of its range
+``DEFAULT_FINGER_FORCE``); a revolute DOF holds its rest (0, or the
+nearer end of its range) and does not close; a prismatic DOF closes towards the end of its range
 where the collision pieces its joints move are closer together (pieces of different moving
 joints to each other; for a single moving joint, to the rest of the hand), measured by forward
 kinematics at both limits, and its value is the distance from the open end (ratio +-1 and an
@@ -171,7 +172,9 @@ class DofSpec:
     joints: dict[str, float]
     closes: bool
     breakaway: bool
-    default: float
+    #: The preshape / open value, within the DOF's range; ``None``: its rest (0, or the
+    #: nearer end of its range), as :attr:`Hand.default_dofs` shows once the hand is built.
+    default: float | None
     force: float = DEFAULT_FINGER_FORCE
     offsets: dict[str, float] = field(default_factory=dict)
     #: Further preshape values the planner tries (a DOF that does not close; the core checks
@@ -479,7 +482,7 @@ def _spec_dofs(entries: Any, source: str) -> list[DofSpec]:
                 joints={str(j): float(r) for j, r in d["joints"].items()},
                 closes=_spec_flag(d, "closes", True, where),
                 breakaway=_spec_flag(d, "breakaway", False, where),
-                default=_spec_number(d, "default", 0.0, where),
+                default=_spec_number(d, "default", 0.0, where) if "default" in d else None,
                 force=_spec_number(d, "force", DEFAULT_FINGER_FORCE, where),
                 offsets=_spec_offsets(d, where),
                 preshapes=_spec_preshapes(d, where),
@@ -623,7 +626,7 @@ def infer_spec(parsed: _Parsed, source: str) -> tuple[list[DofSpec], str, np.nda
             axes = (thumb, approach) if axes is None else axes
         else:
             force = s.effort or DEFAULT_FINGER_FORCE
-            dofs.append(DofSpec(s.name, {s.name: 1.0}, False, False, 0.0, force))
+            dofs.append(DofSpec(s.name, {s.name: 1.0}, False, False, None, force))  # its rest
     assert axes is not None
     return dofs, roots[0], axes[1], axes[0]
 

@@ -92,8 +92,10 @@ pub struct Dof {
     pub closes: bool,
     /// A contact on an earlier link stops only that joint; later joints keep closing.
     pub breakaway: bool,
-    /// The preshape value (rad, or m for prismatic joints).
-    pub default: f64,
+    /// The preshape value (rad, or m for prismatic joints), within the DOF's range; `None`:
+    /// the DOF's rest, 0 or the nearer end of its range. [`HandModel::new`] resolves it (then
+    /// it is always `Some`).
+    pub default: Option<f64>,
     /// Further preshape values the planner may try for a DOF that does not close (the
     /// Barrett's spread: 0°, 60°, 90°, 180°); empty: only `default`.
     pub preshapes: Vec<f64>,
@@ -144,7 +146,7 @@ impl Dof {
             joints,
             closes: true,
             breakaway: false,
-            default: 0.0,
+            default: None,
             preshapes: Vec::new(),
             force: DEFAULT_FINGER_FORCE,
             lower: 0.0,
@@ -392,19 +394,38 @@ fn bind_dofs(dofs: &mut [Dof], joints: &[Joint]) -> Result<Vec<Option<(usize, f6
         // messages and the Python side show [0, …], not [-0, …]; no value changes.
         dof.lower = lo + 0.0;
         dof.upper = hi.max(lo) + 0.0;
-        if !dof.default.is_finite() {
-            return Err(hand_err(format!("dof {}: default is not finite", dof.name)));
-        }
         if !(dof.force.is_finite() && dof.force > 0.0) {
             return Err(hand_err(format!(
                 "dof {}: force {} must be positive and finite",
                 dof.name, dof.force
             )));
         }
-        dof.default = dof.default.clamp(dof.lower, dof.upper);
+        dof.default = Some(resolved_default(dof)?);
         check_preshapes(dof)?;
     }
     Ok(driver)
+}
+
+/// A DOF's default once its range is known: the given value, refused outside the range (a
+/// spec's `default = 10` on a spread of 0..π was silently π), or the rest (0, or the nearer end
+/// of the range) where none is given.
+fn resolved_default(dof: &Dof) -> Result<f64> {
+    let Some(value) = dof.default else {
+        return Ok(0.0_f64.clamp(dof.lower, dof.upper));
+    };
+    if !value.is_finite() {
+        return Err(hand_err(format!("dof {}: default is not finite", dof.name)));
+    }
+    if value < dof.lower - LIMIT_SLACK || value > dof.upper + LIMIT_SLACK {
+        return Err(hand_err(format!(
+            "dof {}: default {} lies outside its range [{}, {}] (from its joints' limits)",
+            dof.name,
+            crate::error::shown(value),
+            dof.lower,
+            dof.upper
+        )));
+    }
+    Ok(value.clamp(dof.lower, dof.upper))
 }
 
 impl HandModel {
@@ -520,7 +541,8 @@ impl HandModel {
 
     /// The DOF defaults (the preshape and open fingers).
     pub fn default_dofs(&self) -> Vec<f64> {
-        self.dofs.iter().map(|d| d.default).collect()
+        // Always given once the hand is built (`bind_dofs` resolves them).
+        self.dofs.iter().map(|d| d.default.unwrap_or(0.0)).collect()
     }
 
     /// The preshapes the planner tries: every combination of the non-closing DOFs' preshape
@@ -705,7 +727,7 @@ mod tests {
         ];
         let spread = |name: &str, j: usize, default: f64, list: Vec<f64>| Dof {
             closes: false,
-            default,
+            default: Some(default),
             preshapes: list,
             ..Dof::new(name, vec![(j, 1.0)])
         };

@@ -118,7 +118,7 @@ pub fn barrett() -> (HandModel, HandGeometry) {
         0,
         Dof {
             closes: false,
-            default: PI / 3.0,
+            default: Some(PI / 3.0),
             ..Dof::new("spread", spread)
         },
     );

@@ -30,7 +30,7 @@ pub fn gripper(mimic_offset: f64) -> (HandModel, HandGeometry) {
         finger("right", 2, -Vector3::y()),
     ];
     let grip = Dof {
-        default: -FINGER_TRAVEL,
+        default: Some(-FINGER_TRAVEL),
         offsets: vec![0.0, mimic_offset],
         ..Dof::new("grip", vec![(0, -1.0), (1, -1.0)])
     };
