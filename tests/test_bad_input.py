@@ -218,6 +218,23 @@ WRONG_TYPE = {
         "gravity must be 3 real numbers",
     ),
     "ShakeOptions solver=5": (lambda: sg.validate.ShakeOptions(solver=5), "solver must be a dict"),
+    "ShakeOptions solver key 1": (
+        lambda: sg.validate.ShakeOptions(solver={1: 2}),
+        "solver setting names are text",
+    ),
+    # numpy's True is 1 to Python, as True is, and no number either
+    "PlanOptions spacing=np.True_": (
+        lambda: sg.PlanOptions(spacing=np.True_),
+        "spacing must be a real number, got np.True_",
+    ),
+    "SimulateOptions friction=np.True_": (
+        lambda: sg.SimulateOptions(friction=np.True_),
+        "friction must be a real number, got np.True_",
+    ),
+    "ShakeOptions mass=np.True_": (
+        lambda: sg.validate.ShakeOptions(mass=np.True_),
+        "mass must be a real number, got np.True_",
+    ),
 }
 
 

@@ -241,6 +241,7 @@ def test_a_toy_hand_loads(tmp_path):
         (_spec_with(hand_line="approach = [1e-10, 0, 0]"), "approach direction"),
         (_spec_with(hand_line="thumb = [0, 0, -2]"), "not parallel to the approach"),
         (_spec_with(hand_line="thumb = [1, 2]"), "thumb must be 3 numbers"),
+        (_spec_with(hand_line="approach = [true, false, false]"), "approach must be 3 numbers"),
         (
             _spec_with(dof_line='[[dof]]\nname = "close"\njoints = { j1 = 1.0 }'),
             r"dof 1: its name \"close\" is empty or names an earlier dof",
@@ -288,6 +289,7 @@ def test_a_toy_hand_loads(tmp_path):
         "tiny-approach",
         "thumb-along-the-approach",
         "thumb-of-two",
+        "approach-of-flags",
         "duplicate-dof-name",
         "blank-dof-name",
         "default-out-of-range",
@@ -309,6 +311,33 @@ def test_malformed_xml(tmp_path):
     toml = tmp_path / "toy.toml"
     toml.write_text(SPEC.format(joint="j1", ratio=1))
     with pytest.raises(sg.HandError, match=r"toy\.urdf"):
+        sg.Hand.from_urdf(urdf, spec=toml)
+
+
+def test_urdf_structure_yourdfpy_would_misread(tmp_path):
+    """Two joints of one name read as "a cycle of <mimic> joints (j1 -> j1)", a root other
+    than <robot> as "malformed URDF: 'name'", an empty <geometry> as "list index out of
+    range"."""
+    twin = (
+        '<link name="f2"/><joint name="j1" type="revolute"><parent link="palm"/>'
+        '<child link="f2"/><axis xyz="0 1 0"/><limit lower="0" upper="1" effort="1" '
+        'velocity="1"/></joint>'
+    )
+    orphan = '<link name="f2"/><joint name="j2" type="fixed"><child link="f2"/></joint>'
+    cases = {
+        "two <joint>s are named 'j1'": dict(extra=twin),
+        "two <link>s are named 'palm'": dict(extra='<link name="palm"/>'),
+        r"joint 'j2' has no <parent link=\.\.\.>": dict(extra=orphan),
+        "link 'finger' has a <geometry> with 0 shapes": dict(
+            finger_geometry="<collision><geometry></geometry></collision>"
+        ),
+    }
+    for message, kwargs in cases.items():
+        with pytest.raises(sg.HandError, match=message):
+            sg.Hand.from_urdf(*_toy(tmp_path, **kwargs))
+    urdf, toml = _toy(tmp_path)
+    urdf.write_text("<foo/>")
+    with pytest.raises(sg.HandError, match="the root element is <foo>, not <robot>"):
         sg.Hand.from_urdf(urdf, spec=toml)
 
 

@@ -267,6 +267,38 @@ def _pieces(link: Any, elements: list[Any], urdf: Path, packages: dict[str, Path
     return pieces
 
 
+def _check_urdf_structure(robot: Any, urdf: Path) -> None:
+    """HandError for what yourdfpy would misread: a root that is not ``<robot>``, a link or
+    joint without a name or with another's (yourdfpy keeps the last, so two joints of one
+    name read as a cycle of mimics), a joint without its parent and child, a ``<geometry>``
+    without a shape."""
+    if robot.tag != "robot":
+        raise HandError(f"{urdf}: malformed URDF: the root element is <{robot.tag}>, not <robot>")
+    for kind in ("link", "joint"):
+        seen: set[str] = set()
+        for element in robot.findall(kind):
+            name = element.get("name")
+            if not name:
+                raise HandError(f"{urdf}: malformed URDF: a <{kind}> has no name")
+            if name in seen:
+                raise HandError(f"{urdf}: malformed URDF: two <{kind}>s are named {name!r}")
+            seen.add(name)
+    for joint in robot.findall("joint"):
+        for end in ("parent", "child"):
+            element = joint.find(end)
+            if element is None or not element.get("link"):
+                raise HandError(
+                    f"{urdf}: malformed URDF: joint {joint.get('name')!r} has no <{end} link=...>"
+                )
+    for link in robot.findall("link"):
+        for geometry in link.iter("geometry"):
+            if len(geometry) != 1:
+                raise HandError(
+                    f"{urdf}: malformed URDF: link {link.get('name')!r} has a <geometry> with "
+                    f"{len(geometry)} shapes (one of box, cylinder, sphere, mesh)"
+                )
+
+
 def _parse_urdf(urdf: Path, packages: dict[str, Path]) -> _Parsed:
     import yourdfpy
 
@@ -274,9 +306,10 @@ def _parse_urdf(urdf: Path, packages: dict[str, Path]) -> _Parsed:
     import xml.etree.ElementTree as ET
 
     try:  # yourdfpy silently "recovers" broken XML; refuse it instead
-        ET.parse(urdf)
+        tree = ET.parse(urdf)
     except ET.ParseError as exc:
         raise HandError(f"{urdf}: malformed XML: {exc}") from exc
+    _check_urdf_structure(tree.getroot(), urdf)
     try:
         model = yourdfpy.URDF.load(
             str(urdf), build_scene_graph=False, load_meshes=False, load_collision_meshes=False
@@ -804,6 +837,9 @@ class Hand:
             """The spec's direction as given (the core checks it and makes it unit length)."""
             if key not in hand:
                 return None
+            given = hand[key]
+            if isinstance(given, list) and any(isinstance(v, bool) for v in given):
+                raise HandError(f"{source}: [hand].{key} must be 3 numbers, got {given!r}")
             try:
                 return np.asarray(hand[key], dtype=float).reshape(3)
             except (TypeError, ValueError) as exc:

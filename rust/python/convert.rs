@@ -121,10 +121,25 @@ pub(crate) fn py_bool(value: bool) -> &'static str {
     }
 }
 
+/// Whether `value` is a truth value, Python's `True`/`False` or numpy's `np.True_`: Python
+/// takes either for 1 or 0 in arithmetic, but none is ever a number, a count or an id here.
+pub(crate) fn is_bool(value: &Bound<'_, PyAny>) -> bool {
+    if value.is_instance_of::<pyo3::types::PyBool>() {
+        return true;
+    }
+    let kind = value.get_type();
+    let named = |attr: &str, want: &[&str]| {
+        kind.getattr(attr)
+            .and_then(|n| n.extract::<String>())
+            .is_ok_and(|n| want.contains(&n.as_str()))
+    };
+    named("__module__", &["numpy"]) && named("__name__", &["bool", "bool_"])
+}
+
 /// A Python integer as i128, saturating: an integer beyond i128 becomes its sign's extreme (so
 /// a range check can reject it with its own message), a non-integer an `InputError`.
 pub(crate) fn saturating_int(value: &Bound<'_, PyAny>, name: &str) -> PyResult<i128> {
-    let is_bool = value.is_instance_of::<pyo3::types::PyBool>(); // True would be 1
+    let is_bool = is_bool(value); // True would be 1
     if !is_bool {
         if let Ok(v) = value.extract::<i128>() {
             return Ok(v);
@@ -153,7 +168,7 @@ impl<'a, 'py> FromPyObject<'a, 'py> for Count {
 
     fn extract(obj: pyo3::Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
         let shown = || shown_py(&obj.to_owned());
-        if obj.is_instance_of::<pyo3::types::PyBool>() {
+        if is_bool(&obj) {
             return Err(to_py_err(input_err!("expected a count, got {}", shown())));
         }
         obj.extract::<usize>().map(Count).map_err(|_| {
@@ -178,8 +193,7 @@ pub(crate) fn optional_real(obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
     if obj.is_none() {
         return Ok(None);
     }
-    if obj.is_instance_of::<pyo3::types::PyString>() || obj.is_instance_of::<pyo3::types::PyBool>()
-    {
+    if obj.is_instance_of::<pyo3::types::PyString>() || is_bool(obj) {
         return Err(to_py_err(input_err!(
             "expected a real number, got {}",
             shown_py(obj)
@@ -198,7 +212,7 @@ where
     T: FromPyObject<'a, 'py>,
 {
     let wrong = || to_py_err(input_err!("{name} must be {what}, got {}", shown_py(value)));
-    if value.is_instance_of::<pyo3::types::PyBool>() && !what.contains("True or False") {
+    if is_bool(value) && !what.contains("True or False") {
         return Err(wrong()); // True is an int to Python, never a count, an id or a number here
     }
     value.extract::<T>().map_err(|_| wrong())
@@ -319,8 +333,7 @@ impl<'py> Keyword<'py> for Option<f64> {
         let Some(v) = given(value) else {
             return Ok(None);
         };
-        let text_or_flag = v.is_instance_of::<pyo3::types::PyString>()
-            || v.is_instance_of::<pyo3::types::PyBool>();
+        let text_or_flag = v.is_instance_of::<pyo3::types::PyString>() || is_bool(&v);
         match v.extract::<f64>() {
             Ok(x) if !text_or_flag => Ok(Some(x)),
             _ => Err(to_py_err(input_err!(
@@ -377,8 +390,7 @@ impl<'py> Keyword<'py> for Option<[f64; 3]> {
             items
                 .map(|item| {
                     let item = item.ok()?;
-                    let real = !(item.is_instance_of::<pyo3::types::PyString>()
-                        || item.is_instance_of::<pyo3::types::PyBool>());
+                    let real = !(item.is_instance_of::<pyo3::types::PyString>() || is_bool(&item));
                     item.extract::<f64>().ok().filter(|_| real)
                 })
                 .collect()

@@ -414,7 +414,7 @@ impl PyDecompositionTree {
                 super::convert::shown_py(&id)
             ))
         };
-        if id.is_instance_of::<pyo3::types::PyBool>() {
+        if super::convert::is_bool(&id) {
             return Err(not_an_id()); // True is an int to Python, not a node id
         }
         let given = match id.extract::<i128>() {

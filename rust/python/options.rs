@@ -19,7 +19,7 @@ pub(crate) fn seed_from(value: &Bound<'_, PyAny>) -> Result<u64> {
             shown_py(value)
         )
     };
-    if value.is_instance_of::<pyo3::types::PyBool>() {
+    if super::convert::is_bool(value) {
         return Err(bad()); // True would be seed 1
     }
     value.extract::<u64>().map_err(|_| bad())

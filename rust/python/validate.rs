@@ -325,7 +325,12 @@ macro_rules! solver_setting_fields {
         fn solver_settings(base: SolverSettings, d: &Bound<'_, PyDict>) -> PyResult<SolverSettings> {
             let mut s = base;
             for (k, v) in d.iter() {
-                let key: String = k.extract()?;
+                let key: String = k.extract().map_err(|_| {
+                    super::errors::to_py_err(input_err!(
+                        "solver setting names are text (the fields of the solver dict), got {}",
+                        super::convert::shown_py(&k)
+                    ))
+                })?;
                 let bad = || {
                     super::errors::to_py_err(input_err!("solver setting {key:?} has the wrong type"))
                 };
