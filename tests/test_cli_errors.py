@@ -235,3 +235,19 @@ def test_ctrl_c_while_a_library_imports_is_a_keyboard_interrupt(tmp_path):
     out, err = child.communicate(timeout=60)
     assert "went on" not in out
     assert child.returncode == -signal.SIGINT and "KeyboardInterrupt" in err
+
+
+def test_a_warning_is_one_line_like_an_error(tmp_path):
+    """A warning printed Python's two lines: the package's source file and line, then the
+    `warnings.warn(...)` code line. Now one line, as errors are; --debug keeps Python's."""
+    mesh = sg.sample_object("bottle")
+    mesh.apply_scale(1000.0)  # millimetres, which load_mesh guesses with a UnitsWarning
+    path = tmp_path / "bottle_mm.stl"
+    mesh.export(path)
+    run = _cli("decompose", str(path), "--n", "2", "--points", "800", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("sqgrasp: warning: UnitsWarning: "), lines
+    assert "assuming mm" in lines[0]
+    debug = _cli("decompose", str(path), "--n", "2", "--points", "800", "--debug", cwd=tmp_path)
+    assert "warnings.warn" in debug.stderr or ".py:" in debug.stderr

@@ -436,6 +436,9 @@ def test_result_constructors_name_a_wrong_field():
     for field, value, message in [
         ("node", -1, "node must be a whole number >= 0 or None, got -1"),
         ("level", True, "level must be a whole number >= 0 or None, got True"),
+        ("level", 0, "level must be 1 or more"),
+        ("contact_normals", np.zeros((len(g.contact_links), 3)), "got a zero one in row 0"),
+        ("preshape", np.zeros(len(g.dofs) - 1), "preshape has 3 values and dofs 4"),
         ("contact_links", "abc", "contact_links must be a list of link names, got 'abc'"),
         ("status", 5, "status must be text, got 5"),
         ("quality", 5, "quality must be a sg.GraspQuality or None, got 5"),

@@ -9,6 +9,7 @@ import sys
 import threading
 import time
 import traceback
+import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -615,9 +616,16 @@ def _one_line(exc: BaseException) -> str:
     return text or type(exc).__name__
 
 
+def _show_warning(message: Any, category: type[Warning], *_: Any, **__: Any) -> None:
+    """A warning as the command line shows it: one line on stderr, like its errors (Python's
+    own format adds the package's source file, line and code)."""
+    print(f"sqgrasp: warning: {category.__name__}: {_one_line(message)}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; the exit status: 0 done, 2 a user error (one line on stderr, the
-    traceback with --debug), 130 interrupted by Ctrl-C."""
+    traceback with --debug), 130 interrupted by Ctrl-C. Warnings are one line each too (in
+    Python's own format with --debug)."""
     in_main = threading.current_thread() is threading.main_thread()
     guard = _CtrlC() if in_main else None
     try:
@@ -625,8 +633,11 @@ def main(argv: list[str] | None = None) -> int:
             guard.__enter__()
         args = _parser().parse_args(argv)
         try:
-            check_outputs(args)
-            return int(args.run(args))
+            with warnings.catch_warnings():
+                if not getattr(args, "debug", False):
+                    warnings.showwarning = _show_warning
+                check_outputs(args)
+                return int(args.run(args))
         except (SqgraspError, OSError) as exc:
             if getattr(args, "debug", False):
                 traceback.print_exc()

@@ -691,6 +691,11 @@ impl PyGrasp {
         let id = "a whole number >= 0 or None";
         let node: Option<usize> = optional_field(&node, "node", id)?;
         let level: Option<usize> = optional_field(&level, "level", id)?;
+        if level == Some(0) {
+            return Err(to_py_err(input_err!(
+                "level must be 1 or more (a cut of m superquadrics is level m), got 0"
+            )));
+        }
         let validation: Option<PyRef<'_, PyValidation>> =
             optional_field(&validation, "validation", "a sg.Validation or None")?;
         let start_pose: PyReadonlyArray2<f64> = real_array(&start_pose, "start_pose")?;
@@ -707,6 +712,11 @@ impl PyGrasp {
         guarded(|| {
             let points = finite_points_from(&contact_points, "contact_points")?;
             let normals = finite_points_from(&contact_normals, "contact_normals")?;
+            if let Some(i) = normals.iter().position(|n| n.coords == Vector3::zeros()) {
+                return Err(input_err!(
+                    "contact_normals must be directions, got a zero one in row {i}"
+                ));
+            }
             if points.len() != normals.len() || points.len() != contact_links.len() {
                 return Err(input_err!(
                     "{} contact points, {} normals and {} links disagree",
@@ -722,12 +732,15 @@ impl PyGrasp {
             let dofs = finite_values(dofs.as_array().to_vec(), "dofs")?;
             let preshape = preshape.map(|p| p.as_array().to_vec());
             if let Some(p) = &preshape {
-                if p.len() != dofs.len() || p.iter().any(|v| !v.is_finite()) {
+                if p.len() != dofs.len() {
                     return Err(input_err!(
-                        "preshape needs {} finite DOF values (one per DOF), got {:?}",
-                        dofs.len(),
-                        p
+                        "preshape has {} values and dofs {}: each holds one value per DOF",
+                        p.len(),
+                        dofs.len()
                     ));
+                }
+                if p.iter().any(|v| !v.is_finite()) {
+                    return Err(input_err!("preshape must be finite, got {p:?}"));
                 }
             }
             Ok(PyGrasp {
