@@ -231,6 +231,10 @@ WRONG_TYPE = {
         lambda: sg.SimulateOptions(friction=np.True_),
         "friction must be a real number, got np.True_",
     ),
+    "PlanOptions spacing=np.array(True)": (
+        lambda: sg.PlanOptions(spacing=np.array(True)),
+        "spacing must be a real number",
+    ),
     "ShakeOptions mass=np.True_": (
         lambda: sg.validate.ShakeOptions(mass=np.True_),
         "mass must be a real number, got np.True_",

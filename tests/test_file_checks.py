@@ -409,6 +409,26 @@ def test_a_plan_takes_grasps_of_one_hand_only():
     assert sg.GraspPlan((barrett,)).grasps == [barrett]
 
 
+def test_a_version_1_plan_still_loads_and_a_partial_control_is_refused(tmp_path):
+    """Version 2 added the quality's outcome and reason, null volumes and the no-load control;
+    a file without them (version 1) reads as before. An NPZ with some of the control's members
+    but not all lost them silently."""
+    doc = copy.deepcopy(_plan().to_dict())
+    assert doc["version"] == 2
+    doc["version"] = 1
+    for g in doc["grasps"]:
+        del g["quality_status"], g["quality_reason"]
+    old = tmp_path / "v1.json"
+    old.write_text(json.dumps(doc))
+    assert [g.epsilon for g in sg.load_plan(old).grasps] == [g.epsilon for g in _plan().grasps]
+    members = plan_arrays(_plan().grasps, "Barrett BH8-280", _plan().stats)
+    del members["control_slip"]
+    path = tmp_path / "partial.npz"
+    np.savez(path, **members)
+    with pytest.raises(sg.PlanError, match="the no-load control needs all of"):
+        sg.load_plan(path)
+
+
 def test_a_file_of_two_hands_and_bad_load_arguments_by_cause(tmp_path):
     """A file whose grasps name two hands' joints was the caller's InputError, without the
     path; load_plan(None) and load_plan(5) raised pathlib's TypeError, and max_bytes of 1.5 or
@@ -435,15 +455,15 @@ def test_result_constructors_name_a_wrong_field():
     fields = {**_fields(g), "validation": None}
     for field, value, message in [
         ("node", -1, "node must be a whole number >= 0 or None, got -1"),
-        ("level", True, "level must be a whole number >= 0 or None, got True"),
-        ("level", 0, "level must be 1 or more"),
+        ("level", True, "level must be a whole number >= 1 or None .*, got True"),
+        ("level", 0, "level must be a whole number >= 1 or None .*, got 0"),
         ("contact_normals", np.zeros((len(g.contact_links), 3)), "got a zero one in row 0"),
         ("preshape", np.zeros(len(g.dofs) - 1), "preshape has 3 values and dofs 4"),
         ("contact_links", "abc", "contact_links must be a list of link names, got 'abc'"),
         ("status", 5, "status must be text, got 5"),
         ("quality", 5, "quality must be a sg.GraspQuality or None, got 5"),
         ("validation", {}, "validation must be a sg.Validation or None"),
-        ("refined", "yes", "expected True or False, got 'yes'"),
+        ("refined", "yes", "refined must be True or False, got 'yes'"),
         ("joints", {}, "joints must name at least one joint"),
     ]:
         with pytest.raises(sg.InputError, match=message):
@@ -453,7 +473,8 @@ def test_result_constructors_name_a_wrong_field():
         ("epsilon", "x", "epsilon must be a real number, got 'x'"),
         ("volume", "x", "volume must be a real number or None"),
         ("status", 3, "status must be text, got 3"),
-        ("wrenches", -1, "expected a non-negative integer, got -1"),
+        ("wrenches", -1, "wrenches must be a whole number >= 0, got -1"),
+        ("epsilon", np.array(True), "epsilon must be a real number, got array\\(True\\)"),
     ]:
         with pytest.raises(sg.InputError, match=message):
             sg.GraspQuality(**{**quality, field: value})

@@ -156,17 +156,26 @@ def test_a_table_blocks_fingers_that_would_pass_below_it(barrett):
 
 def test_a_closed_obstacle_mesh_is_a_solid(barrett):
     """A closed obstacle had no inside: a hand started inside a table's slab was "no_contact"
-    after moving through the solid up to its top face. Now it is a start in collision, for the
-    slab wound either way; an open mesh is still a sheet, and a hand outside the slab meets it
-    as it meets the same faces as a sheet."""
+    after moving through the solid up to its top face. Now a closed mesh is solid on the side
+    its faces point away from: a start in the slab collides; a room wound inward is free
+    inside, as the same faces as a sheet are; a solid holding the object (the slab wound
+    inward, a room wound outward) is refused; an open mesh is still a sheet, and a hand
+    outside the slab meets it as it meets the same faces as a sheet."""
     box = trimesh.creation.box(extents=(0.03, 0.03, 0.03))
     box.apply_translation([0, 0, 0.015])
     slab = trimesh.creation.box(extents=(0.6, 0.6, 0.1))
     slab.apply_translation([0, 0, -0.05])  # the table's top face at z = 0
-    inward = slab.copy()
-    inward.invert()
-    sheet = trimesh.Trimesh(slab.vertices, slab.faces[slab.face_normals[:, 2] > -0.5])
-    assert slab.is_watertight and inward.volume < 0 and not sheet.is_watertight
+
+    def inverted(mesh):
+        turned = mesh.copy()
+        turned.invert()
+        return turned
+
+    def sheet(mesh):  # the same faces but the bottom ones: open
+        return trimesh.Trimesh(mesh.vertices, mesh.faces[mesh.face_normals[:, 2] > -0.5])
+
+    room = inverted(trimesh.creation.box(extents=(2.0, 2.0, 2.0)))
+    assert slab.is_watertight and room.volume < 0 and not sheet(slab).is_watertight
     below = np.eye(4)
     below[:3, 3] = (0.0, 0.0, -0.06)  # the palm in the slab, facing up at the cube
 
@@ -174,11 +183,14 @@ def test_a_closed_obstacle_mesh_is_a_solid(barrett):
         return sg.simulate_grasp(barrett, box, pose, spread=np.radians(60), obstacles=[table])
 
     assert grasp(below, slab).status == "start_collision"
-    assert grasp(below, inward).status == "start_collision"
-    assert grasp(below, sheet).status != "start_collision"
-    above, on_sheet = grasp(palm_down(0.2), slab), grasp(palm_down(0.2), sheet)
-    assert above.status == on_sheet.status and above.joints == on_sheet.joints
-    np.testing.assert_array_equal(above.pose, on_sheet.pose)
+    assert grasp(below, sheet(slab)).status != "start_collision"
+    for block, sheet_of_it in [(slab, sheet(slab)), (room, sheet(room))]:
+        a, b = grasp(palm_down(0.2), block), grasp(palm_down(0.2), sheet_of_it)
+        assert a.status == b.status != "start_collision" and a.joints == b.joints
+        np.testing.assert_array_equal(a.pose, b.pose)
+    for holding in (inverted(slab), inverted(room)):
+        with pytest.raises(sg.InputError, match="obstacle mesh 0 holds the object"):
+            grasp(palm_down(0.2), holding)
 
 
 def test_a_planes_normal_is_a_direction_at_any_length(barrett):

@@ -51,21 +51,20 @@ class Plane:
 
 def _obstacle_mesh(mesh: trimesh.Trimesh) -> tuple[np.ndarray, np.ndarray, bool]:
     """An obstacle mesh as the core takes it: vertices, faces and whether it is closed (a
-    watertight, consistently wound mesh: a solid with an inside, its faces turned outward
-    here if they wind inward; the user's mesh is not changed). An open mesh is a sheet."""
-    faces = np.asarray(mesh.faces, np.int64)
+    watertight, consistently wound mesh, solid on the side its faces point away from; each
+    body by its own winding). An open mesh is a sheet."""
     closed = bool(mesh.is_watertight and mesh.is_winding_consistent)
-    if closed and mesh.volume < 0:
-        faces = faces[:, ::-1]
-    return np.asarray(mesh.vertices, float), np.ascontiguousarray(faces), closed
+    return np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64), closed
 
 
 def make_scene(mesh: trimesh.Trimesh, obstacles: Sequence[Any] = ()) -> _core.Scene:
     """The collision scene of a mesh and its obstacles, with the mesh's torque reference
     (:func:`object_frame`); build it once and reuse it for many grasps. Obstacles are
-    planes (:class:`Plane`, the normal side free) and meshes: a closed (watertight,
-    consistently wound) mesh is a solid a hand may not start in, wound either way; an open
-    one a sheet."""
+    planes (:class:`Plane`, the normal side free) and meshes. A closed (watertight,
+    consistently wound) mesh is solid on the side its faces point away from: wound outward a
+    block a hand may not start in, wound inward an enclosure (a bin, a room) free inside; an
+    :class:`InputError` if one holds the object (a winding the wrong way round). An open mesh
+    is a sheet."""
     if not isinstance(mesh, trimesh.Trimesh):
         raise InputError(f"the object must be a trimesh.Trimesh, got {type(mesh).__name__}")
     check_mesh(mesh, "the object mesh")

@@ -44,7 +44,10 @@ from .errors import InputError, PlanError
 from .plan_stats import PlanStats
 
 PLAN_FORMAT = "sqgrasp_rs.grasp_plan"
-PLAN_VERSION = 1
+#: The plan file format's version. 2 (2026-12-24) adds the quality's outcome and reason, a
+#: null (NaN) volume where none was computed, grasps without a quality and the no-load
+#: control's members; version 1 files load as before.
+PLAN_VERSION = 2
 
 
 #: How the temporary files of :func:`atomic_write` end (a folder's leftovers of a killed
@@ -101,12 +104,20 @@ def check_writable(path: str | Path, error: type[Exception] = InputError) -> Non
     """``error`` unless :func:`atomic_write` could write ``path``: its checks, and a file made
     and removed in its folder (for callers that check their outputs before long work)."""
     target, _ = _write_target(path, error)
+    fd, probe = _temporary_beside(target, ".sqgrasp-probe.", "", error)
+    os.close(fd)
+    os.unlink(probe)
+
+
+def _temporary_beside(
+    path: Path, prefix: str, suffix: str, error: type[Exception]
+) -> tuple[int, str]:
+    """A new file in ``path``'s folder (``tempfile.mkstemp``), or ``error`` saying why none can
+    be made there (read-only, ``/proc``)."""
     try:
-        fd, probe = tempfile.mkstemp(prefix=".sqgrasp-probe.", dir=target.parent)
-        os.close(fd)
-        os.unlink(probe)
+        return tempfile.mkstemp(prefix=prefix, suffix=suffix, dir=path.parent)
     except OSError as exc:
-        raise error(f"{path}: cannot write in {target.parent}: {exc.strerror or exc}") from None
+        raise error(f"{path}: cannot write in {path.parent}: {exc.strerror or exc}") from None
 
 
 @contextmanager
@@ -120,12 +131,7 @@ def atomic_write(
     missing folder, a folder where no file can be made (read-only, ``/proc``); errors while
     writing (a full disk) are the ``OSError`` they are."""
     path, file_mode = _write_target(path, error)
-    try:
-        fd, tmp = tempfile.mkstemp(
-            prefix=f".{path.name}.", suffix=TEMPORARY_SUFFIX, dir=path.parent
-        )
-    except OSError as exc:
-        raise error(f"{path}: cannot write in {path.parent}: {exc.strerror or exc}") from None
+    fd, tmp = _temporary_beside(path, f".{path.name}.", TEMPORARY_SUFFIX, error)
     try:
         # mkstemp makes the file private; give it the mode open() would, or the old file's.
         os.chmod(tmp, file_mode)
@@ -482,8 +488,8 @@ def _dicts_from_npz(z: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
         for k, kind in zip(_OPTIONAL_CONTROL, "bbff", strict=True)
     ]
     control = [c for c in members if c is not None]
-    if len(control) < len(members):
-        control = []  # a plan that predates the no-load control
+    if control and len(control) < len(members):
+        raise PlanError(f"the no-load control needs all of {list(_OPTIONAL_CONTROL)}, or none")
     meta = json.loads(str(a["meta"]))
     names = [str(x) for x in a["joint_names"]]
     off = a["contact_offsets"].astype(int)

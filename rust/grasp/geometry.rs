@@ -271,8 +271,10 @@ pub enum Obstacle {
         /// The plane's normal, pointing into the free side.
         normal: Vector3<f64>,
     },
-    /// A triangle mesh: `closed` (watertight, wound outward, built with inside tests) has an
-    /// inside a hand may not start in; an open one is a sheet.
+    /// A triangle mesh. A `closed` one (watertight and consistently wound, built with inside
+    /// tests) is solid on the side its faces point away from: wound outward, a block a hand
+    /// may not start in; wound inward, an enclosure (a bin, a room) free inside and solid
+    /// outside. An open one is a sheet.
     Mesh {
         /// The mesh, object frame.
         mesh: Box<TriMesh>,
@@ -586,6 +588,31 @@ impl Scene {
             closed,
             frame,
         }
+    }
+
+    /// An input error when a closed obstacle holds the object (its vertex centroid lies in the
+    /// obstacle's solid): every start would collide, and the usual cause is a winding the wrong
+    /// way round (an enclosure meant to be free inside must wind inward).
+    pub fn check_obstacles(&self) -> Result<()> {
+        let centroid = ObjectFrame::of_vertices(self.object.vertices()).centre;
+        let meshes = self.obstacles.iter().filter_map(|o| match o {
+            Obstacle::Mesh { mesh, closed } => Some((mesh, *closed)),
+            Obstacle::Plane { .. } => None,
+        });
+        for (k, (mesh, closed)) in meshes.enumerate() {
+            if closed
+                && mesh
+                    .project_point(&Pose::IDENTITY, to_glam(&centroid.coords), true)
+                    .is_inside
+            {
+                return Err(Error::Input(format!(
+                    "obstacle mesh {k} holds the object: a closed obstacle is solid on the side \
+                     its faces point away from, so a block winds outward and an enclosure (a \
+                     bin, a room) inward; mesh.invert() turns one into the other"
+                )));
+            }
+        }
+        Ok(())
     }
 
     /// The scene with another torque reference (the object's true centre of mass).

@@ -35,6 +35,22 @@ impl GraspStatus {
             GraspStatus::NoContact => "no_contact",
         }
     }
+
+    /// The status of a name ([`GraspStatus::as_str`]), or an input error naming the three.
+    pub fn from_name(name: &str) -> Result<Self> {
+        [
+            GraspStatus::Ok,
+            GraspStatus::StartCollision,
+            GraspStatus::NoContact,
+        ]
+        .into_iter()
+        .find(|s| s.as_str() == name)
+        .ok_or_else(|| {
+            Error::Input(format!(
+                "unknown grasp status {name:?} (ok, start_collision or no_contact)"
+            ))
+        })
+    }
 }
 
 /// Knobs of [`simulate_grasp`]; the defaults are GraspIt!'s autoGrasp.

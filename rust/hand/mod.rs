@@ -61,7 +61,7 @@ pub struct Joint {
 impl Joint {
     /// The value an undriven joint rests at: 0, or its nearer limit when 0 lies outside them.
     pub fn rest(&self) -> f64 {
-        0.0_f64.clamp(self.lower, self.upper)
+        rest_within(self.lower, self.upper)
     }
 
     /// The motion of the child frame relative to the joint frame at joint value `q`.
@@ -137,7 +137,7 @@ fn check_preshapes(dof: &Dof) -> Result<()> {
 }
 
 impl Dof {
-    /// A closing DOF without breakaway, default 0, the default fingertip force; set the other
+    /// A closing DOF without breakaway, no default (its rest), the default fingertip force; set the other
     /// fields with struct update syntax. The range is filled in by [`HandModel::new`].
     pub fn new(name: impl Into<String>, joints: Vec<(usize, f64)>) -> Self {
         Dof {
@@ -324,7 +324,8 @@ fn root_first_order(links: &[Link], joints: &[Joint], palm: usize) -> Result<Vec
 pub const RATIO_RANGE: std::ops::RangeInclusive<f64> = 1e-6..=1e6;
 
 /// Binds every DOF to its joints: checks ratios, offsets, force and preshapes, sets the DOF's
-/// range from its joints' limits (and clamps its default into it), and returns each joint's
+/// range from its joints' limits (and resolves its default: the given value, refused outside the
+/// range, or the rest), and returns each joint's
 /// driver (DOF, ratio, offset).
 fn bind_dofs(dofs: &mut [Dof], joints: &[Joint]) -> Result<Vec<Option<(usize, f64, f64)>>> {
     let mut driver = vec![None; joints.len()];
@@ -406,12 +407,18 @@ fn bind_dofs(dofs: &mut [Dof], joints: &[Joint]) -> Result<Vec<Option<(usize, f6
     Ok(driver)
 }
 
+/// Where a joint or DOF with no value given rests in its range `lower..=upper`: 0, or the
+/// nearer end when 0 lies outside (the one rest rule, for joints and DOFs alike).
+pub fn rest_within(lower: f64, upper: f64) -> f64 {
+    0.0_f64.clamp(lower, upper)
+}
+
 /// A DOF's default once its range is known: the given value, refused outside the range (a
 /// spec's `default = 10` on a spread of 0..π was silently π), or the rest (0, or the nearer end
 /// of the range) where none is given.
 fn resolved_default(dof: &Dof) -> Result<f64> {
     let Some(value) = dof.default else {
-        return Ok(0.0_f64.clamp(dof.lower, dof.upper));
+        return Ok(rest_within(dof.lower, dof.upper));
     };
     if !value.is_finite() {
         return Err(hand_err(format!("dof {}: default is not finite", dof.name)));
@@ -541,8 +548,11 @@ impl HandModel {
 
     /// The DOF defaults (the preshape and open fingers).
     pub fn default_dofs(&self) -> Vec<f64> {
-        // Always given once the hand is built (`bind_dofs` resolves them).
-        self.dofs.iter().map(|d| d.default.unwrap_or(0.0)).collect()
+        // Given once the hand is built (`bind_dofs` resolves them); the rest rule otherwise.
+        self.dofs
+            .iter()
+            .map(|d| d.default.unwrap_or_else(|| rest_within(d.lower, d.upper)))
+            .collect()
     }
 
     /// The preshapes the planner tries: every combination of the non-closing DOFs' preshape

@@ -121,19 +121,16 @@ pub(crate) fn py_bool(value: bool) -> &'static str {
     }
 }
 
-/// Whether `value` is a truth value, Python's `True`/`False` or numpy's `np.True_`: Python
-/// takes either for 1 or 0 in arithmetic, but none is ever a number, a count or an id here.
+/// Whether `value` is a truth value: Python's `True`/`False`, or anything of a numpy boolean
+/// dtype (`np.True_`, `np.array(True)`). Python takes them for 1 or 0 in arithmetic, but none
+/// is ever a number, a count or an id here.
 pub(crate) fn is_bool(value: &Bound<'_, PyAny>) -> bool {
-    if value.is_instance_of::<pyo3::types::PyBool>() {
-        return true;
-    }
-    let kind = value.get_type();
-    let named = |attr: &str, want: &[&str]| {
-        kind.getattr(attr)
-            .and_then(|n| n.extract::<String>())
-            .is_ok_and(|n| want.contains(&n.as_str()))
-    };
-    named("__module__", &["numpy"]) && named("__name__", &["bool", "bool_"])
+    value.is_instance_of::<pyo3::types::PyBool>()
+        || value
+            .getattr("dtype")
+            .and_then(|dtype| dtype.getattr("kind"))
+            .and_then(|kind| kind.extract::<String>())
+            .is_ok_and(|kind| kind == "b")
 }
 
 /// A Python integer as i128, saturating: an integer beyond i128 becomes its sign's extreme (so
@@ -204,18 +201,29 @@ pub(crate) fn optional_real(obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
         .map_err(|_| to_py_err(input_err!("expected a real number, got {}", shown_py(obj))))
 }
 
-/// `value` as a `T`, or an `InputError` "`name` must be `what`, got …" in place of PyO3's
+/// `value` as a `T` (a number, a count, text, a class: never a truth value, which Python
+/// would take for 1), or an `InputError` "`name` must be `what`, got …" in place of PyO3's
 /// unnamed `TypeError` or `OverflowError`: for the fields of the classes users build
-/// themselves (`Grasp(...)`, `GraspQuality(...)`, `Validation(...)`).
+/// themselves (`Grasp(...)`, `GraspQuality(...)`, `Validation(...)`); [`flag`] for a flag.
 pub(crate) fn field<'a, 'py, T>(value: &'a Bound<'py, PyAny>, name: &str, what: &str) -> PyResult<T>
 where
     T: FromPyObject<'a, 'py>,
 {
     let wrong = || to_py_err(input_err!("{name} must be {what}, got {}", shown_py(value)));
-    if is_bool(value) && !what.contains("True or False") {
-        return Err(wrong()); // True is an int to Python, never a count, an id or a number here
+    if is_bool(value) {
+        return Err(wrong());
     }
     value.extract::<T>().map_err(|_| wrong())
+}
+
+/// A flag field: `True` or `False` (numpy's too), or an `InputError` naming `name`.
+pub(crate) fn flag(value: &Bound<'_, PyAny>, name: &str) -> PyResult<bool> {
+    value.extract::<bool>().map_err(|_| {
+        to_py_err(input_err!(
+            "{name} must be True or False, got {}",
+            shown_py(value)
+        ))
+    })
 }
 
 /// [`field`] for an argument that defaults to `None`: `None` when not given or `None`.
@@ -228,13 +236,6 @@ where
     T: FromPyObject<'a, 'py>,
 {
     value.as_ref().map(|v| field(v, name, what)).transpose()
-}
-
-/// A True / False argument with the package's errors, for `#[pyo3(from_py_with = flag_arg)]`
-/// (PyO3's own conversion raises an unnamed `TypeError` for `"yes"` or 1).
-pub(crate) fn flag_arg(obj: &Bound<'_, PyAny>) -> PyResult<bool> {
-    obj.extract::<bool>()
-        .map_err(|_| to_py_err(input_err!("expected True or False, got {}", shown_py(obj))))
 }
 
 /// A count argument with the package's errors, for `#[pyo3(from_py_with = count_arg)]` (keeps a

@@ -36,8 +36,8 @@ pub struct PyScene {
 #[pymethods]
 impl PyScene {
     /// The object mesh (closed: a watertight, consistently wound mesh), obstacle planes
-    /// (point, normal: the normal side is free) and meshes (vertices, faces, closed: wound
-    /// outward with an inside a hand may not start in), and the object's torque reference
+    /// (point, normal: the normal side is free) and meshes (vertices, faces, closed: a solid
+    /// on the side its faces point away from), and the object's torque reference
     /// (`centre` of mass and `max_radius`; default: the vertex centroid and its farthest
     /// vertex).
     #[new]
@@ -94,6 +94,7 @@ impl PyScene {
                 });
             }
             let scene = Scene::new(object, obstacles, closed);
+            scene.check_obstacles()?;
             Ok(match frame {
                 Some(f) => scene.with_frame(f),
                 None => scene,

@@ -9,12 +9,12 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2}
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use super::convert::{count_arg, field, finite_points_from, flag_arg, optional_field, real_array};
+use super::convert::{field, finite_points_from, flag, optional_field, real_array};
 use super::convert::{matrix4_to_py, points_to_py, py_bool, py_option, vectors_to_py};
 use super::errors::{guarded, to_py_err};
 use crate::error::{input_err, Result};
 use crate::geometry::{isometry_from_matrix, ROTATION_TOLERANCE};
-use crate::grasp::{ContactScoring, GraspOutcome};
+use crate::grasp::{ContactScoring, GraspOutcome, GraspStatus};
 use crate::hand::HandModel;
 use crate::plan::PlannedGrasp;
 use crate::quality::{Closure, GraspQuality, STABLE_EPSILON};
@@ -110,7 +110,7 @@ impl PyGraspQuality {
         volume: Bound<'_, PyAny>,
         status: Bound<'_, PyAny>,
         reason: Option<Bound<'_, PyAny>>,
-        #[pyo3(from_py_with = count_arg)] wrenches: usize,
+        #[pyo3(from_py_with = wrench_count)] wrenches: usize,
     ) -> PyResult<Self> {
         let epsilon: f64 = field(&epsilon, "epsilon", "a real number")?;
         let volume: Option<f64> = field(&volume, "volume", "a real number or None")?;
@@ -304,15 +304,18 @@ impl PyValidation {
         control_slip: Option<Bound<'_, PyAny>>,
         control_rotation: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let (flag, real) = ("True or False", "a real number");
-        let held: bool = field(&held, "held", flag)?;
+        let real = "a real number";
+        let held = flag(&held, "held")?;
         let slip: f64 = field(&slip, "slip", real)?;
         let rotation: f64 = field(&rotation, "rotation", real)?;
         let time_held: f64 = field(&time_held, "time_held", real)?;
         let lost_in: Option<String> = field(&lost_in, "lost_in", "a phase's name or None")?;
         let lost_in = lost_in.as_deref();
         let duration: f64 = field(&duration, "duration", real)?;
-        let control_held: Option<bool> = optional_field(&control_held, "control_held", flag)?;
+        let control_held = control_held
+            .as_ref()
+            .map(|v| flag(v, "control_held"))
+            .transpose()?;
         let control_slip: Option<f64> = optional_field(&control_slip, "control_slip", real)?;
         let control_rotation: Option<f64> =
             optional_field(&control_rotation, "control_rotation", real)?;
@@ -659,6 +662,64 @@ fn finite_values(values: Vec<f64>, name: &str) -> Result<Vec<f64>> {
     }
 }
 
+/// `Grasp(level=...)`: `None` or a level, 1 or more (a cut of m superquadrics is level m).
+fn level_field(level: &Option<Bound<'_, PyAny>>) -> PyResult<Option<usize>> {
+    let wanted = "a whole number >= 1 or None (a cut of m superquadrics is level m)";
+    match optional_field::<usize>(level, "level", wanted)? {
+        Some(0) => Err(to_py_err(input_err!("level must be {wanted}, got 0"))),
+        level => Ok(level),
+    }
+}
+
+/// A recorded grasp's contacts: finite points, finite non-zero normals, one each per link.
+fn recorded_contacts(
+    points: &PyReadonlyArray2<'_, f64>,
+    normals: &PyReadonlyArray2<'_, f64>,
+    links: usize,
+) -> Result<(Vec<Point3<f64>>, Vec<Vector3<f64>>)> {
+    let points = finite_points_from(points, "contact_points")?;
+    let normals = finite_points_from(normals, "contact_normals")?;
+    if let Some(i) = normals.iter().position(|n| n.coords == Vector3::zeros()) {
+        return Err(input_err!(
+            "contact_normals must be directions, got a zero one in row {i}"
+        ));
+    }
+    if points.len() != normals.len() || points.len() != links {
+        return Err(input_err!(
+            "{} contact points, {} normals and {links} links disagree",
+            points.len(),
+            normals.len()
+        ));
+    }
+    Ok((points, normals.into_iter().map(|p| p.coords).collect()))
+}
+
+/// A recorded grasp's preshape: one finite value per DOF (`dofs` of them), or none.
+fn recorded_preshape(preshape: Option<Vec<f64>>, dofs: usize) -> Result<Option<Vec<f64>>> {
+    if let Some(p) = &preshape {
+        if p.len() != dofs {
+            return Err(input_err!(
+                "preshape has {} values and dofs {dofs}: each holds one value per DOF",
+                p.len()
+            ));
+        }
+        if p.iter().any(|v| !v.is_finite()) {
+            return Err(input_err!("preshape must be finite, got {p:?}"));
+        }
+    }
+    Ok(preshape)
+}
+
+/// `GraspQuality(wrenches=...)`: a count, named in its error (keeps the default 0 visible).
+fn wrench_count(value: &Bound<'_, PyAny>) -> PyResult<usize> {
+    field(value, "wrenches", "a whole number >= 0")
+}
+
+/// `Grasp(refined=...)`: a flag, named in its error (keeps the default False visible).
+fn refined_flag(value: &Bound<'_, PyAny>) -> PyResult<bool> {
+    flag(value, "refined")
+}
+
 #[pymethods]
 impl PyGrasp {
     /// A grasp from its recorded fields (as a plan file holds them).
@@ -681,21 +742,15 @@ impl PyGrasp {
         level: Option<Bound<'_, PyAny>>,
         validation: Option<Bound<'_, PyAny>>,
         preshape: Option<Bound<'_, PyAny>>,
-        #[pyo3(from_py_with = flag_arg)] refined: bool,
+        #[pyo3(from_py_with = refined_flag)] refined: bool,
     ) -> PyResult<Self> {
         let contact_links: Vec<String> =
             field(&contact_links, "contact_links", "a list of link names")?;
         let status: String = field(&status, "status", "text")?;
         let quality: Option<PyRef<'_, PyGraspQuality>> =
             optional_field(&quality, "quality", "a sg.GraspQuality or None")?;
-        let id = "a whole number >= 0 or None";
-        let node: Option<usize> = optional_field(&node, "node", id)?;
-        let level: Option<usize> = optional_field(&level, "level", id)?;
-        if level == Some(0) {
-            return Err(to_py_err(input_err!(
-                "level must be 1 or more (a cut of m superquadrics is level m), got 0"
-            )));
-        }
+        let node: Option<usize> = optional_field(&node, "node", "a whole number >= 0 or None")?;
+        let level = level_field(&level)?;
         let validation: Option<PyRef<'_, PyValidation>> =
             optional_field(&validation, "validation", "a sg.Validation or None")?;
         let start_pose: PyReadonlyArray2<f64> = real_array(&start_pose, "start_pose")?;
@@ -710,39 +765,12 @@ impl PyGrasp {
             .transpose()?;
         let (joint_names, joint_values) = joint_pairs(&joints)?;
         guarded(|| {
-            let points = finite_points_from(&contact_points, "contact_points")?;
-            let normals = finite_points_from(&contact_normals, "contact_normals")?;
-            if let Some(i) = normals.iter().position(|n| n.coords == Vector3::zeros()) {
-                return Err(input_err!(
-                    "contact_normals must be directions, got a zero one in row {i}"
-                ));
-            }
-            if points.len() != normals.len() || points.len() != contact_links.len() {
-                return Err(input_err!(
-                    "{} contact points, {} normals and {} links disagree",
-                    points.len(),
-                    normals.len(),
-                    contact_links.len()
-                ));
-            }
-            if !["ok", "start_collision", "no_contact"].contains(&status.as_str()) {
-                return Err(input_err!("unknown grasp status {status:?}"));
-            }
+            let (points, normals) =
+                recorded_contacts(&contact_points, &contact_normals, contact_links.len())?;
+            GraspStatus::from_name(&status)?;
             let (names, values) = (joint_names, finite_values(joint_values, "joints")?);
             let dofs = finite_values(dofs.as_array().to_vec(), "dofs")?;
-            let preshape = preshape.map(|p| p.as_array().to_vec());
-            if let Some(p) = &preshape {
-                if p.len() != dofs.len() {
-                    return Err(input_err!(
-                        "preshape has {} values and dofs {}: each holds one value per DOF",
-                        p.len(),
-                        dofs.len()
-                    ));
-                }
-                if p.iter().any(|v| !v.is_finite()) {
-                    return Err(input_err!("preshape must be finite, got {p:?}"));
-                }
-            }
+            let preshape = recorded_preshape(preshape.map(|p| p.as_array().to_vec()), dofs.len())?;
             Ok(PyGrasp {
                 start: matrix_from(&start_pose, "start_pose")?,
                 preshape,
@@ -752,7 +780,7 @@ impl PyGrasp {
                 joints: values,
                 joint_names: Arc::new(names),
                 contact_points: points,
-                contact_normals: normals.into_iter().map(|p| p.coords).collect(),
+                contact_normals: normals,
                 contact_links,
                 status,
                 quality: quality.map(|q| q.clone()),

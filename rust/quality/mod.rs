@@ -207,6 +207,9 @@ pub fn grasp_wrenches(
 /// underflows the norm (1e300 and 1e-300 normals are directions too); `None` for a zero or
 /// non-finite one.
 fn unit_normal(n: &Vector3<f64>) -> Option<Vector3<f64>> {
+    if !n.iter().all(|x| x.is_finite()) {
+        return None; // amax passes over a NaN entry beside numbers
+    }
     let largest = n.amax();
     if !(largest > 0.0 && largest.is_finite()) {
         return None;
