@@ -547,11 +547,6 @@ def _demo_picture(render: Path) -> Path:
     return render.with_name(render.stem + "_grasps.png")
 
 
-def _check_writable(path: Path) -> None:
-    """InputError unless ``path`` can be written (see :func:`plan_io.check_writable`)."""
-    check_writable(path, InputError)
-
-
 def check_outputs(args: argparse.Namespace) -> None:
     """Check every output of the command before it starts (a plan is not lost at its end)."""
     if args.command == "batch":  # plan_dataset checks its out folder before any work
@@ -560,7 +555,7 @@ def check_outputs(args: argparse.Namespace) -> None:
     if args.command == "demo" and not args.no_plan:
         paths.append(_demo_picture(args.render))
     for path in paths:
-        _check_writable(path)
+        check_writable(path, InputError)
     for name in PICTURE_FILES:
         if getattr(args, name, None) is not None:
             picture_path(getattr(args, name))
