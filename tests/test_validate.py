@@ -85,6 +85,16 @@ def test_bad_parameters_raise_input_error(barrett, ball, ball_body, fingertip_gr
     assert validate_grasps(barrett, ball, [], obj=ball_body) == []
 
 
+def test_a_step_out_of_range_is_refused_by_one_rule():
+    """Too coarse and too fine a step get one message that states the whole range."""
+    sg.validate.ShakeOptions(timestep=1.0 / 240.0)  # the default, the coarsest allowed
+    for step in (1.0, 1.0 / 200.0, 1e-6, 0.0):
+        with pytest.raises(
+            sg.InputError, match=r"timestep \(s\) must be at least .* at most 1/240"
+        ):
+            sg.validate.ShakeOptions(timestep=step)
+
+
 # --- Convergence and the MuJoCo oracle over planned grasps -------------------------------
 
 #: Objects of the fixed grasp set: the shipped samples and (when present) four shared meshes.

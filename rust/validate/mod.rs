@@ -89,6 +89,8 @@ enum Bound {
 struct Range {
     lower: Bound,
     upper: f64,
+    /// How the message shows `upper` when its decimal says little (`"1/240 s"`).
+    upper_shown: Option<&'static str>,
 }
 
 impl Range {
@@ -96,20 +98,30 @@ impl Range {
         Range {
             lower: Bound::Positive,
             upper,
+            upper_shown: None,
         }
     }
     const fn between(lower: f64, upper: f64) -> Self {
         Range {
             lower: Bound::AtLeast(lower),
             upper,
+            upper_shown: None,
         }
     }
 }
 
+/// The coarsest shake-test step (s), the documented test's: the convergence test compares it
+/// with half of it (docs/experiments/shake_diagnostics.md).
+pub const MAX_TIMESTEP: f64 = 1.0 / 240.0;
+
 /// 0.1 g to a tonne (kg): rapier's motor constraints turn NaN near 1e200 kg or 1e-200 kg.
 const MASS_RANGE: Range = Range::between(1e-4, 1e3);
-/// Down to 10 µs (s); the upper end, 1/240 s, is checked on its own.
-const TIMESTEP_RANGE: Range = Range::between(1e-5, 1.0);
+/// From 10 µs to [`MAX_TIMESTEP`] (s).
+const TIMESTEP_RANGE: Range = Range {
+    lower: Bound::AtLeast(1e-5),
+    upper: MAX_TIMESTEP + 1e-12,
+    upper_shown: Some("1/240"),
+};
 /// The length of the squeeze and of the gravity phase (s).
 const PHASE_RANGE: Range = Range::between(0.0, 60.0);
 /// Gravity's magnitude, about 100 g (m/s²).
@@ -129,9 +141,11 @@ fn check_ranges(values: &[(&str, f64, Range)]) -> Result<()> {
             Bound::AtLeast(lo) => (v >= lo, format!("at least {}", shown(lo))),
         };
         if !(v.is_finite() && low_ok && v <= range.upper) {
+            let high = range
+                .upper_shown
+                .map_or_else(|| shown(range.upper), str::to_string);
             return Err(input_err!(
-                "{name} must be {low} and at most {}, got {}",
-                shown(range.upper),
+                "{name} must be {low} and at most {high}, got {}",
                 shown(v)
             ));
         }
@@ -146,7 +160,7 @@ pub struct ShakeOptions {
     pub mass: f64,
     /// Coulomb friction between fingers and object.
     pub friction: f64,
-    /// Integration step (s); 1/240 s or finer.
+    /// Integration step (s); [`MAX_TIMESTEP`] (1/240 s) or finer.
     pub timestep: f64,
     /// Length of the squeeze phase, without gravity (s).
     pub squeeze_time: f64,
@@ -291,7 +305,7 @@ impl Default for ShakeOptions {
         ShakeOptions {
             mass: 0.2,
             friction: crate::quality::DEFAULT_FRICTION,
-            timestep: 1.0 / 240.0,
+            timestep: MAX_TIMESTEP,
             squeeze_time: 0.25,
             gravity_time: 0.5,
             gravity: Vector3::new(0.0, 0.0, -9.81),
@@ -348,12 +362,6 @@ impl ShakeOptions {
                 Range::positive(PI),
             ),
         ])?;
-        if self.timestep > 1.0 / 240.0 + 1e-12 {
-            return Err(input_err!(
-                "timestep must be 1/240 s or finer, got {}",
-                self.timestep
-            ));
-        }
         let steps = self.steps();
         if steps > MAX_STEPS {
             return Err(input_err!(
