@@ -461,8 +461,36 @@ def _beyond(f):
     return f
 
 
+def _four_turned(f):
+    f[:4] = f[:4, ::-1]
+    return f
+
+
+def _two_boxes(turn_second: bool) -> trimesh.Trimesh:
+    small = trimesh.creation.box(extents=(0.02, 0.02, 0.02))
+    small.apply_translation((0.1, 0.0, 0.0))
+    faces = np.vstack([_box_with().faces, small.faces[:, ::-1] if turn_second else small.faces])
+    vertices = np.vstack([_box_with().vertices, small.vertices])
+    faces[12:] += 8
+    return trimesh.Trimesh(vertices, faces, process=False)
+
+
+def _open_box_four_turned() -> trimesh.Trimesh:
+    box = _box_with(faces=_four_turned)
+    return trimesh.Trimesh(box.vertices, box.faces[:-1], process=False)
+
+
 BAD_MESHES = {
     "inside out": (lambda: _box_with(faces=lambda f: f[:, ::-1]), "inside out"),
+    # watertight, 4 of 12 faces turned: contacts there pushed outward (a plan's ε was 0.69
+    # where the box's is 0.66) and the uniform strategy approached from inside
+    "wound inconsistently": (
+        lambda: _box_with(faces=_four_turned),
+        "wound inconsistently: the repair turns 4 of its 12 faces",
+    ),
+    "open, wound inconsistently": (_open_box_four_turned, "faces on either side of an edge"),
+    # the total volume is positive, so only the body's own says it is inside out
+    "a body inside out": (lambda: _two_boxes(True), "a body inside out: the repair turns 12 of"),
     "NaN vertex": (lambda: _box_with(vertices=_nan_first), "NaN or infinite"),
     "face beyond the vertices": (lambda: _box_with(faces=_beyond), "faces refer to vertices"),
     # trimesh's areas and volumes overflowed ("zero surface area", numpy warnings, NaN centres)
@@ -487,6 +515,24 @@ def test_a_malformed_or_inside_out_mesh_is_a_mesh_error_wherever_it_enters(mesh,
     make, match = BAD_MESHES[mesh]
     with pytest.raises(sg.MeshError, match=match):
         MESH_ENTRIES[entry](make(), barrett)
+
+
+def test_a_wound_mesh_passes_and_the_repair_the_message_names_mends_it(barrett, tmp_path):
+    """A consistently wound mesh of two outward bodies, or an open one, is accepted; a mesh
+    wound inconsistently, repaired as the message says (or through load_mesh), simulates as
+    the box it is: the same contacts, ε and normals into the object."""
+    sg.sample_surface(_two_boxes(False), count=50)
+    sg.sample_surface(trimesh.Trimesh(_box_with().vertices, _box_with().faces[:-1]), count=50)
+    box, bad = _box_with(), _box_with(faces=_four_turned)
+    pose = sg.plan_grasps(box, barrett, strategy="uniform", refine=0).grasps[0].start_pose
+    truth = sg.simulate_grasp(barrett, box, pose)
+    trimesh.repair.fix_normals(bad, multibody=True)
+    path = tmp_path / "bad.obj"
+    _box_with(faces=_four_turned).export(path)
+    for mended in (bad, sg.load_mesh(path)):
+        g = sg.simulate_grasp(barrett, mended, pose)
+        assert g.epsilon == pytest.approx(truth.epsilon, rel=1e-9)
+        assert np.allclose(g.contact_normals, truth.contact_normals)
 
 
 def test_an_inside_out_box_turned_plans_and_a_nan_obstacle_is_refused(barrett):

@@ -145,10 +145,12 @@ def check_mesh(
 ) -> None:
     """MeshError unless ``mesh`` is a usable triangle mesh: faces, (N, 3) vertices, face
     indices in range, finite coordinates spanning :data:`CLOUD_SPAN` (with ``file_units``, a
-    span some unit of :data:`UNIT_SCALES` brings there), and with ``outward`` not
-    inside out (a watertight, consistently wound mesh of negative volume: its normals point
-    into the object, so every approach would come from inside). :func:`load_mesh` repairs the winding; a mesh made in
-    code can be turned with ``mesh.invert()``."""
+    span some unit of :data:`UNIT_SCALES` brings there), and with ``outward`` wound
+    as :func:`load_mesh` leaves a mesh (see :func:`_winding_problem`): faces wound against
+    their neighbours, or a watertight body inside out, give normals that point into the
+    object, so approaches come from inside and contacts push the wrong way. A mesh made in code
+    is turned with ``mesh.invert()`` or repaired with ``trimesh.repair.fix_normals(mesh,
+    multibody=True)``, as :func:`load_mesh` does."""
     vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
     if len(faces) == 0 or len(vertices) == 0:
         raise MeshError(f"{source}: the mesh has no faces")
@@ -166,11 +168,45 @@ def check_mesh(
         bad = int(np.count_nonzero(~np.all(np.isfinite(vertices), axis=1)))
         raise MeshError(f"{source}: {bad} vertices have NaN or infinite coordinates")
     _check_span(vertices, source, file_units)
-    if outward and mesh.is_watertight and mesh.is_winding_consistent and mesh.volume < 0:
-        raise MeshError(
-            f"{source}: inside out (watertight with volume {mesh.volume:.3g} m³): "
-            "its faces wind inward; mesh.invert() turns it, sg.load_mesh repairs it"
+    problem = _winding_problem(mesh) if outward else None
+    if problem is not None:
+        raise MeshError(f"{source}: {problem}")
+
+
+def _winding_problem(mesh: trimesh.Trimesh) -> str | None:
+    """What is wrong with the winding of ``mesh``, or None where :func:`load_mesh`'s repair
+    (trimesh's ``fix_normals`` on every body) would leave it as it is. Open meshes are taken
+    as wound (their inside is not defined), and so are meshes the repair cannot make
+    consistent either (non-manifold edges). The usual case costs trimesh's cached winding
+    and watertightness tests; only a suspect mesh is repaired, on a copy."""
+    consistent, watertight = mesh.is_winding_consistent, mesh.is_watertight
+    if consistent and not watertight:
+        return None
+    if consistent and mesh.body_count == 1:
+        if mesh.volume >= 0:
+            return None
+        return (
+            f"inside out (watertight with volume {mesh.volume:.3g} m³): its faces wind "
+            "inward; mesh.invert() turns it, sg.load_mesh repairs it"
         )
+    repaired = mesh.copy()
+    trimesh.repair.fix_normals(repaired, multibody=True)
+    if not repaired.is_winding_consistent:
+        return None
+    turned = int(np.count_nonzero(np.any(repaired.faces != np.asarray(mesh.faces), axis=1)))
+    if turned == 0:
+        return None
+    repair = "sg.load_mesh repairs it, or trimesh.repair.fix_normals(mesh, multibody=True)"
+    if not watertight:
+        return (
+            "wound inconsistently: faces on either side of an edge point opposite ways, so "
+            f"some normals point into the object; {repair}"
+        )
+    what = "wound inconsistently" if not consistent else "a body inside out"
+    return (
+        f"{what}: the repair turns {turned} of its {len(mesh.faces)} faces, whose normals "
+        f"point into the object; {repair}"
+    )
 
 
 def clean_mesh(mesh: trimesh.Trimesh, source: str = "<mesh>") -> dict[str, Any]:
