@@ -392,3 +392,57 @@ def test_a_hand_named_twice_is_planned_once_under_its_first_name(tmp_path, sampl
     result = sg.plan_dataset(samples[1], hands=hands, out=out, workers=1, **FAST)
     assert (result.entries, result.ok) == (1, 1)
     assert list(read(out, "objects").hand) == ["barrett"]
+
+
+def _same_tables(a: Path, b: Path) -> None:
+    got, want = read(a, "grasps"), read(b, "grasps")
+    assert got.drop(columns=LIST_COLUMNS).equals(want.drop(columns=LIST_COLUMNS))
+    for column in LIST_COLUMNS:
+        np.testing.assert_array_equal(np.stack(got[column]), np.stack(want[column]))
+    keep = ["object_id", "path", "status", "grasps", "best_epsilon", "plan_file"]
+    assert read(a, "objects")[keep].equals(read(b, "objects")[keep])
+
+
+def test_a_damaged_committed_entry_is_planned_again(tmp_path, samples):
+    """A committed entry whose grasps part is garbage or gone, or whose plan file is gone,
+    is planned again with a warning. It was taken as done: garbage stopped every rerun with
+    pyarrow's ArrowInvalid in the compaction, a deleted part with FileNotFoundError, and a
+    deleted plan left objects.plan_file naming nothing; retry_failed could not mend them."""
+    out, reference = tmp_path / "out", tmp_path / "reference"
+    sg.plan_dataset(samples, out=out, workers=1, **FAST)
+    sg.plan_dataset(samples, out=reference, workers=1, **FAST)
+    objects = read(out, "objects")
+    garbage, gone = (
+        out / "parts" / f"{Path(f).stem}.grasps.parquet" for f in objects.plan_file[:2]
+    )
+    no_plan = out / objects.plan_file[2]
+    garbage.write_bytes(b"garbage")
+    gone.unlink()
+    no_plan.unlink()
+    with pytest.warns(UserWarning, match="damaged") as caught:
+        again = sg.plan_dataset(samples, out=out, workers=1, **FAST)
+    damaged = sorted(str(w.message).split(" [")[0] for w in caught)
+    assert damaged == sorted(objects.path[:3])
+    assert (again.planned, again.skipped, again.ok) == (3, len(samples) - 3, len(samples))
+    assert garbage.stat().st_size > 7 and gone.is_file() and no_plan.is_file()
+    _same_tables(out, reference)
+
+
+def test_a_file_with_the_bytes_of_another_is_planned_once_and_said(tmp_path, samples):
+    """A second path holding the same bytes is planned once, under the first path, and the
+    result and a warning say so (it had no row and no word)."""
+    folder = tmp_path / "meshes"
+    (folder / "a").mkdir(parents=True)
+    (folder / "b").mkdir()
+    first, second = folder / "a" / samples[1].name, folder / "b" / samples[1].name
+    first.write_bytes(samples[1].read_bytes())
+    second.write_bytes(samples[1].read_bytes())
+    (folder / "a" / samples[0].name).write_bytes(samples[0].read_bytes())
+    with pytest.warns(UserWarning, match="the same bytes as") as caught:
+        result = sg.plan_dataset(folder, out=tmp_path / "out", workers=1, **FAST)
+    assert len(caught) == 1 and str(second) in str(caught[0].message)
+    assert result.same_files == [(str(second), str(first))]
+    assert result.entries == 2 and f"same     {second}: the bytes of {first}" in result.summary()
+    assert sorted(read(tmp_path / "out", "objects").path) == sorted(
+        [str(first), str(folder / "a" / samples[0].name)]
+    )

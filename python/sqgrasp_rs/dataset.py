@@ -10,7 +10,9 @@ worker processes (``backend="local"``) or as Ray tasks (``backend="ray"``), and 
     parts/KEY.*.parquet  the per-object results the two tables are compacted from
 
 ``KEY`` is ``<mesh sha256, 16 hex>-<hand>-<options hash>``: an entry is identified by the mesh
-file's content, the hand and the planning options, not by its path. Each entry is committed by
+file's content, the hand and the planning options, not by its path (a file with the bytes of
+an earlier one of the batch is planned once, under the first path: a warning and
+``DatasetResult.same_files`` say which). Each entry is committed by
 renaming its object part into place after its plan and grasp part (every file is written to a
 temporary name in its folder, flushed and renamed), so a killed batch leaves whole entries or
 none; a rerun with the same ``out`` skips the committed ones and plans the rest. The two tables
@@ -184,6 +186,9 @@ class DatasetResult:
     grasps_path: Path
     objects_path: Path
     failures: list[tuple[str, str, str]] = field(default_factory=list)
+    #: (path, path planned instead) of each mesh file with the same bytes as an earlier one
+    #: of the batch: it has no rows of its own.
+    same_files: list[tuple[str, str]] = field(default_factory=list)
 
     def summary(self) -> str:
         rate = 60.0 * self.planned / self.seconds if self.seconds > 0 else 0.0
@@ -196,6 +201,9 @@ class DatasetResult:
             + (f" ({rate:.1f} objects / min planned)" if self.planned else " (nothing to plan)"),
         ]
         lines += [f"failed   {oid} [{hand}]: {err}" for oid, hand, err in self.failures]
+        lines += [
+            f"same     {path}: the bytes of {kept}, planned once" for path, kept in self.same_files
+        ]
         return "\n".join(lines)
 
 
@@ -263,7 +271,7 @@ def plan_dataset(
     _check_hands(hand_keys)
     store = _Store(out)
     with store.locked():
-        entries = _entries(paths, hand_keys, opt_hash)
+        entries, same_files = _entries(paths, hand_keys, opt_hash)
         todo = [e for e in entries if not store.is_done(e, timeout, retry_failed)]
         tracker = _Tracker(entries, progress, t0)
         todo_keys = {e.key for e in todo}
@@ -293,6 +301,7 @@ def plan_dataset(
         seconds=time.perf_counter() - t0,
         grasps_path=store.grasps_path,
         objects_path=store.objects_path,
+        same_files=same_files,
         **counts,
     )
 
@@ -483,18 +492,29 @@ def _canonical_options(plan_options: dict[str, Any], units: str) -> tuple[dict, 
     return options, text, hashlib.sha256(text.encode()).hexdigest()[:10]
 
 
-def _entries(paths: list[Path], hands: list[tuple[str, str]], options: str) -> list[DatasetEntry]:
+def _entries(
+    paths: list[Path], hands: list[tuple[str, str]], options: str
+) -> tuple[list[DatasetEntry], list[tuple[str, str]]]:
+    """The batch's entries, and (path, first path) for each file whose bytes an earlier path
+    of the batch holds: identical files are planned once, under the first path, and each one
+    left out is said in a warning and in :attr:`DatasetResult.same_files`."""
     ids = _object_ids(paths)
     hashes = [_file_sha256(p) for p in paths]
-    entries = []
-    seen: set[str] = set()
+    entries: list[DatasetEntry] = []
+    first: dict[str, str] = {}
+    same: list[tuple[str, str]] = []
     for oid, path, digest in zip(ids, paths, hashes, strict=True):
-        for hand, hand_key in hands:
-            e = DatasetEntry(oid, str(path), digest, hand, hand_key, options)
-            if e.key not in seen:  # identical files are planned once, under the first path
-                seen.add(e.key)
-                entries.append(e)
-    return entries
+        if digest is not None and digest in first:
+            same.append((str(path), first[digest]))
+            warnings.warn(
+                f"{path}: the same bytes as {first[digest]}, planned once under that path",
+                stacklevel=3,
+            )
+            continue
+        if digest is not None:
+            first[digest] = str(path)
+        entries += [DatasetEntry(oid, str(path), digest, h, k, options) for h, k in hands]
+    return entries, same
 
 
 # ----------------------------------------------------------------------------- the worker side
@@ -912,6 +932,7 @@ class _Store:
         self.objects_path = out / "objects.parquet"
         self.grasp_schema, self.object_schema = _schemas()
         self._rows: dict[str, dict[str, Any] | None] = {}
+        self._grasps: dict[str, Any] = {}
 
     @contextlib.contextmanager
     def locked(self) -> Iterator[None]:
@@ -959,10 +980,45 @@ class _Store:
         if row is None or e.mesh_sha256 is None:
             return False
         if row["status"] == "ok":
-            return True
+            damage = self._damage(e, row)
+            if damage is not None:
+                warnings.warn(
+                    f"{e.path} [{e.hand}]: the committed entry {e.key} is damaged ({damage}); "
+                    "planning it again",
+                    stacklevel=3,
+                )
+            return damage is None
         if row["status"] == "timeout" and (timeout is None or timeout > row["timeout"]):
             return False
         return not retry_failed
+
+    def _damage(self, e: DatasetEntry, row: dict[str, Any]) -> str | None:
+        """What is wrong with an ok entry's grasp part or plan file, or None: the part is
+        read whole (and kept for :meth:`compact`) and must hold the object row's grasps; the
+        plan must be a whole NPZ (its ZIP directory readable)."""
+        import zipfile
+
+        import pyarrow.parquet as pq
+
+        try:
+            table = pq.read_table(self._grasp_part(e), schema=self.grasp_schema)
+        except Exception as exc:  # missing, truncated, garbage, another schema
+            return f"its grasps part cannot be read: {type(exc).__name__}: {str(exc)[:120]}"
+        if table.num_rows != row["grasps"]:
+            return f"its grasps part holds {table.num_rows} grasps, its object row {row['grasps']}"
+        plan = self.out / row["plan_file"] if row["plan_file"] else None
+        if plan is None or not plan.is_file() or not zipfile.is_zipfile(plan):
+            return f"its plan file {row['plan_file']} is missing or not a whole NPZ"
+        self._grasps[e.key] = table
+        return None
+
+    def _grasps_of(self, e: DatasetEntry) -> Any:
+        """The grasp part of a committed ok entry (read once, by :meth:`_damage` or here)."""
+        import pyarrow.parquet as pq
+
+        if e.key not in self._grasps:
+            self._grasps[e.key] = pq.read_table(self._grasp_part(e), schema=self.grasp_schema)
+        return self._grasps[e.key]
 
     def grasp_count(self, e: DatasetEntry) -> int:
         row = self._read_object(e)
@@ -983,9 +1039,11 @@ class _Store:
             table = self._grasp_table(e, result["columns"])
             with atomic_write(self._grasp_part(e), "wb") as f:
                 pq.write_table(table, f)
+            self._grasps[e.key] = table
         else:  # a retried entry that fails now keeps no grasps of an earlier run
             self._grasp_part(e).unlink(missing_ok=True)
             plan_file.unlink(missing_ok=True)
+            self._grasps.pop(e.key, None)
         row = _object_row(e, task, result, plan_file.relative_to(self.out) if ok else None)
         table = pa.Table.from_pylist([row], schema=self.object_schema)
         with atomic_write(self._object_part(e), "wb") as f:
@@ -1028,7 +1086,7 @@ class _Store:
             row.update(object_id=e.object_id, path=e.path)
             objects.append(row)
             if row["status"] == "ok":
-                t = pq.read_table(self._grasp_part(e), schema=self.grasp_schema)
+                t = self._grasps_of(e)
                 n = t.num_rows
                 t = t.set_column(0, "object_id", pa.array([e.object_id] * n, pa.string()))
                 grasps.append(t.set_column(1, "path", pa.array([e.path] * n, pa.string())))
