@@ -127,6 +127,29 @@ def test_rigid_motion_moves_the_tree():
         assert surface_error(b.superquadric, carried) < 1e-6
 
 
+@pytest.mark.parametrize("repeats", [3, 10])
+def test_a_repeated_point_counts_once(repeats):
+    """A cloud with every point repeated (shuffled) gives the tree of its distinct points, each
+    node covering every copy; it failed with "only 7 distinct points" (at 10 copies a cut made
+    a half of 70 points at 7 places) and the k-nearest-neighbour graph split into parts."""
+    points, _ = sg.sample_surface(sg.sample_object("bottle"), count=1000, seed=0)
+    order = np.random.default_rng(1).permutation(repeats * len(points))
+    cloud = np.repeat(points, repeats, axis=0)[order]  # cloud[j] is points[order[j] // repeats]
+    source = order // repeats
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", sg.DecompositionWarning)
+        tree = sg.decompose(cloud)
+        alone = sg.decompose(cloud[first := np.sort(np.unique(source, return_index=True)[1])])
+    told = f"{(repeats - 1) * len(points)} of the {repeats * len(points)} points repeat others"
+    assert any(told in str(w.message) for w in caught)
+    # alone, the truth: the tree of the distinct points, in the order of their first copies
+    assert len(tree) == len(alone)
+    for a, b in zip(alone, tree, strict=True):
+        assert a.superquadric == b.superquadric and a.fit_error == b.fit_error
+        covered = np.flatnonzero(np.isin(source, source[first][a.point_indices]))
+        assert np.array_equal(b.point_indices, covered)
+
+
 def test_bad_input():
     with pytest.raises(sg.FitError):
         sg.decompose(np.zeros((5, 3)))
@@ -140,6 +163,24 @@ def test_bad_input():
         small = sg.decompose(sphere)
     assert any("fewer than the 6 leaves" in str(w.message) for w in caught)
     assert small.n < 6 and len(small) == 2 * small.n - 1
+
+
+def test_arguments_decompose_would_ignore_or_misread_are_refused():
+    """max_regions below n was raised to n in silence, count with points was ignored, and a
+    path or None was a FitError (points a superquadric cannot fit) rather than a wrong
+    argument."""
+    points, _ = sg.sample_surface(sg.sample_object("bottle"), count=500, seed=0)
+    with pytest.raises(sg.InputError, match=r"max_regions must be at least n = 6 .* got 5"):
+        sg.decompose(points, max_regions=5)
+    with pytest.raises(sg.InputError, match="max_regions must be at least n = 8"):
+        sg.DecomposeOptions(n=6, max_regions=7).replace(n=8)
+    assert sg.decompose(points, n=3, max_regions=3).split_regions == 3
+    with pytest.raises(sg.InputError, match="count is the samples of a mesh"):
+        sg.decompose(points, count=100)
+    with pytest.raises(sg.InputError, match=r"load it with sg\.load_mesh"):
+        sg.decompose("bottle.obj")
+    with pytest.raises(sg.InputError, match="mesh_or_points"):
+        sg.decompose(None)
 
 
 def test_shared_meshes_finer_cuts_fit_better(shared_meshes, capsys):

@@ -8,10 +8,10 @@ from typing import Any, TypeVar
 F = TypeVar("F", bound=Callable[..., Any])
 
 
-def quote_defaults(func: F, options: Any, names: tuple[str, ...]) -> F:
+def quote_defaults(func: F, options: Any, names: tuple[str, ...], **others: Any) -> F:
     """``func`` with each ``{name}`` of its docstring replaced by ``options.name`` (an options
-    object of the core, made with its defaults); a docstring stripped by ``python -OO`` stays
-    absent."""
+    object of the core, made with its defaults) and each ``{other}`` by its value (a core
+    constant); a docstring stripped by ``python -OO`` stays absent."""
     if func.__doc__ is not None:
-        func.__doc__ = func.__doc__.format(**{k: getattr(options, k) for k in names})
+        func.__doc__ = func.__doc__.format(**{k: getattr(options, k) for k in names}, **others)
     return func

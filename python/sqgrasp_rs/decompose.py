@@ -7,6 +7,7 @@ construction); this module adds its file format and pictures.
 from __future__ import annotations
 
 import json
+import os
 import warnings
 from pathlib import Path
 from typing import Any, cast
@@ -250,7 +251,7 @@ def decompose(
     k: int | None = None,
     seed: int | None = None,
     *,
-    count: int = _core.DEFAULT_TREE_SAMPLES,
+    count: int | None = None,
     options: DecomposeOptions | None = None,
     split_threshold: float | None = None,
     min_region_points: int | None = None,
@@ -259,8 +260,10 @@ def decompose(
     two_sided: bool | None = None,
     surface_weight: float | None = None,
 ) -> DecompositionTree:
-    """Decompose a mesh (sampled evenly with ``count`` points) or an (N, 3) point cloud into a
-    binary tree of 2n − 1 superquadrics by split–merge (paper §II.A–B).
+    """Decompose a mesh (sampled evenly with ``count`` points, default {count}) or an (N, 3)
+    point cloud into a binary tree of 2n − 1 superquadrics by split–merge (paper §II.A–B).
+    A point repeated in the cloud counts once: the tree is that of its distinct points, each
+    node covering every copy (a :class:`DecompositionWarning` says how many repeat).
 
     The knobs are :class:`DecomposeOptions` fields (``options``, with any keyword laid over
     it; ``None`` keeps the core's default: n = {n}, k = {k}, seed {seed}, split threshold
@@ -298,9 +301,17 @@ def decompose(
     if isinstance(mesh_or_points, trimesh.Trimesh):
         from .mesh import sample_surface
 
-        points, _ = sample_surface(mesh_or_points, count=count, seed=opts.seed)
+        samples = _core.DEFAULT_TREE_SAMPLES if count is None else count
+        points, _ = sample_surface(mesh_or_points, count=samples, seed=opts.seed)
+    elif isinstance(mesh_or_points, (str, os.PathLike)):
+        raise InputError(
+            f"decompose takes a trimesh.Trimesh or an (N, 3) point array, got the path "
+            f"{str(mesh_or_points)[:200]!r}: load it with sg.load_mesh first"
+        )
+    elif count is not None:
+        raise InputError("count is the samples of a mesh; the points given are used as they are")
     else:
-        points = as_points(mesh_or_points, error=FitError)
+        points = as_points(mesh_or_points, "mesh_or_points")
     tree = DecompositionTree._from_core(_core.decompose(points, opts))
     for message in tree.warnings:
         warnings.warn(message, DecompositionWarning, stacklevel=2)
@@ -311,4 +322,5 @@ quote_defaults(
     decompose,
     _core.DecomposeOptions(),
     ("n", "k", "seed", "split_threshold", "min_region_points", "region_fit_points"),
+    count=_core.DEFAULT_TREE_SAMPLES,
 )

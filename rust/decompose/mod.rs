@@ -20,7 +20,7 @@ use nalgebra::Point3;
 pub use tree::{DecompositionTree, TreeNode};
 
 use crate::error::{input_err, Error, Result};
-use crate::geometry::{validate_cloud, FreeSpace, Spread};
+use crate::geometry::{validate_cloud, DistinctPoints, FreeSpace, Spread};
 use crate::superquadric::{FitOptions, DEFAULT_SURFACE_WEIGHT};
 use region::RegionFitter;
 
@@ -63,7 +63,7 @@ pub struct DecomposeOptions {
     pub split_threshold: f64,
     /// Regions with fewer points than this are never split.
     pub min_region_points: usize,
-    /// Upper bound on regions the split may produce (default: max(2n, 12), see
+    /// Upper bound on regions the split may produce, at least n (default: max(2n, 12), see
     /// [`SPLIT_REGIONS_PER_LEAF`]).
     pub max_regions: Option<usize>,
     /// Size of the even subsample each region is fitted on.
@@ -110,8 +110,11 @@ impl DecomposeOptions {
                 return Err(input_err!("{name} must be at least 1, got 0"));
             }
         }
-        if self.max_regions == Some(0) {
-            return Err(input_err!("max_regions must be at least 1, got 0"));
+        if let Some(cap) = self.max_regions.filter(|&cap| cap < self.leaves) {
+            return Err(input_err!(
+                "max_regions must be at least n = {} (the split makes the leaves), got {cap}",
+                self.leaves
+            ));
         }
         if !(self.split_threshold.is_finite() && self.split_threshold > 0.0) {
             return Err(input_err!(
@@ -142,6 +145,8 @@ pub struct Decomposition {
 /// When the split stops with fewer than n regions, the region with the largest error is split
 /// further (ignoring the threshold) until there are n; when no region can be split any more
 /// (every region below twice the minimum size), the tree gets fewer leaves and a warning says so.
+/// A point repeated counts once (a warning says how many repeat): the tree is that of the
+/// distinct positions, each node covering every copy of its points.
 pub fn decompose(points: &[Point3<f64>], opts: &DecomposeOptions) -> Result<Decomposition> {
     opts.check()?;
     validate_cloud(
@@ -150,6 +155,30 @@ pub fn decompose(points: &[Point3<f64>], opts: &DecomposeOptions) -> Result<Deco
         Spread::Solid,
         Error::Fit,
     )?;
+    let mut warnings = Vec::new();
+    let distinct = DistinctPoints::of(points);
+    let Some(distinct) = distinct else {
+        return decompose_distinct(points, opts, warnings);
+    };
+    warnings.push(format!(
+        "{} of the {} points repeat others; the tree is fitted to the {} distinct ones, and \
+         each node covers every copy of its points",
+        points.len() - distinct.points.len(),
+        points.len(),
+        distinct.points.len()
+    ));
+    let mut done = decompose_distinct(&distinct.points, opts, warnings)?;
+    done.tree
+        .map_point_indices(|indices| distinct.copies_of(indices));
+    Ok(done)
+}
+
+/// [`decompose`] of a cloud without repeated points.
+fn decompose_distinct(
+    points: &[Point3<f64>],
+    opts: &DecomposeOptions,
+    mut warnings: Vec<String>,
+) -> Result<Decomposition> {
     let fitter = RegionFitter {
         points,
         fit: FitOptions {
@@ -169,7 +198,6 @@ pub fn decompose(points: &[Point3<f64>], opts: &DecomposeOptions) -> Result<Deco
         },
         parallel: opts.parallel,
     };
-    let mut warnings = Vec::new();
     let regions = split::split(&fitter, opts, &mut warnings)?;
     let split_regions = regions.len();
     let tree = merge::merge(&fitter, regions, opts, &mut warnings)?;

@@ -26,8 +26,7 @@ pub(crate) fn split(
     let root = fitter.fit(all.clone(), &all, None, Vec::new())?;
     let max_regions = opts
         .max_regions
-        .unwrap_or((SPLIT_REGIONS_PER_LEAF * opts.leaves).max(MIN_SPLIT_REGIONS))
-        .max(opts.leaves);
+        .unwrap_or((SPLIT_REGIONS_PER_LEAF * opts.leaves).max(MIN_SPLIT_REGIONS));
     let mut regions = vec![root];
     // Regions that turned out uncuttable (a half too small) are not tried again.
     let mut stuck = vec![false];

@@ -95,6 +95,13 @@ impl DecompositionTree {
         Ok(DecompositionTree { nodes, leaves: n })
     }
 
+    /// Replaces every node's point indices by `f` of them (sorted, as they were).
+    pub(crate) fn map_point_indices(&mut self, f: impl Fn(&[u32]) -> Vec<u32>) {
+        for node in &mut self.nodes {
+            node.point_indices = f(&node.point_indices);
+        }
+    }
+
     /// A tree from all its nodes (leaves first, then internal nodes in merge order, as
     /// [`DecompositionTree::nodes`] gives them — a tree read back from a file, say). Parents,
     /// depths and levels are derived from the children and must agree with the given ones.

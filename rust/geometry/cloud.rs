@@ -177,3 +177,66 @@ pub fn principal_axes(points: &[Point3<f64>]) -> PrincipalAxes {
         variances,
     }
 }
+
+/// The distinct positions of a cloud that repeats some: `points[i]` is `distinct[index[i]]`,
+/// and each distinct position comes where its first copy does.
+#[derive(Debug, Clone)]
+pub struct DistinctPoints {
+    /// The positions, each once, in the order of their first copies.
+    pub points: Vec<Point3<f64>>,
+    /// For each input point, its position's index in `points`.
+    pub index: Vec<u32>,
+}
+
+impl DistinctPoints {
+    /// The distinct positions of `points` (exact equality), or `None` when no point repeats.
+    pub fn of(points: &[Point3<f64>]) -> Option<Self> {
+        let mut order: Vec<u32> = (0..points.len() as u32).collect();
+        // + 0.0 makes -0.0 into 0.0, so that the two zeros (equal points) sort together.
+        let key = |i: &u32| points[*i as usize].coords.add_scalar(0.0);
+        order.sort_by(|a, b| {
+            let (p, q) = (key(a), key(b));
+            (p.x.total_cmp(&q.x))
+                .then(p.y.total_cmp(&q.y))
+                .then(p.z.total_cmp(&q.z))
+                .then(a.cmp(b))
+        });
+        let mut first = vec![0u32; points.len()]; // the first copy of each point's position
+        let mut repeats = false;
+        for w in 0..order.len() {
+            let i = order[w] as usize;
+            let same = w > 0 && points[order[w - 1] as usize] == points[i];
+            first[i] = if same {
+                first[order[w - 1] as usize]
+            } else {
+                i as u32
+            };
+            repeats |= same;
+        }
+        if !repeats {
+            return None;
+        }
+        let (mut distinct, mut index) = (Vec::new(), vec![0u32; points.len()]);
+        for i in 0..points.len() {
+            index[i] = if first[i] as usize == i {
+                distinct.push(points[i]);
+                (distinct.len() - 1) as u32
+            } else {
+                index[first[i] as usize]
+            };
+        }
+        Some(DistinctPoints {
+            points: distinct,
+            index,
+        })
+    }
+
+    /// The input indices of the distinct positions `indices` (every copy), sorted.
+    pub fn copies_of(&self, indices: &[u32]) -> Vec<u32> {
+        let mut wanted = vec![false; self.points.len()];
+        indices.iter().for_each(|&d| wanted[d as usize] = true);
+        (0..self.index.len() as u32)
+            .filter(|&i| wanted[self.index[i as usize] as usize])
+            .collect()
+    }
+}

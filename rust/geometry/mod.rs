@@ -13,7 +13,7 @@ mod surface_draws;
 
 pub use cloud::{
     bounding_box, box_diagonal, is_flat, principal_axes, span_problem, validate_cloud, CloudStats,
-    PrincipalAxes, Spread, DEGENERATE_RATIO, DIAGONAL_RANGE,
+    DistinctPoints, PrincipalAxes, Spread, DEGENERATE_RATIO, DIAGONAL_RANGE,
 };
 pub use free_space::FreeSpace;
 pub use kdtree::KdTree;
@@ -54,6 +54,8 @@ pub fn isometry_from_matrix(m: &Matrix4<f64>) -> Option<Isometry3<f64>> {
 
 #[cfg(test)]
 mod tests {
+    use nalgebra::Point3;
+
     use super::*;
 
     #[test]
@@ -66,5 +68,29 @@ mod tests {
         assert!(unit_direction(&Vector3::zeros()).is_none());
         assert!(unit_direction(&Vector3::new(f64::NAN, 1.0, 0.0)).is_none());
         assert!(unit_direction(&Vector3::new(f64::INFINITY, 1.0, 0.0)).is_none());
+    }
+
+    #[test]
+    fn distinct_points_keep_first_copies_in_order_and_find_every_copy() {
+        let p = |x: f64| Point3::new(x, 0.5 * x, -x);
+        let cloud = [p(3.0), p(1.0), p(3.0), p(2.0), p(1.0), p(3.0)];
+        assert!(DistinctPoints::of(&[p(3.0), p(1.0), p(2.0)]).is_none());
+        let d = DistinctPoints::of(&cloud).unwrap();
+        assert_eq!(d.points, vec![p(3.0), p(1.0), p(2.0)]);
+        assert_eq!(d.index, vec![0, 1, 0, 2, 1, 0]);
+        for (i, &k) in d.index.iter().enumerate() {
+            assert_eq!(cloud[i], d.points[k as usize]);
+        }
+        assert_eq!(d.copies_of(&[0]), vec![0, 2, 5]);
+        assert_eq!(d.copies_of(&[1, 2]), vec![1, 3, 4]);
+        // -0.0 and 0.0 are one place, as the fit's distances see them
+        // -0.0 and 0.0 are one place, as the fit's distances see them, with a point between
+        // them in any order of the coordinates
+        let zeros = [
+            Point3::new(-0.0, 1.0, 0.0),
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(0.0, 1.0, 0.0),
+        ];
+        assert_eq!(DistinctPoints::of(&zeros).unwrap().index, vec![0, 1, 0]);
     }
 }
