@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import json
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -132,6 +133,21 @@ def test_save_and_load(bottle_plan, tmp_path, suffix):
     for bad in ("bad.json", "bad.npz", "missing.json"):
         with pytest.raises(sg.PlanError):
             sg.load_plan(tmp_path / bad)
+
+
+def test_a_level_beyond_the_trees_leaves_names_the_level(barrett):
+    """A tree with fewer leaves than n (the cloud allows no more) and a level between them:
+    the core said "cut size must be in 1..=3, got 5", naming neither the level nor why."""
+    from sqgrasp_rs.grasp import make_scene
+
+    sphere = sg.Superquadric([0.05] * 3, [1, 1])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", sg.DecompositionWarning)
+        tree = sg.decompose(sphere.sample_surface(0.02)[0], n=6)
+    assert tree.n < 5
+    opts = sg.PlanOptions(n=6, strategy="level", level=5)
+    with pytest.raises(sg.InputError, match=f"level=5 is beyond the tree's {tree.n} leaves"):
+        sg._core.plan(barrett._model, make_scene(sphere.to_trimesh()), opts, tree=tree)
 
 
 def test_validated_plan_records_the_shake_test(barrett, tmp_path):

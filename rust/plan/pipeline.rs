@@ -10,7 +10,7 @@ use super::options::{PlanOptions, Strategy};
 use super::refine::{refine, RefineContext, RefineSeed};
 use super::stats::PlanStats;
 use crate::decompose::DecompositionTree;
-use crate::error::{Error, Result};
+use crate::error::{input_err, Error, Result};
 use crate::geometry::{isometry_from_matrix, principal_axes};
 use crate::grasp::{GraspOutcome, GraspStatus, HandGeometry, Scene, GRASPABLE_EXTENT};
 use crate::hand::HandModel;
@@ -158,6 +158,14 @@ pub fn plan(
         }
         (Strategy::Greedy, PlanSource::Tree(tree)) => planner.plan_greedy(tree)?,
         (Strategy::Level(m), PlanSource::Tree(tree)) => {
+            if m > tree.leaf_count() {
+                return Err(input_err!(
+                    "level={m} is beyond the tree's {} leaves (the cloud allowed no more of \
+                     the n = {} asked for)",
+                    tree.leaf_count(),
+                    opts.leaves
+                ));
+            }
             let nodes: Vec<usize> = tree.cut(m)?.iter().map(|n| n.id).collect();
             planner.plan_nodes(tree, &nodes)?
         }
