@@ -120,11 +120,23 @@ def test_viewer_state_without_a_browser(bottle, plan):
         assert "not run" not in viewer.info.content
         with pytest.raises(sg.InputError):
             viewer.select(len(plan.grasps))
+        for index in (1.5, True, "1"):  # 1.5 and True showed grasp 1
+            with pytest.raises(sg.InputError, match="grasp index must be a whole number"):
+                viewer.select(index)
+        assert viewer.selected == 1
 
 
 def test_viewer_refuses_what_it_cannot_draw(bottle, plan):
     with pytest.raises(sg.MeshError):
         Viewer(trimesh.Trimesh(), port=0)
+    broken = bottle.copy()
+    broken.vertices[0] = np.nan  # render and export refused it; the viewer served it
+    with pytest.raises(sg.MeshError, match="NaN or infinite"):
+        Viewer(broken, port=0)
+    with pytest.raises(sg.InputError, match="listed must be a whole number"):
+        Viewer(bottle, plan, port=0, listed=2.5)
+    with pytest.raises(sg.InputError, match="block must be True or False"):
+        sg.view(bottle, port=0, block="no")  # "no" is true: it served until Ctrl+C
     alien = plan.grasps[0].replace(joints={"elbow": 0.0})
     with pytest.raises(sg.HandError, match="another hand"):
         Viewer(bottle, sg.GraspPlan([alien]), port=0)

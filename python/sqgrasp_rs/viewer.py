@@ -11,6 +11,7 @@ wheel: the page works offline.
 
 from __future__ import annotations
 
+import numbers
 import socket
 import time
 from pathlib import Path
@@ -19,12 +20,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import trimesh
 
-from ._arrays import as_count, as_path
+from ._arrays import as_count, as_flag, as_path
 from .decompose import DecompositionTree, node_superquadric
 from .errors import InputError, MeshError
 from .export import HAND_COLOUR, OBJECT_COLOUR, check_grasp, join, link_geometry
 from .grasp import SimulateOptions
 from .hand import Hand, plan_hand
+from .mesh import check_mesh
 
 if TYPE_CHECKING:
     from .grasp import Grasp
@@ -147,8 +149,10 @@ class Viewer:
             raise ImportError(
                 "the viewer needs viser: pip install 'sqgrasp_rs[view]' (or pip install viser)"
             ) from exc
-        if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        if not isinstance(mesh, trimesh.Trimesh):
             raise MeshError("the viewer needs the object as a non-empty trimesh.Trimesh")
+        check_mesh(mesh, "the viewer's mesh", outward=False)  # shown as it is wound
+        listed = as_count(listed, "listed")
         from .plan import GraspPlan  # not at the top: plan imports this module's users
 
         _check_kind(plan, GraspPlan, "plan")
@@ -160,7 +164,7 @@ class Viewer:
         # the core's friction rule (finite, >= 0), as for a simulation
         given = None if friction is None else SimulateOptions(friction=friction).friction
         self.friction = self.hand.friction if given is None else given
-        self.grasps: list[Grasp] = [] if plan is None else list(plan.grasps[: max(0, listed)])
+        self.grasps: list[Grasp] = [] if plan is None else list(plan.grasps[:listed])
         for g in self.grasps:
             check_grasp(self.hand, g)
         self.size = float(np.max(mesh.extents))
@@ -282,13 +286,17 @@ class Viewer:
         """Show the ``index``-th listed grasp (0 = the best ε); the dropdown follows."""
         if not self.grasps:
             raise InputError("the viewer has no plan: no grasp to select")
-        if not 0 <= int(index) < len(self.grasps):
-            raise InputError(f"grasp index must be in 0..{len(self.grasps) - 1}, got {index}")
-        if self.grasp_dropdown.value != self._labels[int(index)]:
+        last = len(self.grasps) - 1
+        if isinstance(index, bool) or not isinstance(index, numbers.Integral):
+            raise InputError(f"grasp index must be a whole number in 0..{last}, got {index!r}")
+        index = int(index)
+        if not 0 <= index <= last:
+            raise InputError(f"grasp index must be in 0..{last}, got {index}")
+        if self.grasp_dropdown.value != self._labels[index]:
             # Its callback shows the grasp (viser's stubs call the property read-only).
-            self.grasp_dropdown.value = self._labels[int(index)]  # type: ignore[misc]
+            self.grasp_dropdown.value = self._labels[index]  # type: ignore[misc]
         else:
-            self._show(int(index))
+            self._show(index)
 
     def _show(self, index: int) -> None:
         from viser.transforms import SO3
@@ -442,6 +450,7 @@ def view(
     (default: the plan's) on ``http://host:port`` (``port=0``: any free port). ``hand``
     defaults to the shipped Barrett, ``friction`` (for the cones) to the hand's. With
     ``block`` it serves until Ctrl+C; otherwise it returns the running :class:`Viewer`."""
+    block = as_flag(block, "block")  # before serving: block="no" served forever
     viewer = Viewer(mesh, plan, tree, hand, host=host, port=port, friction=friction)
     if block:
         viewer.wait()
