@@ -263,3 +263,62 @@ def test_decompose_options_replace_overlays_a_copy_and_checks_it():
     assert "two_sided=False" in repr(changed) and "surface_weight=" in repr(changed)
     with pytest.raises(sg.InputError, match="k"):
         base.replace(k=0)
+
+
+def _node_fields(node) -> dict:
+    names = ("id", "superquadric", "parent", "children", "point_indices", "fit_error")
+    return {k: getattr(node, k) for k in (*names, "depth", "level")}
+
+
+def test_trees_and_nodes_made_by_hand_are_checked_by_field():
+    """The constructors pickling uses (and a reader of its own files would): wrong values were
+    PyO3's OverflowError, TypeError ("'ndarray' object is not an instance of 'ndarray'") or
+    ValueError, a text for the nodes an AttributeError; a root missing a point, extra points,
+    split_regions 0, a NaN fit error, level 0 or children (0, 0) were taken."""
+    tree = sg.decompose(sg.sample_object("bottle"), n=3, count=600, seed=0)
+    leaf, root = tree.nodes[0], tree.root
+    TreeNode = type(leaf)
+    assert TreeNode(**_node_fields(leaf)) == leaf and hash(TreeNode(**_node_fields(leaf))) == hash(
+        leaf
+    )
+    assert leaf != root and leaf != "leaf"
+    bad_nodes = {
+        "id": (-1, "id must be a whole number"),
+        "point_indices": (np.arange(10) * 1.5, "point_indices must be whole numbers"),
+        "children": ((1, 2, 3), "children must be two node ids or None"),
+        "fit_error": (float("nan"), "fit error NaN must be finite"),
+        "level": (0, "level 0"),
+        "superquadric": ("sphere", "superquadric must be a sg.Superquadric"),
+        "depth": (True, "depth must be a whole number"),
+    }
+    for name, (value, message) in bad_nodes.items():
+        error = sg.FitError if name in ("fit_error", "level") else sg.InputError
+        with pytest.raises(error, match=message):
+            TreeNode(**{**_node_fields(leaf), name: value})
+    with pytest.raises(sg.FitError, match=r"children \(0, 0\) must be two distinct"):
+        TreeNode(**{**_node_fields(root), "children": (0, 0)})
+    Tree = type(tree)
+    pts = tree.points
+    for args, error, message in (
+        (("abc", pts), sg.InputError, "nodes must be a list of sg.TreeNode"),
+        ((tree.nodes, pts, [1]), sg.InputError, "warnings must be a list of messages"),
+        ((tree.nodes, pts, [], -1), sg.InputError, "split_regions must be a whole number"),
+        ((tree.nodes, pts, [], 0), sg.FitError, "split_regions 0 is fewer than the tree's 3"),
+        ((tree.nodes, pts[:-1]), sg.FitError, "but the cloud has"),
+        ((tree.nodes, np.vstack([pts, pts[:1]])), sg.FitError, "the root covers 600 of"),
+    ):
+        with pytest.raises(error, match=message):
+            Tree(*args)
+    assert Tree(tree.nodes, pts, [], 3).split_regions == 3
+    report = sg.fit_superquadric(pts, seed=0).fit_info
+    FitReport, fields = type(report), report.__reduce__()[1]
+    assert FitReport(*fields) == report
+    for at, value, message in (
+        (2, -1, "iterations must be a whole number"),
+        (3, 5, "start must be a start's name"),
+        (4, [1, 2], "start_costs must be a list of"),
+        (4, [(fields[3], float("nan"))], "has cost NaN; a cost is >= 0"),
+        (3, "warm_7", '"warm_7" is not among the starts tried'),
+    ):
+        with pytest.raises(sg.InputError, match=message):
+            FitReport(*fields[:at], value, *fields[at + 1 :])

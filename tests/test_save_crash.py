@@ -17,6 +17,7 @@ import stat
 import subprocess
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -42,9 +43,9 @@ def _big_objects(source: Path) -> dict[str, tuple[object, object]]:
     """(old, new) objects per kind, the new one large (a real plan's grasps replicated)."""
     plan = sg.load_plan(source)
     tree = sg.decompose(sg.sample_object("bottle"), n=3, count=800)
-    big_tree = sg.DecompositionTree(
-        tree.nodes, np.tile(tree.points, (30, 1)), tree.warnings, tree.split_regions
-    )
+    with warnings.catch_warnings():  # each point thirty times: the tree of the 800, large
+        warnings.simplefilter("ignore", sg.DecompositionWarning)
+        big_tree = sg.decompose(np.tile(tree.points, (30, 1)), n=3)
     return {
         "plan.npz": (plan, sg.GraspPlan(plan.grasps * 12, plan.stats, plan.hand_name)),
         "plan.json": (plan, sg.GraspPlan(plan.grasps * 3, plan.stats, plan.hand_name)),

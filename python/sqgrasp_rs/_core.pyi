@@ -335,11 +335,13 @@ class TreeNode:
         superquadric: Superquadric,
         parent: int | None,
         children: tuple[int, int] | None,
-        point_indices: npt.NDArray[np.int64],
+        point_indices: npt.ArrayLike,
         fit_error: float,
         depth: int,
         level: int,
     ) -> TreeNode: ...
+    def __eq__(self, other: object, /) -> bool: ...
+    def __hash__(self) -> int: ...
     @property
     def id(self) -> int: ...
     @property
@@ -365,7 +367,7 @@ class DecompositionTree:
         cls,
         nodes: list[TreeNode],
         points: npt.ArrayLike,
-        warnings: list[str] = ...,
+        warnings: list[str] | None = None,
         split_regions: int | None = None,
     ) -> Self: ...
     @property

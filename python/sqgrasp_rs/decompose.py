@@ -116,8 +116,9 @@ class DecompositionTree(_core.DecompositionTree):
     ) -> DecompositionTree:
         """A tree of ``nodes`` over ``points``; each node's superquadric becomes the package's
         class (files and pictures need it), whichever class it was given as."""
-        nodes = [_package_node(n) for n in nodes]
-        return super().__new__(cls, nodes, points, list(warnings or []), split_regions)
+        if isinstance(nodes, (list, tuple)) and all(isinstance(n, TreeNode) for n in nodes):
+            nodes = [_package_node(n) for n in nodes]  # else the core names what is wrong
+        return super().__new__(cls, nodes, points, warnings, split_regions)
 
     @classmethod
     def _from_core(cls, core: _core.DecompositionTree) -> DecompositionTree:

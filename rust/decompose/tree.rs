@@ -25,6 +25,35 @@ pub struct TreeNode {
     pub level: usize,
 }
 
+impl TreeNode {
+    /// The invariants of one node, whatever tree it is in: a fit error finite and ≥ 0, a
+    /// level ≥ 1 (the root's), and children, if any, two distinct earlier nodes.
+    pub fn check(&self) -> Result<()> {
+        if !(self.fit_error.is_finite() && self.fit_error >= 0.0) {
+            return Err(Error::Fit(format!(
+                "node {}: fit error {} must be finite and at least 0",
+                self.id, self.fit_error
+            )));
+        }
+        if self.level == 0 {
+            return Err(Error::Fit(format!(
+                "node {}: level 0; the root's level is 1 and every other node's more",
+                self.id
+            )));
+        }
+        if let Some([a, b]) = self.children {
+            if a == b || a.max(b) >= self.id {
+                return Err(Error::Fit(format!(
+                    "node {}: its children ({a}, {b}) must be two distinct earlier nodes that \
+                     no other node merges",
+                    self.id
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// A binary tree of superquadrics over a point cloud.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DecompositionTree {
@@ -149,6 +178,36 @@ impl DecompositionTree {
         Ok(tree)
     }
 
+    /// Checks the tree against the cloud of `count` points it is said to cover: its root (so
+    /// every cut) covers each point exactly once.
+    pub fn check_cloud(&self, count: usize) -> Result<()> {
+        let root = &self.root().point_indices;
+        if let Some(&bad) = root.iter().find(|&&i| i as usize >= count) {
+            return Err(Error::Fit(format!(
+                "a node covers point {bad}, but the cloud has {count} points"
+            )));
+        }
+        if root.len() != count {
+            return Err(Error::Fit(format!(
+                "the root covers {} of the cloud's {count} points; a tree covers each point once",
+                root.len()
+            )));
+        }
+        Ok(())
+    }
+
+    /// Checks a count of split regions said to have made this tree: the split makes at least
+    /// the n leaves.
+    pub fn check_split_regions(&self, regions: usize) -> Result<()> {
+        if regions < self.leaves {
+            return Err(Error::Fit(format!(
+                "split_regions {regions} is fewer than the tree's {} leaves",
+                self.leaves
+            )));
+        }
+        Ok(())
+    }
+
     /// Every node: leaves 0..n, then internal nodes in merge order, the root last.
     pub fn nodes(&self) -> &[TreeNode] {
         &self.nodes
@@ -199,16 +258,11 @@ impl DecompositionTree {
 fn check_structure(nodes: &[TreeNode], n: usize) -> Result<()> {
     let mut taken = vec![false; nodes.len()];
     for node in nodes {
-        if !(node.fit_error.is_finite() && node.fit_error >= 0.0) {
-            return Err(Error::Fit(format!(
-                "node {}: fit error {} must be finite and at least 0",
-                node.id, node.fit_error
-            )));
-        }
+        node.check()?;
         let Some([a, b]) = node.children else {
             continue;
         };
-        if a == b || a.max(b) >= node.id || taken[a] || taken[b] {
+        if taken[a] || taken[b] {
             return Err(Error::Fit(format!(
                 "node {}: its children ({a}, {b}) must be two distinct earlier nodes that no \
                  other node merges",

@@ -4,7 +4,9 @@
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
-use super::convert::{finite_points_from, points_from, points_to_py, real_array};
+use super::convert::{
+    field, finite_points_from, optional_field, points_from, points_to_py, real_array,
+};
 use super::errors::{guarded, interruptible, to_py_err};
 use super::options::{count_from, keyword_options_methods, seed_from};
 use super::results::{reduce_through_new, Reduced};
@@ -136,6 +138,25 @@ keyword_options_methods!(
     }
 );
 
+/// A node's point indices: an array or list of whole numbers in 0..2**32.
+fn node_point_indices(value: &Bound<'_, PyAny>) -> PyResult<Vec<u32>> {
+    let wrong = || {
+        to_py_err(input_err!(
+            "point_indices must be whole numbers from 0 to 2**32 - 1, got {}",
+            super::convert::shown_py(value)
+        ))
+    };
+    let given: Vec<i64> = match value.extract::<PyReadonlyArray1<'_, i64>>() {
+        Ok(array) => array.as_array().to_vec(),
+        Err(_) if !super::convert::is_bool(value) => value.extract().map_err(|_| wrong())?,
+        Err(_) => return Err(wrong()),
+    };
+    given
+        .into_iter()
+        .map(|i| u32::try_from(i).map_err(|_| wrong()))
+        .collect()
+}
+
 /// One superquadric of a decomposition tree. `level` is the smallest m for which the node is
 /// part of `tree.cut(m)` (the root has level 1); `depth` counts edges from the root;
 /// `fit_error` is the mean |radial distance| (m) of the node's points to its superquadric.
@@ -168,35 +189,59 @@ impl PyTreeNode {
                         level))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        id: usize,
-        superquadric: Bound<'_, PySuperquadric>,
-        parent: Option<usize>,
-        children: Option<(usize, usize)>,
-        point_indices: PyReadonlyArray1<'_, i64>,
-        fit_error: f64,
-        depth: usize,
-        level: usize,
+        id: Bound<'_, PyAny>,
+        superquadric: Bound<'_, PyAny>,
+        parent: Option<Bound<'_, PyAny>>,
+        children: Option<Bound<'_, PyAny>>,
+        point_indices: Bound<'_, PyAny>,
+        fit_error: Bound<'_, PyAny>,
+        depth: Bound<'_, PyAny>,
+        level: Bound<'_, PyAny>,
     ) -> PyResult<Self> {
-        let idx = point_indices
-            .as_array()
-            .iter()
-            .map(|&i| u32::try_from(i).map_err(|_| input_err!("point index {i} out of range")))
-            .collect::<Result<Vec<u32>>>()
-            .map_err(to_py_err)?;
+        let whole = "a whole number >= 0";
+        let superquadric: Bound<'_, PySuperquadric> =
+            field(&superquadric, "superquadric", "a sg.Superquadric")?;
+        let children: Option<(usize, usize)> =
+            optional_field(&children, "children", "two node ids or None")?;
         let inner = TreeNode {
-            id,
+            id: field(&id, "id", whole)?,
             superquadric: superquadric.get().inner.clone(),
-            parent,
+            parent: optional_field(&parent, "parent", "a node id or None")?,
             children: children.map(|(a, b)| [a, b]),
-            point_indices: idx,
-            fit_error,
-            depth,
-            level,
+            point_indices: node_point_indices(&point_indices)?,
+            fit_error: field(&fit_error, "fit_error", "a real number")?,
+            depth: field(&depth, "depth", whole)?,
+            level: field(&level, "level", whole)?,
         };
+        guarded(|| inner.check())?;
         Ok(PyTreeNode {
             inner,
             superquadric: superquadric.unbind(),
         })
+    }
+
+    /// Two nodes are equal when every field is (their superquadrics compared as values).
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<PyTreeNode>()
+            .is_ok_and(|o| o.get().inner == self.inner)
+    }
+    /// A hash consistent with `==`.
+    fn __hash__(&self) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut hasher = std::collections::hash_map::DefaultHasher::new();
+        let n = &self.inner;
+        (
+            n.id,
+            n.parent,
+            n.children,
+            &n.point_indices,
+            n.depth,
+            n.level,
+        )
+            .hash(&mut hasher);
+        (n.fit_error + 0.0).to_bits().hash(&mut hasher);
+        hasher.finish()
     }
 
     /// Position in `tree.nodes`: leaves are 0..n, the root is 2n − 2.
@@ -298,29 +343,33 @@ impl PyDecompositionTree {
     /// A tree from its nodes (checked: ids in order, 2n − 1 of them, parents, depths and levels
     /// consistent with the children) and the cloud it covers.
     #[new]
-    #[pyo3(signature = (nodes, points, warnings=Vec::new(), split_regions=None))]
+    #[pyo3(signature = (nodes, points, warnings=None, split_regions=None))]
     fn new(
-        nodes: Vec<Bound<'_, PyTreeNode>>,
+        nodes: Bound<'_, PyAny>,
         points: Bound<'_, PyAny>,
-        warnings: Vec<String>,
-        split_regions: Option<usize>,
+        warnings: Option<Bound<'_, PyAny>>,
+        split_regions: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let nodes: Vec<Bound<'_, PyTreeNode>> = field(&nodes, "nodes", "a list of sg.TreeNode")?;
+        let warnings: Option<Vec<String>> =
+            optional_field(&warnings, "warnings", "a list of messages")?;
+        let split_regions: Option<usize> = optional_field(
+            &split_regions,
+            "split_regions",
+            "a whole number >= 0 or None",
+        )?;
         let points: PyReadonlyArray2<f64> = real_array(&points, "points")?;
         let pts = guarded(|| finite_points_from(&points, "points"))?;
         let core: Vec<TreeNode> = nodes.iter().map(|n| n.get().inner.clone()).collect();
-        let count = pts.len();
         let inner = guarded(|| {
-            if let Some(bad) = core
-                .iter()
-                .flat_map(|n| n.point_indices.iter())
-                .find(|&&i| i as usize >= count)
-            {
-                return Err(crate::Error::Fit(format!(
-                    "a node covers point {bad}, but the cloud has {count} points"
-                )));
+            let tree = DecompositionTree::from_nodes(core)?;
+            tree.check_cloud(pts.len())?;
+            if let Some(regions) = split_regions {
+                tree.check_split_regions(regions)?;
             }
-            DecompositionTree::from_nodes(core)
+            Ok(tree)
         })?;
+        let warnings = warnings.unwrap_or_default();
         Ok(PyDecompositionTree {
             inner,
             nodes: nodes.into_iter().map(Bound::unbind).collect(),

@@ -7,8 +7,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::convert::{
-    count_arg, faces_from, finite_points_from, in_place, matrix4_to_py, points_from, points_to_py,
-    pose_from, saturating_int, values_to_py, vectors_to_py,
+    count_arg, faces_from, field, finite_points_from, in_place, matrix4_to_py, points_from,
+    points_to_py, pose_from, saturating_int, values_to_py, vectors_to_py,
 };
 use super::errors::{guarded, interruptible, to_py_err};
 use super::results::{reduce_through_new, Reduced};
@@ -328,6 +328,34 @@ pub struct PyFitReport {
     points_used: usize,
 }
 
+impl PyFitReport {
+    /// What a report of a fit must hold: a finite mean radial error and cost, each ≥ 0,
+    /// screening costs ≥ 0 (not NaN), and a winning start among those tried.
+    fn check(&self) -> crate::error::Result<()> {
+        let measure = |v: f64| v.is_finite() && v >= 0.0;
+        if !(measure(self.mean_radial_error) && measure(self.cost)) {
+            return Err(input_err!(
+                "a fit report needs a finite mean_radial_error and cost, each >= 0, got {} and \
+                 {}",
+                self.mean_radial_error,
+                self.cost
+            ));
+        }
+        if let Some((name, c)) = self.start_costs.iter().find(|(_, c)| c.is_nan() || *c < 0.0) {
+            return Err(input_err!(
+                "start_costs: start {name:?} has cost {c}; a cost is >= 0"
+            ));
+        }
+        if !self.start_costs.iter().any(|(name, _)| *name == self.start) {
+            return Err(input_err!(
+                "start {:?} is not among the starts tried (start_costs)",
+                self.start
+            ));
+        }
+        Ok(())
+    }
+}
+
 impl From<&FitReport> for PyFitReport {
     fn from(r: &FitReport) -> Self {
         PyFitReport {
@@ -351,30 +379,28 @@ impl PyFitReport {
     #[new]
     #[pyo3(signature = (mean_radial_error, cost, iterations, start, start_costs, points_used))]
     fn new(
-        mean_radial_error: f64,
-        cost: f64,
-        iterations: usize,
-        start: String,
-        start_costs: Vec<(String, f64)>,
-        points_used: usize,
+        mean_radial_error: Bound<'_, PyAny>,
+        cost: Bound<'_, PyAny>,
+        iterations: Bound<'_, PyAny>,
+        start: Bound<'_, PyAny>,
+        start_costs: Bound<'_, PyAny>,
+        points_used: Bound<'_, PyAny>,
     ) -> PyResult<Self> {
-        let measure = |v: f64| v.is_finite() && v >= 0.0;
-        if !(measure(mean_radial_error) && measure(cost)) {
-            return Err(to_py_err(input_err!(
-                "a fit report needs a finite mean_radial_error and cost, each >= 0, got {} and \
-                 {}",
-                mean_radial_error,
-                cost
-            )));
-        }
-        Ok(PyFitReport {
-            mean_radial_error,
-            cost,
-            iterations,
-            start,
-            start_costs,
-            points_used,
-        })
+        let whole = "a whole number >= 0";
+        let report = PyFitReport {
+            mean_radial_error: field(&mean_radial_error, "mean_radial_error", "a real number")?,
+            cost: field(&cost, "cost", "a real number")?,
+            iterations: field(&iterations, "iterations", whole)?,
+            start: field(&start, "start", "a start's name")?,
+            start_costs: field(
+                &start_costs,
+                "start_costs",
+                "a list of (start's name, cost) pairs",
+            )?,
+            points_used: field(&points_used, "points_used", whole)?,
+        };
+        guarded(|| report.check())?;
+        Ok(report)
     }
     /// A hash consistent with `==`.
     fn __hash__(&self) -> u64 {
