@@ -136,15 +136,6 @@ def _material(name: str, colour: Sequence[int]) -> Any:
     )
 
 
-def _plan_hand(plan: GraspPlan, hand: Hand | None) -> Hand:
-    hand = plan_hand(hand, plan.hand_name)
-    if plan.hand_name and plan.hand_name != hand.name:
-        raise HandError(
-            f"the plan was made with hand {plan.hand_name!r}; pass that hand, not {hand.name!r}"
-        )
-    return hand
-
-
 def gltf_scene(
     plan: GraspPlan, mesh: trimesh.Trimesh, k: int = 10, hand: Hand | None = None
 ) -> trimesh.Scene:
@@ -156,7 +147,7 @@ def gltf_scene(
         raise InputError(f"k must be at least 1, got {k}")
     if not plan.grasps:
         raise PlanError("the plan holds no grasp to export")
-    hand = _plan_hand(plan, hand)
+    hand = plan_hand(hand, plan.hand_name)
     scene = trimesh.Scene()
     obj = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
     obj.visual = _material("object", OBJECT_COLOUR)
