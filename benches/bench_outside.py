@@ -94,7 +94,7 @@ def timed_tree(
                 n=LEAVES,
                 seed=0,
                 two_sided=two_sided,
-                surface_weight=weight,
+                surface_weight=weight if two_sided else None,  # the paper's fit has no λ
                 max_regions=max_regions,
             )
         best = min(best, time.perf_counter() - t0)

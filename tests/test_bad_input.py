@@ -205,6 +205,15 @@ WRONG_TYPE = {
         lambda: sg.FitOptions(surface_weight="a"),
         "surface_weight must be a real number, got 'a'",
     ),
+    # a λ for a fit that has no surface term did nothing (the default fit is one-sided)
+    "FitOptions surface_weight=100, one-sided": (
+        lambda: sg.FitOptions(surface_weight=100.0),
+        r"surface_weight 100 weighs the two-sided fit's surface term: give two_sided=True",
+    ),
+    "DecomposeOptions surface_weight=3, then one-sided": (
+        lambda: sg.DecomposeOptions(two_sided=True, surface_weight=3.0).replace(two_sided=False),
+        r"surface_weight 3 weighs the two-sided fit's",
+    ),
     "FitOptions max_points=-1": (
         lambda: sg.FitOptions(max_points=-1),
         "max_points must be a non-negative integer",

@@ -122,7 +122,7 @@ impl DecomposeOptions {
                 self.split_threshold
             ));
         }
-        match crate::superquadric::surface_weight_problem(self.surface_weight) {
+        match crate::superquadric::surface_weight_problem(self.surface_weight, self.two_sided) {
             Some(problem) => Err(Error::Input(problem)),
             None => Ok(()),
         }

@@ -341,7 +341,11 @@ impl PyFitReport {
                 self.cost
             ));
         }
-        if let Some((name, c)) = self.start_costs.iter().find(|(_, c)| c.is_nan() || *c < 0.0) {
+        if let Some((name, c)) = self
+            .start_costs
+            .iter()
+            .find(|(_, c)| c.is_nan() || *c < 0.0)
+        {
             return Err(input_err!(
                 "start_costs: start {name:?} has cost {c}; a cost is >= 0"
             ));

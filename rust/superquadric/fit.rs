@@ -54,11 +54,21 @@ const REFINE_TIE: f64 = 1.02;
 /// nodes further onto the object but double to quadruple the radial error (README).
 pub const DEFAULT_SURFACE_WEIGHT: f64 = 1.0;
 
-/// Why `weight` is not a two-sided fit's λ (finite and ≥ 0), or `None`: the one rule for the
-/// fit's and the decomposition's options.
-pub fn surface_weight_problem(weight: f64) -> Option<String> {
-    (!(weight.is_finite() && weight >= 0.0))
-        .then(|| format!("surface_weight must be non-negative and finite, got {weight}"))
+/// Why `weight` is not a two-sided fit's λ (finite and ≥ 0), or one given to a fit that is not
+/// two-sided (which has no surface term: the weight did nothing), or `None`: the one rule for
+/// the fit's and the decomposition's options.
+pub fn surface_weight_problem(weight: f64, two_sided: bool) -> Option<String> {
+    if !(weight.is_finite() && weight >= 0.0) {
+        return Some(format!(
+            "surface_weight must be non-negative and finite, got {weight}"
+        ));
+    }
+    (!two_sided && weight != DEFAULT_SURFACE_WEIGHT).then(|| {
+        format!(
+            "surface_weight {weight} weighs the two-sided fit's surface term: give \
+             two_sided=True with it (the paper's one-sided fit has none)"
+        )
+    })
 }
 
 type Mat11 = SMatrix<f64, 11, 11>;
@@ -156,7 +166,7 @@ impl FitOptions {
                 "max_iterations and screen_iterations must be at least 1"
             ));
         }
-        match surface_weight_problem(self.surface_weight) {
+        match surface_weight_problem(self.surface_weight, self.two_sided) {
             Some(problem) => Err(crate::error::Error::Input(problem)),
             None => Ok(()),
         }
