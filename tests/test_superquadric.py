@@ -234,3 +234,17 @@ def test_inside_outside_is_exact_across_the_sizes_and_ratios_a_superquadric_may_
 def test_fit_rejects_malformed_arguments(points):
     with pytest.raises(sg.InputError):
         sg.fit_superquadric(points)
+
+
+def test_a_centre_too_far_for_the_digits_of_its_points_is_refused():
+    """A 5 cm superquadric centred 1e300 m away was taken, and its 259 samples were one point;
+    up to 1e8 of its size away its samples stay distinct points on its surface."""
+    pose = np.eye(4)
+    pose[0, 3] = 1e300
+    with pytest.raises(sg.InputError, match="centre may lie at most 1e8 times its largest size"):
+        sg.Superquadric([0.05, 0.03, 0.02], [1.0, 1.0], pose)
+    pose[0, 3] = 0.99e8 * 0.05
+    far = sg.Superquadric([0.05, 0.03, 0.02], [1.0, 1.0], pose)
+    points, _ = far.sample_surface(0.01)
+    assert len(np.unique(points, axis=0)) == len(points) > 20
+    assert np.allclose(far.inside_outside(points), 1.0, atol=1e-3)

@@ -19,11 +19,16 @@ pub const SIZE_RANGE: std::ops::RangeInclusive<f64> = 1e-12..=1e9;
 /// a ratio of 1e20 it reached the smallest size and F came out several hundred times too large.
 /// A fit's sizes lie within a ratio of 1e4.
 pub const MAX_ASPECT_RATIO: f64 = 1e6;
+/// Farthest a superquadric's centre may lie from the origin, in multiples of its largest size.
+/// Its points carry about 16 digits, so at 1e8 sizes away a point keeps 8 digits of its place
+/// on the surface; a 5 cm superquadric centred 1e300 m away sampled 259 copies of one point.
+/// A fit's centre lies within its cloud, at most a few diagonals from its sizes.
+pub const MAX_CENTRE_DISTANCE_IN_SIZES: f64 = 1e8;
 
 /// A superquadric in the object frame: sizes (a1, a2, a3), shape exponents (ε1, ε2) and a rigid
 /// pose mapping local coordinates to the object frame. The constructor enforces the invariants
 /// (sizes in [`SIZE_RANGE`] within [`MAX_ASPECT_RATIO`] of each other, ε in [MIN_SHAPE,
-/// MAX_SHAPE]).
+/// MAX_SHAPE], the centre within [`MAX_CENTRE_DISTANCE_IN_SIZES`] of the origin).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Superquadric {
     scale: Vector3<f64>,
@@ -64,6 +69,14 @@ impl Superquadric {
             && pose.rotation.coords.iter().all(|c| c.is_finite());
         if !finite {
             return Err(input_err!("superquadric pose must be finite"));
+        }
+        let distance = pose.translation.vector.amax();
+        if distance > MAX_CENTRE_DISTANCE_IN_SIZES * largest {
+            return Err(input_err!(
+                "a superquadric's centre may lie at most {MAX_CENTRE_DISTANCE_IN_SIZES:e} times \
+                 its largest size ({largest:e} m) from the origin, got a coordinate of \
+                 {distance:e} m: its points would lose their digits"
+            ));
         }
         Ok(Superquadric {
             scale: Vector3::from(scale),
