@@ -248,3 +248,13 @@ def test_a_centre_too_far_for_the_digits_of_its_points_is_refused():
     points, _ = far.sample_surface(0.01)
     assert len(np.unique(points, axis=0)) == len(points) > 20
     assert np.allclose(far.inside_outside(points), 1.0, atol=1e-3)
+
+
+def test_a_bad_count_argument_is_named():
+    """The count arguments named nothing: "expected a non-negative integer, got -1"."""
+    sq = sg.Superquadric([0.05] * 3, [1.0, 1.0])
+    for value in (-1, 2.5, None, True):
+        with pytest.raises(sg.InputError, match="segments must be a non-negative integer"):
+            sq.tessellate(value)
+    with pytest.raises(sg.InputError, match="cone_edges must be a non-negative integer"):
+        sg.grasp_quality(np.eye(3), -np.eye(3), np.zeros(3), 0.1, cone_edges=-2)

@@ -238,11 +238,23 @@ where
     value.as_ref().map(|v| field(v, name, what)).transpose()
 }
 
-/// A count argument with the package's errors, for `#[pyo3(from_py_with = count_arg)]` (keeps a
-/// literal default visible in the signature, unlike a [`Count`] parameter).
-pub(crate) fn count_arg(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
-    obj.extract::<Count>().map(|c| c.0)
+/// Count arguments with the package's errors, each naming its argument, for
+/// `#[pyo3(from_py_with = ...)]` (keeps a literal default visible in the signature, unlike a
+/// [`Count`] parameter; PyO3 names the argument of a `TypeError` only).
+macro_rules! count_args {
+    ($($function:ident => $name:literal),* $(,)?) => {$(
+        #[doc = concat!("The count argument `", $name, "`.")]
+        pub(crate) fn $function(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+            super::options::count_from(obj, $name).map_err(to_py_err)
+        }
+    )*};
 }
+count_args!(
+    cone_edges_arg => "cone_edges",
+    segments_arg => "segments",
+    count_arg => "count",
+    first_arg => "first",
+);
 
 /// An array argument of a class the user builds directly (`Grasp(...)`): anything numpy reads
 /// as real numbers (a list, an int array), converted by the package's one rule

@@ -6,7 +6,7 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
-use super::convert::{count_arg, points_from};
+use super::convert::{cone_edges_arg, points_from};
 use super::errors::{guarded, interruptible_if};
 use super::results::PyGraspQuality;
 use crate::error::input_err;
@@ -112,7 +112,7 @@ pub fn grasp_quality<'py>(
     centre: PyReadonlyArray1<'py, f64>,
     max_radius: f64,
     friction: f64,
-    #[pyo3(from_py_with = count_arg)] cone_edges: usize,
+    #[pyo3(from_py_with = cone_edges_arg)] cone_edges: usize,
     gws: &str,
     torsion: f64,
     gravity: Option<PyReadonlyArray1<'py, f64>>,
@@ -142,7 +142,7 @@ pub fn epsilon_at_least<'py>(
     max_radius: f64,
     threshold: f64,
     friction: f64,
-    #[pyo3(from_py_with = count_arg)] cone_edges: usize,
+    #[pyo3(from_py_with = cone_edges_arg)] cone_edges: usize,
     gws: &str,
     torsion: f64,
     gravity: Option<PyReadonlyArray1<'py, f64>>,
@@ -167,7 +167,7 @@ pub fn grasp_wrenches<'py>(
     centre: PyReadonlyArray1<'py, f64>,
     max_radius: f64,
     friction: f64,
-    #[pyo3(from_py_with = count_arg)] cone_edges: usize,
+    #[pyo3(from_py_with = cone_edges_arg)] cone_edges: usize,
     gws: &str,
     torsion: f64,
     gravity: Option<PyReadonlyArray1<'py, f64>>,

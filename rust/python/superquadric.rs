@@ -7,8 +7,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::convert::{
-    count_arg, faces_from, field, finite_points_from, in_place, matrix4_to_py, points_from,
-    points_to_py, pose_from, saturating_int, values_to_py, vectors_to_py,
+    count_arg, faces_from, field, finite_points_from, first_arg, in_place, matrix4_to_py,
+    points_from, points_to_py, pose_from, saturating_int, segments_arg, values_to_py,
+    vectors_to_py,
 };
 use super::errors::{guarded, interruptible, to_py_err};
 use super::results::{reduce_through_new, Reduced};
@@ -169,7 +170,7 @@ impl PySuperquadric {
     fn tessellate<'py>(
         &self,
         py: Python<'py>,
-        #[pyo3(from_py_with = count_arg)] segments: usize,
+        #[pyo3(from_py_with = segments_arg)] segments: usize,
     ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>)> {
         let mesh = guarded(|| self.inner.tessellate(segments))?;
         let faces = Array2::from_shape_fn((mesh.faces.len(), 3), |(i, k)| mesh.faces[i][k] as i64);
@@ -604,7 +605,7 @@ pub fn farthest_point_sample<'py>(
     py: Python<'py>,
     points: PyReadonlyArray2<'py, f64>,
     #[pyo3(from_py_with = count_arg)] count: usize,
-    #[pyo3(from_py_with = count_arg)] first: usize,
+    #[pyo3(from_py_with = first_arg)] first: usize,
 ) -> PyResult<Bound<'py, PyArray1<i64>>> {
     let pts = guarded(|| finite_points_from(&points, "points"))?;
     let first = first.min(pts.len().saturating_sub(1));
