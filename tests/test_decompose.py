@@ -66,6 +66,9 @@ def test_json_round_trip(flask_tree, tmp_path):
         sg.DecompositionTree.load(tmp_path / "bad.json")
     with pytest.raises(sg.FitError):
         sg.DecompositionTree.load(tmp_path / "missing.json")
+    with pytest.raises(sg.InputError, match="saved as JSON only"):  # it wrote JSON as .npz
+        tree.save(tmp_path / "tree.NPZ")
+    assert not (tmp_path / "tree.NPZ").exists()
 
 
 def test_a_tree_of_core_superquadrics_saves_and_reads_as_the_packages(flask_tree, tmp_path):

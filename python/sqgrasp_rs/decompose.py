@@ -189,8 +189,11 @@ class DecompositionTree(_core.DecompositionTree):
         return tree
 
     def save(self, path: str | Path) -> Path:
-        """Write the tree as JSON (exact: floats round-trip), atomically."""
+        """Write the tree as JSON (exact: floats round-trip), atomically, whatever the suffix
+        but ``.npz`` (a plan's binary format, which trees do not have: an InputError)."""
         path = as_path(path, "path")
+        if path.suffix.lower() == ".npz":
+            raise InputError(f"{path}: a tree is saved as JSON only; name it .json")
         with atomic_write(path) as f:
             json.dump(self.to_dict(), f)
         return path
