@@ -171,6 +171,22 @@ def test_mjcf_checks_its_input(tmp_path, plan, bottle, hand):
     assert not list(tmp_path.iterdir())
 
 
+def test_an_export_that_cannot_be_written_fails_before_its_scene_is_built(
+    tmp_path, plan, bottle, hand, monkeypatch
+):
+    """A folder that does not exist was found only after the scene was built (0.4 s)."""
+
+    def built(*args, **kwargs):
+        raise AssertionError("the scene was built for a file that cannot be written")
+
+    monkeypatch.setattr(sg.export, "mjcf_string", built)
+    monkeypatch.setattr(sg.export, "gltf_scene", built)
+    with pytest.raises(sg.InputError, match="does not exist"):
+        plan.grasps[0].to_mjcf(hand, bottle, tmp_path / "missing" / "a.xml")
+    with pytest.raises(sg.InputError, match="does not exist"):
+        plan.export_gltf(tmp_path / "missing" / "a.glb", bottle)
+
+
 def test_export_command(tmp_path, plan, bottle, capsys):
     plan_path, mesh_path = plan.save(tmp_path / "plan.npz"), tmp_path / "bottle.stl"
     bottle.export(mesh_path)

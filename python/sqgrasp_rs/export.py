@@ -33,6 +33,7 @@ from ._arrays import as_count, as_path
 from .errors import HandError, InputError, MeshError, PlanError
 from .hand import Hand, as_hand, plan_hand
 from .mesh import check_mesh
+from .plan_io import atomic_write, check_writable
 from .quality import is_flat
 
 if TYPE_CHECKING:
@@ -83,8 +84,6 @@ def _set_friction(geom: ET.Element, friction: float) -> None:
 
 def _atomic_write(path: Path, data: bytes) -> Path:
     """Write ``data`` atomically (see :func:`sqgrasp_rs.plan_io.atomic_write`)."""
-    from .plan_io import atomic_write
-
     with atomic_write(path, "wb") as f:
         f.write(data)
     return Path(path)
@@ -187,6 +186,7 @@ def export_gltf(
     path = as_path(path, "path")
     if path.suffix.lower() != ".glb":
         raise InputError(f"{path}: the glTF export writes binary glTF; name the file *.glb")
+    check_writable(path)  # before the scene is built
     data = gltf_scene(plan, mesh, k, hand).export(file_type="glb")
     return _atomic_write(path, data)
 
@@ -479,5 +479,6 @@ def grasp_to_mjcf(
     ``mujoco.MjModel.from_xml_path(path)``; its initial configuration is the grasp, and
     ``ctrl = 0`` keeps the fingers squeezing. ``friction`` defaults to the hand's."""
     path = as_path(path, "path")
+    check_writable(path)  # before the scene is built (0.4 s on a sample)
     text = mjcf_string(grasp, hand, mesh, mass, friction)
     return _atomic_write(path, text.encode())
