@@ -208,7 +208,7 @@ WRONG_TYPE = {
     # a λ for a fit that has no surface term did nothing (the default fit is one-sided)
     "FitOptions surface_weight=100, one-sided": (
         lambda: sg.FitOptions(surface_weight=100.0),
-        r"surface_weight 100 weighs the two-sided fit's surface term: give two_sided=True",
+        r"surface_weight 100 weighs the two-sided fit's surface term, which .* give two_sided=True",
     ),
     "DecomposeOptions surface_weight=3, then one-sided": (
         lambda: sg.DecomposeOptions(two_sided=True, surface_weight=3.0).replace(two_sided=False),
@@ -475,9 +475,9 @@ def _four_turned(f):
     return f
 
 
-def _two_boxes(turn_second: bool) -> trimesh.Trimesh:
+def _two_boxes(turn_second: bool, inside: bool = False) -> trimesh.Trimesh:
     small = trimesh.creation.box(extents=(0.02, 0.02, 0.02))
-    small.apply_translation((0.1, 0.0, 0.0))
+    small.apply_translation((0.0, 0.0, 0.0) if inside else (0.1, 0.0, 0.0))
     faces = np.vstack([_box_with().faces, small.faces[:, ::-1] if turn_second else small.faces])
     vertices = np.vstack([_box_with().vertices, small.vertices])
     faces[12:] += 8
@@ -499,7 +499,7 @@ BAD_MESHES = {
     ),
     "open, wound inconsistently": (_open_box_four_turned, "faces on either side of an edge"),
     # the total volume is positive, so only the body's own says it is inside out
-    "a body inside out": (lambda: _two_boxes(True), "a body inside out: the repair turns 12 of"),
+    "a body inside out": (lambda: _two_boxes(True), "a body inside out: 12 of its 24 faces"),
     "NaN vertex": (lambda: _box_with(vertices=_nan_first), "NaN or infinite"),
     "face beyond the vertices": (lambda: _box_with(faces=_beyond), "faces refer to vertices"),
     # trimesh's areas and volumes overflowed ("zero surface area", numpy warnings, NaN centres)
@@ -531,6 +531,7 @@ def test_a_wound_mesh_passes_and_the_repair_the_message_names_mends_it(barrett, 
     wound inconsistently, repaired as the message says (or through load_mesh), simulates as
     the box it is: the same contacts, ε and normals into the object."""
     sg.sample_surface(_two_boxes(False), count=50)
+    sg.sample_surface(_two_boxes(True, inside=True), count=50)  # a shell round a cavity
     sg.sample_surface(trimesh.Trimesh(_box_with().vertices, _box_with().faces[:-1]), count=50)
     box, bad = _box_with(), _box_with(faces=_four_turned)
     pose = sg.plan_grasps(box, barrett, strategy="uniform", refine=0).grasps[0].start_pose
@@ -542,6 +543,17 @@ def test_a_wound_mesh_passes_and_the_repair_the_message_names_mends_it(barrett, 
         g = sg.simulate_grasp(barrett, mended, pose)
         assert g.epsilon == pytest.approx(truth.epsilon, rel=1e-9)
         assert np.allclose(g.contact_normals, truth.contact_normals)
+
+
+def test_a_mesh_turned_after_a_check_is_checked_again():
+    """The winding verdict is kept for a mesh only while its faces stay as they were."""
+    box = _box_with()
+    sg.sample_surface(box, count=50)
+    box.faces[:4] = box.faces[:4, ::-1]
+    with pytest.raises(sg.MeshError, match="wound inconsistently"):
+        sg.sample_surface(box, count=50)
+    box.faces[:4] = box.faces[:4, ::-1]
+    sg.sample_surface(box, count=50)
 
 
 def test_an_inside_out_box_turned_plans_and_a_nan_obstacle_is_refused(barrett):

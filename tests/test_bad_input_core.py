@@ -78,11 +78,6 @@ CASES = {
     "PlanOptions threshold=-1": lambda: sg.PlanOptions(threshold=-1.0),
     "PlanOptions threshold=2": lambda: sg.PlanOptions(threshold=2.0),
     "PlanOptions threshold=NaN": lambda: sg.PlanOptions(threshold=NAN),
-    # a start beyond the approach's reach: an empty plan, "closed on nothing"
-    "PlanOptions standoff=2 (reach 1 m)": lambda: sg.PlanOptions(standoff=2.0),
-    "PlanOptions standoff=0.5 (reach 0.3 m)": lambda: sg.PlanOptions(standoff=0.5).replace(
-        simulate=sg.SimulateOptions(max_approach=0.3)
-    ),
     # sample_surface's arguments (numpy errors today)
     "sample_surface seed=-1": lambda: sg.sample_surface(sg.sample_object("bottle"), seed=-1),
     "sample_surface count=2**70": lambda: sg.sample_surface(

@@ -386,12 +386,26 @@ def test_out_must_be_a_folder_and_not_empty(tmp_path, samples, capsys, monkeypat
 
 
 def test_a_hand_named_twice_is_planned_once_under_its_first_name(tmp_path, samples):
-    """ "barrett" and "barrett_bh8_280" are one shipped hand: it was planned twice."""
+    """ "barrett" and "barrett_bh8_280" are one shipped hand: it was planned twice. Two
+    copies of one spec in two folders share their entries' key: they were planned twice too,
+    and both rows and every grasp written twice."""
     out = tmp_path / "out"
     hands = ["barrett", "barrett_bh8_280", "barrett"]
     result = sg.plan_dataset(samples[1], hands=hands, out=out, workers=1, **FAST)
     assert (result.entries, result.ok) == (1, 1)
     assert list(read(out, "objects").hand) == ["barrett"]
+    shipped = Path(sg.hand.__file__).parent / "hands"
+    copies = []
+    for folder in ("ha", "hb"):
+        (tmp_path / folder).mkdir()
+        for name in ("franka_hand.toml", "franka_hand.urdf"):
+            (tmp_path / folder / name).write_bytes((shipped / name).read_bytes())
+        copies.append(str(tmp_path / folder / "franka_hand.toml"))
+    result = sg.plan_dataset(samples[1], hands=copies, out=tmp_path / "copies", workers=1, **FAST)
+    assert (result.entries, result.ok) == (1, 1)
+    assert list(read(tmp_path / "copies", "objects").hand) == [copies[0]]
+    grasps = read(tmp_path / "copies", "grasps")
+    assert not grasps.duplicated(GRASP_KEYS).any() and len(grasps) == result.grasps
 
 
 def _same_tables(a: Path, b: Path) -> None:
@@ -423,6 +437,7 @@ def test_a_damaged_committed_entry_is_planned_again(tmp_path, samples):
         again = sg.plan_dataset(samples, out=out, workers=1, **FAST)
     damaged = sorted(str(w.message).split(" [")[0] for w in caught)
     assert damaged == sorted(objects.path[:3])
+    assert {w.filename for w in caught} == {__file__}  # the caller's line, not the package's
     assert (again.planned, again.skipped, again.ok) == (3, len(samples) - 3, len(samples))
     assert garbage.stat().st_size > 7 and gone.is_file() and no_plan.is_file()
     _same_tables(out, reference)

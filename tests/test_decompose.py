@@ -284,7 +284,8 @@ def test_trees_and_nodes_made_by_hand_are_checked_by_field():
     assert TreeNode(**_node_fields(leaf)) == leaf and hash(TreeNode(**_node_fields(leaf))) == hash(
         leaf
     )
-    assert leaf != root and leaf != "leaf"
+    assert leaf != root and leaf != "leaf" and leaf.__eq__("leaf") is NotImplemented
+    assert TreeNode(**{**_node_fields(root), "children": list(root.children)}) == root
     bad_nodes = {
         "id": (-1, "id must be a whole number"),
         "point_indices": (np.arange(10) * 1.5, "point_indices must be whole numbers"),

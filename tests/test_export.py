@@ -68,20 +68,20 @@ def test_glb_checks_its_input(tmp_path, plan, bottle):
         plan.export_gltf(tmp_path / "grasps.glb", bottle, k=0)
     with pytest.raises(sg.PlanError):
         sg.GraspPlan([], hand_name=plan.hand_name).export_gltf(tmp_path / "grasps.glb", bottle)
-    with pytest.raises(sg.HandError, match="made with hand"):
-        sg.GraspPlan(plan.grasps, hand_name="another hand").export_gltf(tmp_path / "g.glb", bottle)
     with pytest.raises(sg.InputError, match="does not exist"):
         plan.export_gltf(tmp_path / "missing" / "grasps.glb", bottle)
-    # one rule (plan_hand) for every use of a plan's hand (the viewer's too): the picture
-    # said "'f1_distal' is not a joint of Franka Hand"
+    # a hand without the grasps' joints is a HandError wherever the plan is drawn (the
+    # viewer's too): the picture said "'f1_distal' is not a joint of Franka Hand"
     franka = sg.Hand.shipped("franka_hand")
     for use in (
         lambda: plan.export_gltf(tmp_path / "g.glb", bottle, hand=franka),
         lambda: plan.render(tmp_path / "g.png", bottle, hand=franka),
-        lambda: plan.distinct(3, hand=franka),
     ):
-        with pytest.raises(sg.HandError, match="made with hand 'Barrett BH8-280'; pass that"):
+        with pytest.raises(sg.HandError, match="planned with another hand"):
             use()
+    # the joints decide, not the name: the Barrett by another name draws a Barrett plan
+    renamed = sg.GraspPlan(plan.grasps, hand_name="another name for the Barrett")
+    assert renamed.export_gltf(tmp_path / "g.glb", bottle, k=1).is_file()
     # Writing over an existing file replaces it whole.
     (tmp_path / "old.glb").write_bytes(b"old")
     plan.export_gltf(tmp_path / "old.glb", bottle, k=1)

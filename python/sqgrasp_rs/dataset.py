@@ -273,6 +273,12 @@ def plan_dataset(
     with store.locked():
         entries, same_files = _entries(paths, hand_keys, opt_hash)
         todo = [e for e in entries if not store.is_done(e, timeout, retry_failed)]
+        for e, damage in store.damaged:
+            warnings.warn(
+                f"{e.path} [{e.hand}]: the committed entry {e.key} is damaged ({damage}); "
+                "planning it again",
+                stacklevel=2,
+            )
         tracker = _Tracker(entries, progress, t0)
         todo_keys = {e.key for e in todo}
         for e in entries:
@@ -417,8 +423,8 @@ def _file_sha256(path: Path) -> str | None:
 
 def _hand_keys(hands: str | Sequence[str]) -> list[tuple[str, str]]:
     """(hand as given, file-name-safe key with the spec's content hash) of each distinct hand,
-    in the order given: a hand named again (an alias of a shipped hand, or a file by another
-    path) is left out."""
+    in the order given: a hand named again (an alias of a shipped hand, a file by another
+    path, or a copy of a file: the same key) is left out."""
     names = [hands] if isinstance(hands, (str, os.PathLike)) else as_list(hands, "hands")
     bad = next((h for h in names if not isinstance(h, (str, os.PathLike))), None)
     if bad is not None:
@@ -430,7 +436,10 @@ def _hand_keys(hands: str | Sequence[str]) -> list[tuple[str, str]]:
         identity = HAND_ALIASES.get(name, name) if is_shipped_name(name) else None
         identity = identity or os.path.realpath(name)
         keys.setdefault(identity, (name, _hand_key(name)))
-    return list(keys.values())
+    unique: dict[str, tuple[str, str]] = {}
+    for name, key in keys.values():
+        unique.setdefault(key, (name, key))
+    return list(unique.values())
 
 
 def _hand_key(name: str) -> str:
@@ -933,6 +942,8 @@ class _Store:
         self.grasp_schema, self.object_schema = _schemas()
         self._rows: dict[str, dict[str, Any] | None] = {}
         self._grasps: dict[str, Any] = {}
+        #: Committed entries :meth:`is_done` found damaged (planned again), and why.
+        self.damaged: list[tuple[DatasetEntry, str]] = []
 
     @contextlib.contextmanager
     def locked(self) -> Iterator[None]:
@@ -982,11 +993,7 @@ class _Store:
         if row["status"] == "ok":
             damage = self._damage(e, row)
             if damage is not None:
-                warnings.warn(
-                    f"{e.path} [{e.hand}]: the committed entry {e.key} is damaged ({damage}); "
-                    "planning it again",
-                    stacklevel=3,
-                )
+                self.damaged.append((e, damage))
             return damage is None
         if row["status"] == "timeout" and (timeout is None or timeout > row["timeout"]):
             return False

@@ -285,7 +285,8 @@ def decompose(
     regions (also with a warning).
     ``two_sided=True`` fits every region two-sided (see :func:`fit_superquadric`) against the
     free space of the whole cloud, so that nodes stay nearer the object, at 2.4× the time;
-    the default is the paper's one-sided fit. ``surface_weight`` (λ) weighs the surface term.
+    the default is the paper's one-sided fit. ``surface_weight`` (λ) weighs the surface term
+    (with ``two_sided=True`` only).
     """
     given: dict[str, Any] = dict(
         n=n,

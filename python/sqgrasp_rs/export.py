@@ -182,7 +182,8 @@ def export_gltf(
     hand: Hand | None = None,
 ) -> Path:
     """Write the object and the ``k`` best grasps' posed hands as a binary glTF (see
-    :func:`gltf_scene` for the node names). ``hand`` defaults to the shipped Barrett."""
+    :func:`gltf_scene` for the node names). ``hand`` defaults to the plan's shipped hand
+    (else the Barrett)."""
     path = as_path(path, "path")
     if path.suffix.lower() != ".glb":
         raise InputError(f"{path}: the glTF export writes binary glTF; name the file *.glb")

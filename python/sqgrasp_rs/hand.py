@@ -957,21 +957,14 @@ def as_hand(hand: Any, default: bool = True) -> Hand:
 
 
 def plan_hand(hand: Any, hand_name: str = "") -> Hand:
-    """The hand of a plan made with the hand named ``hand_name`` (the plan's ``hand_name``;
-    "" when not known): ``hand`` itself, which must carry that name (a HandError else: its
-    joints would be looked up in the grasps of another hand), or for ``None`` the shipped hand
-    of that name (else the Barrett)."""
+    """:func:`as_hand`, except that ``None`` is the shipped hand named ``hand_name`` (a plan's
+    ``hand_name``) when there is one (else the Barrett)."""
     if hand is None and hand_name:
         for key in SHIPPED_HANDS:
             spec = _read_spec(HANDS_DIR / f"{key}.toml").get("hand", {})
             if spec.get("name") == hand_name:
                 return Hand.shipped(key)
-    hand = as_hand(hand)
-    if hand_name and hand.name != hand_name:
-        raise HandError(
-            f"the plan was made with hand {hand_name!r}; pass that hand, not {hand.name!r}"
-        )
-    return hand
+    return as_hand(hand)
 
 
 def is_shipped_name(name: Any) -> bool:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import warnings
+import weakref
 from pathlib import Path
 from typing import Any
 
@@ -173,39 +174,89 @@ def check_mesh(
         raise MeshError(f"{source}: {problem}")
 
 
+#: Winding verdicts of recent meshes: id -> (the mesh, weakly; its data hash; the verdict).
+_WINDING_VERDICTS: dict[int, tuple[weakref.ref, int, str | None]] = {}
+#: Meshes whose verdicts are kept (a plan checks its mesh twice, a batch of simulations often).
+_WINDING_VERDICTS_KEPT = 16
+_REPAIR = "sg.load_mesh repairs it, or trimesh.repair.fix_normals(mesh, multibody=True)"
+
+
 def _winding_problem(mesh: trimesh.Trimesh) -> str | None:
-    """What is wrong with the winding of ``mesh``, or None where :func:`load_mesh`'s repair
-    (trimesh's ``fix_normals`` on every body) would leave it as it is. Open meshes are taken
-    as wound (their inside is not defined), and so are meshes the repair cannot make
-    consistent either (non-manifold edges). The usual case costs trimesh's cached winding
-    and watertightness tests; only a suspect mesh is repaired, on a copy."""
-    consistent, watertight = mesh.is_winding_consistent, mesh.is_watertight
-    if consistent and not watertight:
-        return None
-    if consistent and mesh.body_count == 1:
+    """What is wrong with the winding of ``mesh``, or None: faces wound against their
+    neighbours where :func:`load_mesh`'s repair (trimesh's ``fix_normals`` on every body)
+    would turn them, or a watertight body inside out that is no cavity of another. Open meshes
+    wound consistently are taken as they are (their inside is not defined), and so are meshes
+    the repair cannot make consistent either (non-orientable patches). The verdict is kept
+    for the mesh until its data change (trimesh's hash of them)."""
+    key, data = id(mesh), hash(mesh)
+    kept = _WINDING_VERDICTS.get(key)
+    if kept is not None and kept[0]() is mesh and kept[1] == data:
+        return kept[2]
+    if mesh.is_winding_consistent:
+        verdict = _inside_out_body(mesh) if mesh.is_watertight else None
+    else:
+        verdict = _inconsistent_winding(mesh)
+    if len(_WINDING_VERDICTS) >= _WINDING_VERDICTS_KEPT:
+        _WINDING_VERDICTS.clear()
+    _WINDING_VERDICTS[key] = (weakref.ref(mesh), data, verdict)
+    return verdict
+
+
+def _inside_out_body(mesh: trimesh.Trimesh) -> str | None:
+    """For a watertight, consistently wound mesh: a body of negative volume that lies inside
+    no other body's box (a cavity wound inward lies inside its shell), or None."""
+    if mesh.body_count == 1:
         if mesh.volume >= 0:
             return None
         return (
             f"inside out (watertight with volume {mesh.volume:.3g} m³): its faces wind "
             "inward; mesh.invert() turns it, sg.load_mesh repairs it"
         )
+    faces = np.arange(len(mesh.faces))
+    bodies = trimesh.graph.connected_components(mesh.face_adjacency, nodes=faces)
+    triangles, crosses = mesh.triangles, mesh.triangles_cross
+    volumes = [
+        trimesh.triangles.mass_properties(
+            triangles[b], crosses=crosses[b], skip_inertia=True
+        ).volume
+        for b in bodies
+    ]
+    boxes = [
+        (triangles[b].reshape(-1, 3).min(0), triangles[b].reshape(-1, 3).max(0)) for b in bodies
+    ]
+    for k, volume in enumerate(volumes):
+        if volume >= 0:
+            continue
+        low, high = boxes[k]
+        if any(
+            volumes[j] > 0 and np.all(boxes[j][0] <= low) and np.all(high <= boxes[j][1])
+            for j in range(len(bodies))
+        ):
+            continue  # a cavity of body j
+        return (
+            f"a body inside out: {len(bodies[k])} of its {len(mesh.faces)} faces enclose a "
+            f"volume of {volume:.3g} m³ outside every other body, so their normals point "
+            f"into it; {_REPAIR}"
+        )
+    return None
+
+
+def _inconsistent_winding(mesh: trimesh.Trimesh) -> str | None:
+    """For a mesh wound inconsistently: what the repair would turn (on a copy), or None when
+    it cannot make the winding consistent either."""
     repaired = mesh.copy()
     trimesh.repair.fix_normals(repaired, multibody=True)
     if not repaired.is_winding_consistent:
         return None
-    turned = int(np.count_nonzero(np.any(repaired.faces != np.asarray(mesh.faces), axis=1)))
-    if turned == 0:
-        return None
-    repair = "sg.load_mesh repairs it, or trimesh.repair.fix_normals(mesh, multibody=True)"
-    if not watertight:
+    if not mesh.is_watertight:
         return (
             "wound inconsistently: faces on either side of an edge point opposite ways, so "
-            f"some normals point into the object; {repair}"
+            f"some normals point into the object; {_REPAIR}"
         )
-    what = "wound inconsistently" if not consistent else "a body inside out"
+    turned = int(np.count_nonzero(np.any(repaired.faces != np.asarray(mesh.faces), axis=1)))
     return (
-        f"{what}: the repair turns {turned} of its {len(mesh.faces)} faces, whose normals "
-        f"point into the object; {repair}"
+        f"wound inconsistently: the repair turns {turned} of its {len(mesh.faces)} faces, "
+        f"whose normals point into the object; {_REPAIR}"
     )
 
 

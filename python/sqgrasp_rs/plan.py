@@ -107,6 +107,7 @@ class GraspPlan:
     ) -> Path:
         """PNG of the ``k`` best distinct grasps, the posed hand on the object, one panel each,
         titled with the level and ε (like the paper's Fig. 3). Headless."""
+        from .export import check_grasp
         from .render import check_picture_mesh, render_panels
 
         hand = plan_hand(hand, self.hand_name)
@@ -115,6 +116,7 @@ class GraspPlan:
             raise InputError(f"k must be at least 1, got {k}")
         panels = []
         for g in self.distinct(k, hand=hand):
+            check_grasp(hand, g)
             items = [(mesh, "#BBBBBB", 1.0)]
             items += [(m, "#0072B2", 1.0) for m in hand.link_meshes(g.pose, g.joints)]
             level = "uniform" if g.level is None else f"level {g.level}"

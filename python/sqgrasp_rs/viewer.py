@@ -448,8 +448,9 @@ def view(
 ) -> Viewer:
     """Serve the interactive viewer of ``mesh`` with an optional plan and decomposition tree
     (default: the plan's) on ``http://host:port`` (``port=0``: any free port). ``hand``
-    defaults to the shipped Barrett, ``friction`` (for the cones) to the hand's. With
-    ``block`` it serves until Ctrl+C; otherwise it returns the running :class:`Viewer`."""
+    defaults to the plan's shipped hand (else the Barrett), ``friction`` (for the cones) to
+    the hand's. With ``block`` it serves until Ctrl+C; otherwise it returns the running
+    :class:`Viewer`."""
     block = as_flag(block, "block")  # before serving: block="no" served forever
     viewer = Viewer(mesh, plan, tree, hand, host=host, port=port, friction=friction)
     if block:

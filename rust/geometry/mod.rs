@@ -83,7 +83,6 @@ mod tests {
         }
         assert_eq!(d.copies_of(&[0]), vec![0, 2, 5]);
         assert_eq!(d.copies_of(&[1, 2]), vec![1, 3, 4]);
-        // -0.0 and 0.0 are one place, as the fit's distances see them
         // -0.0 and 0.0 are one place, as the fit's distances see them, with a point between
         // them in any order of the coordinates
         let zeros = [

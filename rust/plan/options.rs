@@ -180,14 +180,6 @@ impl PlanOptions {
                 self.standoff
             ));
         }
-        if self.standoff > self.simulate.max_approach {
-            return Err(input_err!(
-                "standoff {} m is beyond the approach's reach (simulate.max_approach {} m): \
-                 every candidate would close on nothing",
-                self.standoff,
-                self.simulate.max_approach
-            ));
-        }
         if !(self.threshold.is_finite() && (0.0..=1.0).contains(&self.threshold)) {
             return Err(input_err!(
                 "threshold (the stable ε) must be in [0, 1], got {}",

@@ -201,13 +201,23 @@ impl PyTreeNode {
         let whole = "a whole number >= 0";
         let superquadric: Bound<'_, PySuperquadric> =
             field(&superquadric, "superquadric", "a sg.Superquadric")?;
-        let children: Option<(usize, usize)> =
+        let children: Option<Vec<usize>> =
             optional_field(&children, "children", "two node ids or None")?;
+        let children = match children.as_deref() {
+            None => None,
+            Some(&[a, b]) => Some([a, b]),
+            Some(_) => {
+                return Err(to_py_err(input_err!(
+                    "children must be two node ids or None, got {} ids",
+                    children.map_or(0, |c| c.len())
+                )))
+            }
+        };
         let inner = TreeNode {
             id: field(&id, "id", whole)?,
             superquadric: superquadric.get().inner.clone(),
             parent: optional_field(&parent, "parent", "a node id or None")?,
-            children: children.map(|(a, b)| [a, b]),
+            children,
             point_indices: node_point_indices(&point_indices)?,
             fit_error: field(&fit_error, "fit_error", "a real number")?,
             depth: field(&depth, "depth", whole)?,
@@ -221,10 +231,14 @@ impl PyTreeNode {
     }
 
     /// Two nodes are equal when every field is (their superquadrics compared as values).
-    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
-        other
-            .cast::<PyTreeNode>()
-            .is_ok_and(|o| o.get().inner == self.inner)
+    fn __eq__(&self, py: Python<'_>, other: &Bound<'_, PyAny>) -> Py<PyAny> {
+        match other.cast::<PyTreeNode>() {
+            Ok(o) => pyo3::types::PyBool::new(py, o.get().inner == self.inner)
+                .to_owned()
+                .into_any()
+                .unbind(),
+            Err(_) => py.NotImplemented(),
+        }
     }
     /// A hash consistent with `==`.
     fn __hash__(&self) -> u64 {

@@ -65,8 +65,9 @@ pub fn surface_weight_problem(weight: f64, two_sided: bool) -> Option<String> {
     }
     (!two_sided && weight != DEFAULT_SURFACE_WEIGHT).then(|| {
         format!(
-            "surface_weight {weight} weighs the two-sided fit's surface term: give \
-             two_sided=True with it (the paper's one-sided fit has none)"
+            "surface_weight {weight} weighs the two-sided fit's surface term, which the \
+             paper's one-sided fit has not: give two_sided=True with it (in the same call), \
+             or leave surface_weight at {DEFAULT_SURFACE_WEIGHT}"
         )
     })
 }
