@@ -554,8 +554,8 @@ def test_a_gripper_plan_saves_loads_renders_and_exports_with_its_own_hand(tmp_pa
     )
     scene = trimesh.load(tmp_path / "p.glb")
     assert any("left_finger" in n for n in scene.graph.nodes)
-    with pytest.raises(sg.HandError, match="made with hand 'Franka Hand'"):
-        plan.export_gltf(tmp_path / "b.glb", box, hand=sg.Hand.barrett())
+    with pytest.raises(sg.HandError, match="of hand 'Barrett BH8-280': was it planned with"):
+        plan.export_gltf(tmp_path / "b.glb", box, hand=sg.Hand.barrett())  # by its joints
 
 
 def test_dataset_hand_keys_take_shipped_names_and_urdfs(tmp_path):
