@@ -10,7 +10,8 @@
 
 use nalgebra::SVector;
 
-use super::polytope::{with_workspace, Nearest, Stop, V6};
+use super::polytope::{with_workspace, Nearest, Stop};
+use super::simplex::{self, checked_scale, initial_simplex, V6};
 
 /// Dimension of wrench space.
 pub const DIM: usize = 6;
@@ -71,148 +72,15 @@ struct Work {
     alive: bool,
 }
 
-/// The hyperplane through `pts` (6 points), oriented away from `interior`. `None` if the points
-/// are affinely dependent.
-fn plane(pts: &[Vec6; DIM], interior: &Vec6) -> Option<(Vec6, f64)> {
-    // Rows are edge vectors from the first point; the normal spans their null space. Gaussian
-    // elimination with partial pivoting on the 5 × 6 system.
-    let mut m = [[0.0f64; DIM]; DIM - 1];
-    for (r, row) in m.iter_mut().enumerate() {
-        let e = pts[r + 1] - pts[0];
-        row.copy_from_slice(e.as_slice());
-    }
-    let mut pivot_cols = [0usize; DIM - 1];
-    let mut used = [false; DIM];
-    for r in 0..DIM - 1 {
-        // Full pivoting over the remaining columns keeps the elimination stable.
-        let (mut best, mut br, mut bc) = (0.0, r, 0);
-        for (rr, row) in m.iter().enumerate().skip(r) {
-            for (c, &v) in row.iter().enumerate() {
-                if !used[c] && v.abs() > best {
-                    best = v.abs();
-                    br = rr;
-                    bc = c;
-                }
-            }
-        }
-        if best == 0.0 {
-            return None;
-        }
-        m.swap(r, br);
-        used[bc] = true;
-        pivot_cols[r] = bc;
-        let p = m[r][bc];
-        let pivot_row = m[r];
-        for (rr, row) in m.iter_mut().enumerate() {
-            if rr != r {
-                let f = row[bc] / p;
-                if f != 0.0 {
-                    for (x, &y) in row.iter_mut().zip(&pivot_row) {
-                        *x -= f * y;
-                    }
-                }
-            }
-        }
-    }
-    let free = (0..DIM).find(|&c| !used[c])?;
-    let mut n = Vec6::zeros();
-    n[free] = 1.0;
-    for r in 0..DIM - 1 {
-        let c = pivot_cols[r];
-        n[c] = -m[r][free] / m[r][c];
-    }
-    let len = n.norm();
-    if !(len.is_finite() && len > 0.0) {
-        return None;
-    }
-    n /= len;
-    let mut offset = n.dot(&pts[0]);
-    if n.dot(interior) > offset {
-        n = -n;
-        offset = -offset;
-    }
-    Some((n, offset))
-}
-
-/// Determinant of the 6 × 6 matrix with these columns (Gaussian elimination, partial pivoting).
-fn det6(cols: &[Vec6; DIM]) -> f64 {
-    let mut m = [[0.0f64; DIM]; DIM];
-    for (c, col) in cols.iter().enumerate() {
-        for (r, row) in m.iter_mut().enumerate() {
-            row[c] = col[r];
-        }
-    }
-    let mut det = 1.0;
-    for k in 0..DIM {
-        let p = (k..DIM)
-            .max_by(|&a, &b| m[a][k].abs().total_cmp(&m[b][k].abs()))
-            .unwrap_or(k);
-        if m[p][k] == 0.0 {
-            return 0.0;
-        }
-        if p != k {
-            m.swap(p, k);
-            det = -det;
-        }
-        det *= m[k][k];
-        let pivot = m[k];
-        for row in m.iter_mut().skip(k + 1) {
-            let f = row[k] / pivot[k];
-            for (x, &y) in row.iter_mut().zip(&pivot).skip(k) {
-                *x -= f * y;
-            }
-        }
-    }
-    det
-}
-
-/// Affine rank of the points, and the indices of a maximal affinely independent subset (greedy
-/// farthest from the span so far).
-fn initial_simplex(points: &[Vec6], tol: f64) -> (usize, Vec<usize>) {
-    let first = (0..points.len())
-        .max_by(|&a, &b| {
-            points[a]
-                .norm_squared()
-                .total_cmp(&points[b].norm_squared())
-                .then(b.cmp(&a))
-        })
-        .unwrap_or(0);
-    let mut chosen = vec![first];
-    let mut basis: Vec<Vec6> = Vec::new();
-    while chosen.len() < DIM + 1 {
-        let origin = points[chosen[0]];
-        let residual = |p: &Vec6| {
-            let mut r = p - origin;
-            for b in &basis {
-                r -= b * b.dot(&r);
-            }
-            r
-        };
-        let (best, dist) = (0..points.len())
-            .map(|i| (i, residual(&points[i]).norm()))
-            .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
-            .unwrap_or((0, 0.0));
-        if dist <= tol {
-            break;
-        }
-        let mut r = residual(&points[best]);
-        // Re-orthogonalise once for accuracy.
-        for b in &basis {
-            r -= b * b.dot(&r);
-        }
-        basis.push(r / r.norm());
-        chosen.push(best);
-    }
-    (chosen.len() - 1, chosen)
-}
-
 /// Most points a hull may have (vertex indices are packed into 25 bits in ridge keys).
 pub const MAX_POINTS: usize = 1 << 25;
 
-/// The plane of the facet made of a horizon ridge and the apex. The ridge's orthogonal
-/// complement is spanned by the normals of the two facets that met there, so the new normal is
-/// their combination orthogonal to (apex − ridge point): O(6) work instead of an elimination.
-/// Falls back to [`plane`] when that combination is ill-conditioned or misses a vertex.
+/// [`simplex::plane`] on nalgebra vectors.
+fn plane(pts: &[Vec6; DIM], interior: &Vec6) -> Option<(Vec6, f64)> {
+    simplex::plane(&pts.map(Into::into), &(*interior).into()).map(|(n, d)| (Vec6::from(n), d))
+}
+
+/// [`simplex::plane_from_ridge`] on nalgebra vectors.
 fn plane_from_ridge(
     pts: &[Vec6; DIM],
     apex_slot: usize,
@@ -221,22 +89,17 @@ fn plane_from_ridge(
     interior: &Vec6,
     tol: f64,
 ) -> Option<(Vec6, f64)> {
-    let r0 = pts[(apex_slot + 1) % DIM];
-    let d = pts[apex_slot] - r0;
-    let mut n = n_visible * n_hidden.dot(&d) - n_hidden * n_visible.dot(&d);
-    let len = n.norm();
-    if len > 1e-6 * d.norm() {
-        n /= len;
-        let mut offset = n.dot(&r0);
-        if n.dot(interior) > offset {
-            n = -n;
-            offset = -offset;
-        }
-        if pts.iter().all(|x| (n.dot(x) - offset).abs() <= tol) {
-            return Some((n, offset));
-        }
-    }
-    plane(pts, interior)
+    let (n_visible, n_hidden) = ((*n_visible).into(), (*n_hidden).into());
+    let pts = pts.map(Into::into);
+    simplex::plane_from_ridge(
+        &pts,
+        apex_slot,
+        &n_visible,
+        &n_hidden,
+        &(*interior).into(),
+        tol,
+    )
+    .map(|(n, d)| (Vec6::from(n), d))
 }
 
 /// What to build: the whole hull, or only enough of it to know the inscribed radius about a
@@ -265,22 +128,10 @@ struct Builder<'a> {
 
 impl<'a> Builder<'a> {
     fn new(points: &'a [Vec6]) -> Result<Self, HullError> {
-        if points.iter().any(|p| p.iter().any(|c| !c.is_finite())) {
-            return Err(HullError::NotFinite);
-        }
-        if points.len() < DIM + 1 {
-            return Err(HullError::TooFewPoints(points.len()));
-        }
-        if points.len() > MAX_POINTS {
-            return Err(HullError::TooManyPoints(points.len()));
-        }
-        let scale = points
-            .iter()
-            .map(|p| p.amax())
-            .fold(0.0, f64::max)
-            .max(f64::MIN_POSITIVE);
+        let flat: Vec<V6> = points.iter().map(|p| (*p).into()).collect();
+        let scale = checked_scale(&flat)?;
         let tol = PLANE_TOLERANCE * scale;
-        let (rank, simplex) = initial_simplex(points, RANK_TOLERANCE * scale);
+        let (rank, simplex) = initial_simplex(&flat, RANK_TOLERANCE * scale);
         if rank < DIM {
             return Err(HullError::Flat(rank));
         }
@@ -589,7 +440,9 @@ impl ConvexHull {
             .collect();
         let volume = facets
             .iter()
-            .map(|f| det6(&f.vertices.map(|i| points[i as usize] - interior)).abs())
+            .map(|f| {
+                simplex::det6(&f.vertices.map(|i| (points[i as usize] - interior).into())).abs()
+            })
             .sum::<f64>()
             / 720.0;
         Ok(ConvexHull {

@@ -8,6 +8,7 @@
 mod hull;
 mod polytope;
 mod ridges;
+mod simplex;
 mod wrench;
 
 use nalgebra::{Point3, Vector3};
