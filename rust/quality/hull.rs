@@ -6,7 +6,9 @@
 //!
 //! The work is done by the lean engine in `polytope.rs`; the builder in this file is the
 //! reference it was checked against and the fallback when the engine cannot link a step
-//! (near-degenerate input), so both give the same answers.
+//! (near-degenerate input), so both give the same answers. The plane geometry both use (the
+//! hyperplane through six points or across a horizon ridge, the initial simplex, the input
+//! checks) is one copy, in `simplex.rs`.
 
 use nalgebra::SVector;
 
