@@ -206,10 +206,10 @@ impl PyTreeNode {
         let children = match children.as_deref() {
             None => None,
             Some(&[a, b]) => Some([a, b]),
-            Some(_) => {
+            Some(ids) => {
                 return Err(to_py_err(input_err!(
                     "children must be two node ids or None, got {} ids",
-                    children.map_or(0, |c| c.len())
+                    ids.len()
                 )))
             }
         };
