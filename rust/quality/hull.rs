@@ -91,17 +91,10 @@ fn plane_from_ridge(
     interior: &Vec6,
     tol: f64,
 ) -> Option<(Vec6, f64)> {
-    let (n_visible, n_hidden) = ((*n_visible).into(), (*n_hidden).into());
     let pts = pts.map(Into::into);
-    simplex::plane_from_ridge(
-        &pts,
-        apex_slot,
-        &n_visible,
-        &n_hidden,
-        &(*interior).into(),
-        tol,
-    )
-    .map(|(n, d)| (Vec6::from(n), d))
+    let (visible, hidden, inside) = ((*n_visible).into(), (*n_hidden).into(), (*interior).into());
+    simplex::plane_from_ridge(&pts, apex_slot, &visible, &hidden, &inside, tol)
+        .map(|(n, d)| (Vec6::from(n), d))
 }
 
 /// What to build: the whole hull, or only enough of it to know the inscribed radius about a
@@ -133,11 +126,11 @@ impl<'a> Builder<'a> {
         let flat: Vec<V6> = points.iter().map(|p| (*p).into()).collect();
         let scale = checked_scale(&flat)?;
         let tol = PLANE_TOLERANCE * scale;
-        let (rank, simplex) = initial_simplex(&flat, RANK_TOLERANCE * scale);
+        let (rank, corners) = initial_simplex(&flat, RANK_TOLERANCE * scale);
         if rank < DIM {
             return Err(HullError::Flat(rank));
         }
-        let interior: Vec6 = simplex.iter().map(|&i| points[i]).sum::<Vec6>() / (DIM + 1) as f64;
+        let interior: Vec6 = corners.iter().map(|&i| points[i]).sum::<Vec6>() / (DIM + 1) as f64;
         let mut facets: Vec<Work> = Vec::with_capacity(64);
         // The 7 facets of the initial simplex: facet k omits simplex vertex k, and its neighbour
         // opposite any of its vertices (simplex vertex j) is facet j.
@@ -145,7 +138,7 @@ impl<'a> Builder<'a> {
             let mut vertices = [0u32; DIM];
             let mut neighbours = [0u32; DIM];
             for (slot, j) in (0..=DIM).filter(|&j| j != k).enumerate() {
-                vertices[slot] = simplex[j] as u32;
+                vertices[slot] = corners[j] as u32;
                 neighbours[slot] = j as u32;
             }
             let pts = vertices.map(|i| points[i as usize]);
@@ -160,7 +153,7 @@ impl<'a> Builder<'a> {
             });
         }
         let mut is_vertex = vec![false; points.len()];
-        for &i in &simplex {
+        for &i in &corners {
             is_vertex[i] = true;
         }
         for (i, p) in points.iter().enumerate() {
