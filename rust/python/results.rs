@@ -18,7 +18,7 @@ use crate::grasp::{ContactScoring, GraspOutcome, GraspStatus};
 use crate::hand::HandModel;
 use crate::plan::PlannedGrasp;
 use crate::quality::{Closure, GraspQuality, STABLE_EPSILON};
-use crate::validate::{Phase, ShakeResult};
+use crate::validate::{NoLoadControl, Phase, ShakeResult};
 
 /// ε, volume and outcome of a grasp wrench space.
 ///
@@ -116,39 +116,11 @@ impl PyGraspQuality {
         let volume: Option<f64> = field(&volume, "volume", "a real number or None")?;
         let status: String = field(&status, "status", "text")?;
         let reason: Option<String> = optional_field(&reason, "reason", "text or None")?;
-        let closure = match (status.as_str(), reason) {
-            ("force_closed", _) => Closure::ForceClosed,
-            ("not_force_closed", _) => Closure::NotForceClosed,
-            ("degenerate", r) => Closure::Degenerate(r.unwrap_or_default()),
-            (other, _) => {
-                return Err(to_py_err(input_err!(
-                    "status must be force_closed, not_force_closed or degenerate, got {other:?}"
-                )))
-            }
-        };
-        if !(epsilon.is_finite() && epsilon >= 0.0) {
-            return Err(to_py_err(input_err!(
-                "epsilon must be non-negative and finite, got {epsilon}"
-            )));
-        }
-        if epsilon > 0.0 && !matches!(closure, Closure::ForceClosed) {
-            return Err(to_py_err(input_err!(
-                "epsilon is 0 unless the grasp is force-closed, got {epsilon} with status \
-                 {status}"
-            )));
-        }
-        if let Some(v) = volume.filter(|v| !(v.is_finite() && *v >= 0.0)) {
-            return Err(to_py_err(input_err!(
-                "volume must be non-negative and finite (or None), got {v}"
-            )));
-        }
-        Ok(GraspQuality {
-            epsilon,
-            volume,
-            closure,
-            wrenches,
-        }
-        .into())
+        guarded(|| {
+            let closure = Closure::from_name(&status, reason)?;
+            GraspQuality::recorded(epsilon, volume, closure, wrenches)
+        })
+        .map(Self::from)
     }
 
     /// Radius of the largest ball about the origin inside the GWS (0 unless force-closed).
@@ -170,7 +142,7 @@ impl PyGraspQuality {
     /// "force_closed", "not_force_closed" or "degenerate".
     #[getter]
     fn status(&self) -> &'static str {
-        closure_name(&self.inner.closure)
+        self.inner.closure.as_str()
     }
     /// Why the GWS is degenerate (`None` otherwise).
     #[getter]
@@ -201,7 +173,7 @@ impl PyGraspQuality {
             "GraspQuality(epsilon={:.4}, volume={}, status={:?})",
             self.inner.epsilon,
             py_option(self.resolved_volume().ok().flatten()),
-            closure_name(&self.inner.closure)
+            self.inner.closure.as_str()
         )
     }
 }
@@ -225,14 +197,6 @@ pub(crate) fn reduce_through_new<'py>(
     ))
 }
 
-fn closure_name(c: &Closure) -> &'static str {
-    match c {
-        Closure::ForceClosed => "force_closed",
-        Closure::NotForceClosed => "not_force_closed",
-        Closure::Degenerate(_) => "degenerate",
-    }
-}
-
 /// Result of a shake test.
 #[pyclass(
     name = "Validation",
@@ -248,42 +212,12 @@ pub struct PyValidation {
     pub(crate) control: Option<NoLoadControl>,
 }
 
-/// What a validation keeps of its no-load control: the verdict, slip and rotation.
-#[derive(Clone, PartialEq)]
-pub(crate) struct NoLoadControl {
-    held: bool,
-    slip: f64,
-    rotation: f64,
-}
-
-impl From<&ShakeResult> for NoLoadControl {
-    fn from(r: &ShakeResult) -> Self {
-        NoLoadControl {
-            held: r.held,
-            slip: r.slip,
-            rotation: r.rotation,
-        }
-    }
-}
-
 impl From<ShakeResult> for PyValidation {
     fn from(inner: ShakeResult) -> Self {
         PyValidation {
             inner,
             control: None,
         }
-    }
-}
-
-fn phase_from(name: Option<&str>) -> Result<Option<Phase>> {
-    match name {
-        None | Some("") => Ok(None),
-        Some("squeeze") => Ok(Some(Phase::Squeeze)),
-        Some("gravity") => Ok(Some(Phase::Gravity)),
-        Some("shake") => Ok(Some(Phase::Shake)),
-        Some(other) => Err(input_err!(
-            "lost_in must be squeeze, gravity, shake or None, got {other:?}"
-        )),
     }
 }
 
@@ -319,44 +253,21 @@ impl PyValidation {
         let control_slip: Option<f64> = optional_field(&control_slip, "control_slip", real)?;
         let control_rotation: Option<f64> =
             optional_field(&control_rotation, "control_rotation", real)?;
-        let measures = [
-            ("slip", Some(slip)),
-            ("rotation", Some(rotation)),
-            ("time_held", Some(time_held)),
-            ("duration", Some(duration)),
-            ("control_slip", control_slip),
-            ("control_rotation", control_rotation),
-        ];
-        for (name, v) in measures {
-            if let Some(v) = v.filter(|v| !(v.is_finite() && *v >= 0.0)) {
-                return Err(to_py_err(input_err!(
-                    "{name} must be non-negative and finite, got {v}"
-                )));
-            }
-        }
-        let control = match (control_held, control_slip, control_rotation) {
-            (Some(held), Some(slip), Some(rotation)) => Some(NoLoadControl {
-                held,
-                slip,
-                rotation,
-            }),
-            (None, None, None) => None,
-            _ => {
-                return Err(to_py_err(input_err!(
-                    "give control_held, control_slip and control_rotation together"
-                )))
-            }
-        };
-        Ok(PyValidation {
-            inner: ShakeResult {
-                held,
-                slip,
-                rotation,
-                time_held,
-                lost_in: phase_from(lost_in).map_err(to_py_err)?,
-                duration,
-            },
-            control,
+        guarded(|| {
+            let control = match (control_held, control_slip, control_rotation) {
+                (Some(held), Some(slip), Some(rotation)) => {
+                    Some(NoLoadControl::recorded(held, slip, rotation)?)
+                }
+                (None, None, None) => None,
+                _ => {
+                    return Err(input_err!(
+                        "give control_held, control_slip and control_rotation together"
+                    ))
+                }
+            };
+            let lost_in = Phase::from_name(lost_in)?;
+            let inner = ShakeResult::recorded(held, slip, rotation, time_held, lost_in, duration)?;
+            Ok(PyValidation { inner, control })
         })
     }
     /// Whether the object stayed within the slip and rotation tolerances throughout.

@@ -15,7 +15,7 @@ use super::errors::{guarded, interruptible, to_py_err};
 use super::results::{reduce_through_new, Reduced};
 use crate::error::input_err;
 use crate::geometry::{farthest_point_sampling, StopRule, SurfaceDraws};
-use crate::superquadric::{self as sq, CutPlane, FitOptions, FitReport, Superquadric};
+use crate::superquadric::{self as sq, CutPlane, FitOptions, FitReport, StartKind, Superquadric};
 
 /// A superquadric: sizes (a1, a2, a3) in metres, shape exponents (ε1, ε2), and a 4x4 pose
 /// mapping local coordinates into the object frame.
@@ -324,41 +324,9 @@ pub struct PyFitReport {
     mean_radial_error: f64,
     cost: f64,
     iterations: usize,
-    start: String,
-    start_costs: Vec<(String, f64)>,
+    start: StartKind,
+    start_costs: Vec<(StartKind, f64)>,
     points_used: usize,
-}
-
-impl PyFitReport {
-    /// What a report of a fit must hold: a finite mean radial error and cost, each ≥ 0,
-    /// screening costs ≥ 0 (not NaN), and a winning start among those tried.
-    fn check(&self) -> crate::error::Result<()> {
-        let measure = |v: f64| v.is_finite() && v >= 0.0;
-        if !(measure(self.mean_radial_error) && measure(self.cost)) {
-            return Err(input_err!(
-                "a fit report needs a finite mean_radial_error and cost, each >= 0, got {} and \
-                 {}",
-                self.mean_radial_error,
-                self.cost
-            ));
-        }
-        if let Some((name, c)) = self
-            .start_costs
-            .iter()
-            .find(|(_, c)| c.is_nan() || *c < 0.0)
-        {
-            return Err(input_err!(
-                "start_costs: start {name:?} has cost {c}; a cost is >= 0"
-            ));
-        }
-        if !self.start_costs.iter().any(|(name, _)| *name == self.start) {
-            return Err(input_err!(
-                "start {:?} is not among the starts tried (start_costs)",
-                self.start
-            ));
-        }
-        Ok(())
-    }
 }
 
 impl From<&FitReport> for PyFitReport {
@@ -367,12 +335,8 @@ impl From<&FitReport> for PyFitReport {
             mean_radial_error: r.mean_radial_error,
             cost: r.cost,
             iterations: r.iterations,
-            start: r.start.to_string(),
-            start_costs: r
-                .start_costs
-                .iter()
-                .map(|(k, c)| (k.to_string(), *c))
-                .collect(),
+            start: r.start,
+            start_costs: r.start_costs.clone(),
             points_used: r.points_used,
         }
     }
@@ -392,20 +356,26 @@ impl PyFitReport {
         points_used: Bound<'_, PyAny>,
     ) -> PyResult<Self> {
         let whole = "a whole number >= 0";
-        let report = PyFitReport {
-            mean_radial_error: field(&mean_radial_error, "mean_radial_error", "a real number")?,
-            cost: field(&cost, "cost", "a real number")?,
-            iterations: field(&iterations, "iterations", whole)?,
-            start: field(&start, "start", "a start's name")?,
-            start_costs: field(
-                &start_costs,
-                "start_costs",
-                "a list of (start's name, cost) pairs",
-            )?,
-            points_used: field(&points_used, "points_used", whole)?,
-        };
-        guarded(|| report.check())?;
-        Ok(report)
+        let mean_radial_error = field(&mean_radial_error, "mean_radial_error", "a real number")?;
+        let cost = field(&cost, "cost", "a real number")?;
+        let iterations = field(&iterations, "iterations", whole)?;
+        let start: String = field(&start, "start", "a start's name")?;
+        let start_costs: Vec<(String, f64)> = field(
+            &start_costs,
+            "start_costs",
+            "a list of (start's name, cost) pairs",
+        )?;
+        let points_used = field(&points_used, "points_used", whole)?;
+        let (start, start_costs) =
+            guarded(|| FitReport::recorded_starts(mean_radial_error, cost, &start, &start_costs))?;
+        Ok(PyFitReport {
+            mean_radial_error,
+            cost,
+            iterations,
+            start,
+            start_costs,
+            points_used,
+        })
     }
     /// A hash consistent with `==`.
     fn __hash__(&self) -> u64 {
@@ -447,12 +417,15 @@ impl PyFitReport {
     /// The start that won.
     #[getter]
     fn start(&self) -> String {
-        self.start.clone()
+        self.start.to_string()
     }
     /// Every start with its screening cost, in the order tried.
     #[getter]
     fn start_costs(&self) -> Vec<(String, f64)> {
-        self.start_costs.clone()
+        self.start_costs
+            .iter()
+            .map(|(k, c)| (k.to_string(), *c))
+            .collect()
     }
     /// Points the fit ran on after subsampling.
     #[getter]
@@ -462,7 +435,10 @@ impl PyFitReport {
     fn __repr__(&self) -> String {
         format!(
             "FitReport(mean_radial_error={:.3e}, iterations={}, start={:?}, points_used={})",
-            self.mean_radial_error, self.iterations, self.start, self.points_used
+            self.mean_radial_error,
+            self.iterations,
+            self.start.to_string(),
+            self.points_used
         )
     }
 }

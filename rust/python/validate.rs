@@ -12,7 +12,7 @@ use super::convert::poses_from;
 use super::errors::{guarded, interruptible, to_py_err};
 use super::grasp::PyScene;
 use super::hand::PyHandModel;
-use super::results::{NoLoadControl, PyValidation};
+use super::results::PyValidation;
 use crate::error::input_err;
 use crate::validate::{self, DynamicObject, ShakeOptions, SolverSettings};
 
@@ -285,27 +285,19 @@ pub fn validate_grasps<'py>(
             friction: None,
         })
         .for_hand(hand);
-    let run = |opts: &ShakeOptions| {
-        interruptible(py, || {
-            validate::validate_grasps(&hand.inner, &hand.geometry, &object.inner, &grasps, opts)
-                .into_iter()
-                .collect::<crate::Result<Vec<_>>>()
-        })
-    };
-    let results = run(&opts)?;
-    // The no-load control: the same grasps squeezed for as long without gravity or shake.
-    let controls = if control {
-        Some(run(&opts.no_load())?)
-    } else {
-        None
-    };
-    Ok(results
+    let tested = interruptible(py, || {
+        validate::validate_grasps_with_control(
+            &hand.inner,
+            &hand.geometry,
+            &object.inner,
+            &grasps,
+            &opts,
+            control,
+        )
+    })?;
+    Ok(tested
         .into_iter()
-        .enumerate()
-        .map(|(i, r)| PyValidation {
-            inner: r,
-            control: controls.as_ref().map(|c| NoLoadControl::from(&c[i])),
-        })
+        .map(|(inner, control)| PyValidation { inner, control })
         .collect())
 }
 

@@ -98,6 +98,30 @@ pub enum Closure {
     Degenerate(String),
 }
 
+impl Closure {
+    /// The outcome's name, as Python sees it.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Closure::ForceClosed => "force_closed",
+            Closure::NotForceClosed => "not_force_closed",
+            Closure::Degenerate(_) => "degenerate",
+        }
+    }
+
+    /// The outcome a [`Closure::as_str`] names, with the reason of a degenerate one (none given:
+    /// an empty reason; ignored by the others).
+    pub fn from_name(name: &str, reason: Option<String>) -> Result<Self> {
+        match name {
+            "force_closed" => Ok(Closure::ForceClosed),
+            "not_force_closed" => Ok(Closure::NotForceClosed),
+            "degenerate" => Ok(Closure::Degenerate(reason.unwrap_or_default())),
+            other => Err(input_err!(
+                "status must be force_closed, not_force_closed or degenerate, got {other:?}"
+            )),
+        }
+    }
+}
+
 /// ε, volume and the outcome.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GraspQuality {
@@ -113,6 +137,39 @@ pub struct GraspQuality {
 }
 
 impl GraspQuality {
+    /// A quality rebuilt from its recorded fields (a pickle, a saved plan), checked as a GWS
+    /// could have given it: ε finite and ≥ 0, and 0 unless force-closed; the volume, if any,
+    /// finite and ≥ 0.
+    pub fn recorded(
+        epsilon: f64,
+        volume: Option<f64>,
+        closure: Closure,
+        wrenches: usize,
+    ) -> Result<Self> {
+        if !(epsilon.is_finite() && epsilon >= 0.0) {
+            return Err(input_err!(
+                "epsilon must be non-negative and finite, got {epsilon}"
+            ));
+        }
+        if epsilon > 0.0 && closure != Closure::ForceClosed {
+            return Err(input_err!(
+                "epsilon is 0 unless the grasp is force-closed, got {epsilon} with status {}",
+                closure.as_str()
+            ));
+        }
+        if let Some(v) = volume.filter(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(input_err!(
+                "volume must be non-negative and finite (or None), got {v}"
+            ));
+        }
+        Ok(GraspQuality {
+            epsilon,
+            volume,
+            closure,
+            wrenches,
+        })
+    }
+
     /// Whether the grasp is force-closed (ε > 0).
     pub fn force_closure(&self) -> bool {
         self.closure == Closure::ForceClosed
@@ -444,4 +501,36 @@ pub fn epsilon_at_least(
         opts.task_wrench,
         threshold,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn closure_names_round_trip_and_recorded_qualities_are_checked() {
+        let degenerate = Closure::Degenerate("rank 5".into());
+        for c in [
+            Closure::ForceClosed,
+            Closure::NotForceClosed,
+            degenerate.clone(),
+        ] {
+            assert_eq!(
+                Closure::from_name(c.as_str(), Some("rank 5".into())).unwrap(),
+                c
+            );
+        }
+        assert!(Closure::from_name("closed", None).is_err());
+        let q = GraspQuality::recorded(0.2, Some(1e-3), Closure::ForceClosed, 48).unwrap();
+        assert_eq!((q.epsilon, q.volume, q.wrenches), (0.2, Some(1e-3), 48));
+        let refusal = |eps: f64, vol: Option<f64>, c: Closure| {
+            GraspQuality::recorded(eps, vol, c, 0)
+                .unwrap_err()
+                .to_string()
+        };
+        assert!(refusal(-0.1, None, Closure::ForceClosed).contains("epsilon must be"));
+        let e = refusal(0.2, None, degenerate);
+        assert!(e.contains("0 unless the grasp is force-closed") && e.contains("degenerate"));
+        assert!(refusal(0.0, Some(f64::NAN), Closure::NotForceClosed).contains("volume must"));
+    }
 }

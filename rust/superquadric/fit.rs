@@ -85,7 +85,7 @@ pub struct CutPlane {
 }
 
 /// Where an LM run started from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum StartKind {
     /// Centred at the centroid with principal axis `k` (0 = largest) as the local z axis.
     PrincipalAxis(usize),
@@ -95,13 +95,43 @@ pub enum StartKind {
     Warm(usize),
 }
 
+/// The prefixes of the start names, before the axis or warm start's index.
+const START_NAMES: [(&str, fn(usize) -> StartKind); 3] = [
+    ("principal_axis_", StartKind::PrincipalAxis),
+    ("cut_plane_", StartKind::CutPlane),
+    ("warm_", StartKind::Warm),
+];
+
 impl std::fmt::Display for StartKind {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            StartKind::PrincipalAxis(k) => write!(f, "principal_axis_{k}"),
-            StartKind::CutPlane(k) => write!(f, "cut_plane_{k}"),
-            StartKind::Warm(i) => write!(f, "warm_{i}"),
-        }
+        let (kind, index) = match *self {
+            StartKind::PrincipalAxis(k) => (0, k),
+            StartKind::CutPlane(k) => (1, k),
+            StartKind::Warm(i) => (2, i),
+        };
+        write!(f, "{}{index}", START_NAMES[kind].0)
+    }
+}
+
+impl std::str::FromStr for StartKind {
+    type Err = crate::error::Error;
+
+    /// The start a name written by `Display` names (`principal_axis_0`, `cut_plane_2`,
+    /// `warm_1`).
+    fn from_str(name: &str) -> Result<Self> {
+        START_NAMES
+            .iter()
+            .find_map(|(prefix, kind)| {
+                let digits = name.strip_prefix(prefix)?;
+                let plain = !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit());
+                plain.then(|| digits.parse().ok().map(kind)).flatten()
+            })
+            .ok_or_else(|| {
+                crate::error::input_err!(
+                    "start {name:?} is not a start's name (principal_axis_k, cut_plane_k or \
+                     warm_i, k and i whole numbers)"
+                )
+            })
     }
 }
 
@@ -211,6 +241,43 @@ pub struct FitReport {
     pub start_costs: Vec<(StartKind, f64)>,
     /// Points the fit ran on after subsampling.
     pub points_used: usize,
+}
+
+impl FitReport {
+    /// The starts of a report rebuilt from its recorded fields (a pickle, a saved tree), the
+    /// names parsed, after checking the fields as a fit makes them: a finite mean radial error
+    /// and cost, each ≥ 0, start names, screening costs ≥ 0 (not NaN), and a winning start
+    /// among those tried; else an input error saying which.
+    pub fn recorded_starts(
+        mean_radial_error: f64,
+        cost: f64,
+        start: &str,
+        start_costs: &[(String, f64)],
+    ) -> Result<(StartKind, Vec<(StartKind, f64)>)> {
+        let measure = |v: f64| v.is_finite() && v >= 0.0;
+        if !(measure(mean_radial_error) && measure(cost)) {
+            return Err(crate::error::input_err!(
+                "a fit report needs a finite mean_radial_error and cost, each >= 0, got \
+                 {mean_radial_error} and {cost}"
+            ));
+        }
+        let start: StartKind = start.parse()?;
+        let start_costs = start_costs
+            .iter()
+            .map(|(name, c)| Ok((name.parse()?, *c)))
+            .collect::<Result<Vec<(StartKind, f64)>>>()?;
+        if let Some((name, c)) = start_costs.iter().find(|(_, c)| c.is_nan() || *c < 0.0) {
+            return Err(crate::error::input_err!(
+                "start_costs: start \"{name}\" has cost {c}; a cost is >= 0"
+            ));
+        }
+        if !start_costs.iter().any(|(s, _)| *s == start) {
+            return Err(crate::error::input_err!(
+                "start \"{start}\" is not among the starts tried (start_costs)"
+            ));
+        }
+        Ok((start, start_costs))
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -686,4 +753,70 @@ fn refine_best(
         .filter(|r| r.cost.is_finite() && r.radial.is_finite())
         .min_by(|a, b| a.radial.total_cmp(&b.radial))
         .ok_or_else(|| Error::Fit("every start diverged; check the input points".into()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn start_names_round_trip_and_others_are_refused() {
+        for k in [0, 2, 11] {
+            for s in [
+                StartKind::PrincipalAxis(k),
+                StartKind::CutPlane(k),
+                StartKind::Warm(k),
+            ] {
+                assert_eq!(s.to_string().parse::<StartKind>().unwrap(), s);
+            }
+        }
+        assert_eq!(
+            "cut_plane_1".parse::<StartKind>().unwrap(),
+            StartKind::CutPlane(1)
+        );
+        for bad in [
+            "warm_",
+            "warm_x",
+            "warm_+1",
+            "principal_axis_-1",
+            "cut_plane_1 ",
+            "warm",
+        ] {
+            let e = bad.parse::<StartKind>().unwrap_err().to_string();
+            assert!(e.contains("is not a start's name"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_recorded_report_is_checked_like_a_fit_makes_one() {
+        let costs = |c: &[(&str, f64)]| -> Vec<(String, f64)> {
+            c.iter().map(|(n, v)| (n.to_string(), *v)).collect()
+        };
+        let tried = costs(&[("principal_axis_0", 0.5), ("warm_0", 0.2)]);
+        let (start, parsed) = FitReport::recorded_starts(1e-3, 0.2, "warm_0", &tried).unwrap();
+        assert_eq!(start, StartKind::Warm(0));
+        assert_eq!(
+            parsed,
+            [
+                (StartKind::PrincipalAxis(0), 0.5),
+                (StartKind::Warm(0), 0.2)
+            ]
+        );
+        let refusal = |mean: f64, cost: f64, start: &str, tried: &[(String, f64)]| {
+            FitReport::recorded_starts(mean, cost, start, tried)
+                .unwrap_err()
+                .to_string()
+        };
+        // The measures come first, then the names, then the costs and the winner.
+        assert!(refusal(f64::NAN, 0.2, "x", &tried).contains("mean_radial_error"));
+        assert!(refusal(1e-3, -1.0, "warm_0", &tried).contains("each >= 0"));
+        assert!(refusal(1e-3, 0.2, "x", &tried).contains(r#"start "x" is not a start's name"#));
+        let e = refusal(1e-3, 0.2, "warm_0", &costs(&[("warm_0", f64::NAN)]));
+        assert!(e.contains(r#"start "warm_0" has cost NaN"#), "{e}");
+        let e = refusal(1e-3, 0.2, "warm_7", &tried);
+        assert!(
+            e.contains(r#"start "warm_7" is not among the starts tried"#),
+            "{e}"
+        );
+    }
 }

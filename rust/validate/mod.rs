@@ -29,6 +29,7 @@
 //! relative to the palm within [`ShakeOptions::rotation_tolerance`], throughout.
 
 mod object;
+mod result;
 mod scene;
 
 use std::f64::consts::PI;
@@ -41,6 +42,7 @@ use crate::geometry::glam::{from_pose, from_vec, to_glam};
 use crate::grasp::HandGeometry;
 use crate::hand::HandModel;
 pub use object::{DynamicObject, DECOMPOSITION_RESOLUTION, MAX_CONVEX_PIECES};
+pub use result::{NoLoadControl, Phase, ShakeResult};
 use scene::ShakeScene;
 
 /// Density of the finger links (kg/m³): aluminium, the Barrett's finger material. The hull
@@ -402,45 +404,6 @@ impl ShakeOptions {
     }
 }
 
-/// Phase of the shake test.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Phase {
-    /// The squeeze, without gravity.
-    Squeeze,
-    /// Gravity on, palm still.
-    Gravity,
-    /// The palm shakes.
-    Shake,
-}
-
-impl Phase {
-    /// The phase's name, as Python sees it.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            Phase::Squeeze => "squeeze",
-            Phase::Gravity => "gravity",
-            Phase::Shake => "shake",
-        }
-    }
-}
-
-/// Outcome of a shake test.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ShakeResult {
-    /// Whether the object stayed within the tolerances throughout.
-    pub held: bool,
-    /// Largest displacement of the object's centre of mass in the palm frame (m).
-    pub slip: f64,
-    /// Largest rotation of the object relative to the palm (rad).
-    pub rotation: f64,
-    /// Simulated time until the object left the tolerance (the whole test when held), s.
-    pub time_held: f64,
-    /// Phase in which the object was lost, if it was.
-    pub lost_in: Option<Phase>,
-    /// Length of the whole test (s).
-    pub duration: f64,
-}
-
 /// SplitMix64 (a uniform number in [0, 1) per call): the seeded axis of the rotational shake.
 fn splitmix(state: &mut u64) -> f64 {
     *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -700,6 +663,33 @@ pub fn validate_grasps(
             validate_grasp(hand, geometry, object, palm, joints, opts)
         })
         .collect()
+}
+
+/// [`validate_grasps`], and with `control` each grasp's no-load control beside its test: the
+/// same grasps squeezed for as long with `opts.no_load()`. Fails on the first grasp that does.
+pub fn validate_grasps_with_control(
+    hand: &HandModel,
+    geometry: &HandGeometry,
+    object: &DynamicObject,
+    grasps: &[(Isometry3<f64>, Vec<f64>)],
+    opts: &ShakeOptions,
+    control: bool,
+) -> Result<Vec<(ShakeResult, Option<NoLoadControl>)>> {
+    let run = |opts: &ShakeOptions| {
+        validate_grasps(hand, geometry, object, grasps, opts)
+            .into_iter()
+            .collect::<Result<Vec<_>>>()
+    };
+    let results = run(opts)?;
+    let controls = if control {
+        run(&opts.no_load())?
+            .iter()
+            .map(|c| Some(NoLoadControl::from(c)))
+            .collect()
+    } else {
+        vec![None; results.len()]
+    };
+    Ok(results.into_iter().zip(controls).collect())
 }
 
 #[cfg(test)]
