@@ -323,6 +323,8 @@ def test_trees_and_nodes_made_by_hand_are_checked_by_field():
         (4, [1, 2], "start_costs must be a list of"),
         (4, [(fields[3], float("nan"))], "has cost NaN; a cost is >= 0"),
         (3, "warm_7", '"warm_7" is not among the starts tried'),
+        (3, "best", 'start "best" is not a start\'s name'),
+        (4, [("axis", 0.1)], 'start "axis" is not a start\'s name'),
     ):
         with pytest.raises(sg.InputError, match=message):
             FitReport(*fields[:at], value, *fields[at + 1 :])
