@@ -10,10 +10,12 @@ use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 use rand::Rng;
 
 /// Residual of the fit cost at parameters `x` = [ε1, ε2, ln a (3), δ (3), t (3)] for world point
-/// `p`, with the rotation R0·Exp(δ). Computed from the public model, not the kernel.
+/// `p`, with the rotation R0·Exp(δ) and the centre R0·t (the fit steps the centre along the
+/// superquadric's own axes). Computed from the public model, not the kernel.
 fn residual(x: &[f64; 11], r0: &UnitQuaternion<f64>, p: &Point3<f64>, volume_factor: bool) -> f64 {
     let rot = r0 * UnitQuaternion::from_scaled_axis(Vector3::new(x[5], x[6], x[7]));
-    let pose = Isometry3::from_parts(Vector3::new(x[8], x[9], x[10]).into(), rot);
+    let centre = r0 * Vector3::new(x[8], x[9], x[10]);
+    let pose = Isometry3::from_parts(centre.into(), rot);
     let sq = Superquadric::new([x[2].exp(), x[3].exp(), x[4].exp()], [x[0], x[1]], pose).unwrap();
     let d = sq.radial_distance(p, true);
     if volume_factor {
@@ -47,6 +49,7 @@ fn analytic_jacobian_matches_central_differences() {
         let pose = random_pose(&mut rng, 0.3);
         let r0 = pose.rotation;
         let t = pose.translation.vector;
+        let t_local = r0.inverse() * t;
         let x = [
             e1,
             e2,
@@ -56,9 +59,9 @@ fn analytic_jacobian_matches_central_differences() {
             0.0,
             0.0,
             0.0,
-            t.x,
-            t.y,
-            t.z,
+            t_local.x,
+            t_local.y,
+            t_local.z,
         ];
         // A point near the surface, off the local axes.
         let sq = Superquadric::new(sizes, [e1, e2], pose).unwrap();
@@ -66,10 +69,9 @@ fn analytic_jacobian_matches_central_differences() {
         let on = sq.radial_projection(&(pose * Point3::from(dir)));
         let p = pose.translation.vector + (on.coords - t) * rng.random_range(0.7..1.4);
         let p = Point3::from(p);
-        let rot = r0.to_rotation_matrix().into_inner();
         let q = sq.to_local(&p);
         let kernel = RadialKernel::new([x[2], x[3], x[4]], e1, e2);
-        let (e, jac) = kernel.residual_jacobian(&q, &rot, volume_factor);
+        let (e, jac) = kernel.residual_jacobian(&q, volume_factor);
         assert!((e - residual(&x, &r0, &p, volume_factor)).abs() < 1e-12);
         for k in 0..11 {
             // Richardson-extrapolated central difference (error O(h⁴)).

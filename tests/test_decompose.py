@@ -7,9 +7,10 @@ import warnings
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 import sqgrasp_rs as sg
-from conftest import drawn_hues, surface_error
+from conftest import drawn_hues
 
 
 @pytest.fixture(scope="module")
@@ -111,23 +112,35 @@ def test_same_seed_same_tree():
     assert all(x.superquadric == y.superquadric for x, y in zip(a, b, strict=True))
 
 
-def test_rigid_motion_moves_the_tree():
-    mesh = sg.sample_object("hourglass")
+QUARTER_TURN = np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]])
+#: A turn about no world axis: the box along the world axes changes size under it.
+OBLIQUE_TURN = Rotation.from_rotvec([0.3, -0.5, 0.9]).as_matrix()
+
+
+@pytest.mark.parametrize(
+    ("name", "rot"),
+    [("hourglass", QUARTER_TURN), ("mug", QUARTER_TURN), ("mug", OBLIQUE_TURN)],
+    ids=["hourglass-quarter", "mug-quarter", "mug-oblique"],
+)
+def test_rigid_motion_moves_the_tree(name, rot):
+    """The tree of a moved cloud is the moved tree: the same regions and each superquadric
+    carried by the motion, frame included. Before 2026-12-24 the mug's tree changed under both
+    turns (6 and 7 of 11 regions): the split halves were ordered by the eigen solver's sign of
+    the principal axis, the relative error was taken over the box along the world axes, and
+    the fits stepped the centre along the world axes."""
+    mesh = sg.sample_object(name)
     points, _ = sg.sample_surface(mesh, count=3000, seed=0)
     tree = sg.decompose(points)
-    rot = np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]])
     moved = sg.decompose(points @ rot.T + [0.3, -0.2, 0.1])
-    assert moved.cut_error(6) == pytest.approx(tree.cut_error(6), rel=0.05, abs=2e-4)
-    # Node by node: the same regions, and each superquadric carried by the motion.
+    assert moved.cut_error(6) == pytest.approx(tree.cut_error(6), rel=1e-9)
     motion = np.eye(4)
     motion[:3, :3], motion[:3, 3] = rot, [0.3, -0.2, 0.1]
     assert len(moved) == len(tree)
     for a, b in zip(tree, moved, strict=True):
         assert np.array_equal(a.point_indices, b.point_indices)
-        carried = sg.Superquadric(
-            a.superquadric.scale, a.superquadric.shape, motion @ a.superquadric.pose
-        )
-        assert surface_error(b.superquadric, carried) < 1e-6
+        assert a.children == b.children
+        assert np.allclose(b.superquadric.pose, motion @ a.superquadric.pose, atol=1e-9)
+        assert np.allclose(b.superquadric.scale, a.superquadric.scale, rtol=1e-9)
 
 
 @pytest.mark.parametrize("repeats", [3, 10])

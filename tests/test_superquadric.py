@@ -120,6 +120,11 @@ def test_fit_is_equivariant_under_rigid_motion():
     refit = sg.fit_superquadric(moved)
     expected = sg.Superquadric(fit.scale, fit.shape, motion @ fit.pose)
     assert surface_error(refit, expected) < 1e-3
+    # Not just the same surface: the same parameters, frame included (its axes' signs were the
+    # eigen solver's, and the LM steps moved the centre along the world axes, so a turned cloud
+    # could end in another frame or another basin).
+    assert np.allclose(refit.pose, motion @ fit.pose, atol=1e-9)
+    assert np.allclose(refit.scale, fit.scale, rtol=1e-9) and np.allclose(refit.shape, fit.shape)
 
 
 def test_fit_half_cloud_with_cut_plane():

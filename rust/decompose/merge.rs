@@ -64,11 +64,17 @@ fn union_sorted(a: &[u32], b: &[u32]) -> Vec<u32> {
     out
 }
 
+fn sorted(indices: &[u32]) -> Vec<u32> {
+    let mut out = indices.to_vec();
+    out.sort_unstable();
+    out
+}
+
 fn fit_union(fitter: &RegionFitter, slots: &[Region], a: usize, b: usize) -> Result<Candidate> {
     let (ra, rb) = (&slots[a], &slots[b]);
     let indices = union_sorted(&ra.indices, &rb.indices);
-    let mut sample_from = ra.sample.clone();
-    sample_from.extend_from_slice(&rb.sample);
+    // In index order: the subsample then starts from the same point whichever child came first.
+    let sample_from = union_sorted(&sorted(&ra.sample), &sorted(&rb.sample));
     let warm = vec![ra.superquadric.clone(), rb.superquadric.clone()];
     let union = fitter.fit(indices, &sample_from, None, warm)?;
     Ok(Candidate { a, b, union })

@@ -4,7 +4,7 @@ use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
 
 use crate::error::Result;
-use crate::geometry::{farthest_point_sampling, principal_axes, StopRule};
+use crate::geometry::{farthest_point_sampling, principal_axes, principal_box_diagonal, StopRule};
 use crate::superquadric::{fit_superquadric, CutPlane, FitOptions, Superquadric};
 
 /// A set of points (indices into the cloud, sorted) and the superquadric fitted to them.
@@ -16,7 +16,8 @@ pub(crate) struct Region {
     pub superquadric: Superquadric,
     /// Mean |radial distance| over the subsample, metres.
     pub error: f64,
-    /// `error` over the region's bounding-box diagonal (scale-free).
+    /// `error` over the diagonal of the region's box along its principal axes (scale-free, and
+    /// the same in any frame).
     pub relative_error: f64,
 }
 
@@ -27,16 +28,6 @@ pub(crate) struct RegionFitter<'a> {
 }
 
 impl RegionFitter<'_> {
-    fn diagonal(&self, indices: &[u32]) -> f64 {
-        let mut lo = self.points[indices[0] as usize];
-        let mut hi = lo;
-        for &i in indices {
-            lo = lo.inf(&self.points[i as usize]);
-            hi = hi.sup(&self.points[i as usize]);
-        }
-        (hi - lo).norm()
-    }
-
     /// An even subsample of at most `region_fit_points` of `candidates`.
     fn subsample(&self, candidates: &[u32]) -> Result<Vec<u32>> {
         if candidates.len() <= self.fit.max_points {
@@ -67,7 +58,11 @@ impl RegionFitter<'_> {
             ..self.fit.clone()
         };
         let report = fit_superquadric(&pts, &opts)?;
-        let diag = self.diagonal(&indices).max(f64::MIN_POSITIVE);
+        // Along the principal axes: with the box along the world axes (before 2026-12-24) the
+        // relative error that decides the splits changed as the input turned, and so did the
+        // tree.
+        let region: Vec<Point3<f64>> = indices.iter().map(|&i| self.points[i as usize]).collect();
+        let diag = principal_box_diagonal(&region).max(f64::MIN_POSITIVE);
         Ok(Region {
             indices,
             sample,

@@ -20,10 +20,50 @@ pub struct CloudStats {
 pub struct PrincipalAxes {
     /// Mean of the points.
     pub centroid: Point3<f64>,
-    /// Unit principal axes, largest spread first, forming a right-handed frame.
+    /// Unit principal axes, largest spread first, forming a right-handed frame; the first two
+    /// point to the side of the cloud's farthest point along them, so the frame turns with the
+    /// cloud.
     pub axes: [Vector3<f64>; 3],
     /// Variance of the points along each axis (m²).
     pub variances: [f64; 3],
+}
+
+/// `axis` or its opposite, whichever has the point farthest from `centroid` along the axis line
+/// on its positive side. The sign an eigen solver gives is its own, and a turn of the input can
+/// flip it (the largest component's sign, the rule before 2026-12-24, depends on the world
+/// axes); this rule reads the cloud only, so the axes turn with it.
+fn toward_farthest(
+    points: &[Point3<f64>],
+    centroid: &Point3<f64>,
+    axis: &Vector3<f64>,
+) -> Vector3<f64> {
+    let far = points
+        .iter()
+        .map(|p| (p - centroid).dot(axis))
+        .fold(
+            0.0,
+            |best: f64, x| if x.abs() > best.abs() { x } else { best },
+        );
+    if far < 0.0 {
+        -axis
+    } else {
+        *axis
+    }
+}
+
+/// The diagonal of the cloud's box along its principal axes: the box along the world axes grows
+/// and shrinks as the cloud turns, this one turns with it.
+pub fn principal_box_diagonal(points: &[Point3<f64>]) -> f64 {
+    let pa = principal_axes(points);
+    let mut lo = Point3::from([f64::INFINITY; 3]);
+    let mut hi = Point3::from([f64::NEG_INFINITY; 3]);
+    for p in points {
+        let d = p - pa.centroid;
+        let x = Point3::new(d.dot(&pa.axes[0]), d.dot(&pa.axes[1]), d.dot(&pa.axes[2]));
+        lo = lo.inf(&x);
+        hi = hi.sup(&x);
+    }
+    box_diagonal(&lo, &hi)
 }
 
 /// Relative spread below which a cloud counts as flat (coplanar) or thin (collinear): the
@@ -161,12 +201,8 @@ pub fn principal_axes(points: &[Point3<f64>]) -> PrincipalAxes {
     let mut axes = [Vector3::zeros(); 3];
     let mut variances = [0.0; 3];
     for (k, &i) in order.iter().enumerate() {
-        let mut v: Vector3<f64> = eig.eigenvectors.column(i).into_owned();
-        let imax = v.iamax();
-        if v[imax] < 0.0 {
-            v = -v;
-        }
-        axes[k] = v.normalize();
+        let v: Vector3<f64> = eig.eigenvectors.column(i).into_owned();
+        axes[k] = toward_farthest(points, &centroid, &v.normalize());
         variances[k] = eig.eigenvalues[i].max(0.0);
     }
     // Right-handed frame: the smallest axis follows from the other two.

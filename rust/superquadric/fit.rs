@@ -2,7 +2,8 @@
 //! radial Euclidean distance (paper §II; reference/superquadrics.md §2–3).
 //!
 //! Parameters: ε1, ε2 (boxed in [0.1, 1.9]), log-sizes (boxed relative to the cloud), a unit
-//! quaternion updated by right increments R ← R·Exp(δ), and the translation. The wrong local z
+//! quaternion updated by right increments R ← R·Exp(δ), and the translation, stepped along the
+//! superquadric's own axes (so the fit turns with the cloud). The wrong local z
 //! axis is a basin LM cannot leave, so every principal axis is tried as z; clouds cut by a plane
 //! (the split of a decomposition) add starts centred on the cut.
 //!
@@ -22,7 +23,8 @@ use super::two_sided::SurfaceTerm;
 use super::Superquadric;
 use crate::error::{Error, Result};
 use crate::geometry::{
-    farthest_point_sampling, principal_axes, validate_cloud, FreeSpace, Spread, StopRule,
+    farthest_point_sampling, principal_axes, principal_box_diagonal, validate_cloud, FreeSpace,
+    Spread, StopRule,
 };
 
 /// Shape exponents are kept in this box while fitting: at 2 the gradient of F jumps at the origin
@@ -32,7 +34,8 @@ pub const FIT_SHAPE_MIN: f64 = 0.1;
 pub const FIT_SHAPE_MAX: f64 = 1.9;
 /// A superquadric has 11 parameters; fewer points cannot determine it.
 pub const MIN_FIT_POINTS: usize = 11;
-/// Sizes are floored at this fraction of the cloud's bounding-box diagonal (reference §2).
+/// Sizes are floored at this fraction of the diagonal of the cloud's box along its principal
+/// axes (reference §2: the bounding box).
 const SIZE_FLOOR: f64 = 1e-3;
 /// ... and capped at this multiple of it (a half-cloud must not run off to a huge flat fit).
 const SIZE_CAP: f64 = 10.0;
@@ -310,7 +313,8 @@ impl Params {
             ],
             rotation: self.rotation
                 * UnitQuaternion::from_scaled_axis(Vector3::new(step[5], step[6], step[7])),
-            translation: self.translation + Vector3::new(step[8], step[9], step[10]),
+            translation: self.translation
+                + self.rotation * Vector3::new(step[8], step[9], step[10]),
         }
     }
 
@@ -391,7 +395,7 @@ fn normal_equations(obj: &Objective, p: &Params) -> Normal {
         let (mut cost, mut jtj, mut jte) = (0.0, Mat11::zeros(), Vec11::zeros());
         for pt in chunk {
             let q = rt * (pt.coords - p.translation);
-            let (e, j) = kernel.residual_jacobian(&q, &rot, vf);
+            let (e, j) = kernel.residual_jacobian(&q, vf);
             add_row(e, &j, &mut cost, &mut jtj, &mut jte);
         }
         (cost, jtj, jte)
@@ -585,11 +589,14 @@ pub fn fit_superquadric(points: &[Point3<f64>], opts: &FitOptions) -> Result<Fit
         Spread::Solid
     };
     crate::interrupt::check()?;
-    let stats = validate_cloud(points, MIN_FIT_POINTS, spread, Error::Fit)?;
+    validate_cloud(points, MIN_FIT_POINTS, spread, Error::Fit)?;
     opts.check()?;
+    // The box along the principal axes, not the world's: the bounds, and so the fit, turn with
+    // the cloud.
+    let diagonal = principal_box_diagonal(points);
     let bounds = Bounds {
-        ln_a_min: (SIZE_FLOOR * stats.diagonal).ln(),
-        ln_a_max: (SIZE_CAP * stats.diagonal).ln(),
+        ln_a_min: (SIZE_FLOOR * diagonal).ln(),
+        ln_a_max: (SIZE_CAP * diagonal).ln(),
     };
     let (fit_set, screen) = subsamples(points, opts)?;
     let surface = surface_term(opts, &fit_set)?;

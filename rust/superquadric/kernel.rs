@@ -142,19 +142,17 @@ impl Terms {
 
 /// Derivatives of the signed radial distance with respect to the 11 fit parameters, in the
 /// order `[ε1, ε2, ln a1, ln a2, ln a3, δ1, δ2, δ3, t1, t2, t3]` where δ is a right rotation
-/// increment (R ← R·Exp(δ)) and t the world translation.
+/// increment (R ← R·Exp(δ)) and t a translation increment along the superquadric's own axes
+/// (centre ← centre + R·t). Both act in the local frame, so a fit's steps, and with them its
+/// result, turn with the cloud (Marquardt's per-parameter scaling of world-frame translations
+/// is not rotation-invariant).
 pub type ParamJacobian = [f64; 11];
 
 impl RadialKernel {
     /// Residual and Jacobian row for one local point `q`. `rotation` is the world-from-local
     /// rotation matrix; `volume_factor` multiplies the residual by k = (a1·a2·a3)^(1/4).
     #[inline]
-    pub fn residual_jacobian(
-        &self,
-        q: &Vector3<f64>,
-        rotation: &nalgebra::Matrix3<f64>,
-        volume_factor: bool,
-    ) -> (f64, ParamJacobian) {
+    pub fn residual_jacobian(&self, q: &Vector3<f64>, volume_factor: bool) -> (f64, ParamJacobian) {
         let (e1, e2) = (self.e1, self.e2);
         let t = self.terms(q);
         let d = t.signed_distance();
@@ -167,7 +165,7 @@ impl RadialKernel {
         j[4] = -rs * t.pw;
         let g = t.q * ((1.0 - t.s) / t.r) + t.scaled_gradient() * rs;
         let rot = g.cross(&t.q);
-        let trans = -(rotation * g);
+        let trans = -g;
         j[5..8].copy_from_slice(rot.as_slice());
         j[8..11].copy_from_slice(trans.as_slice());
         if volume_factor {

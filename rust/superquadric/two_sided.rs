@@ -102,7 +102,7 @@ impl SurfaceTerm {
             j[2 + i] = nl[i] * q[i];
         }
         j[5..8].copy_from_slice(q.cross(&nl).as_slice());
-        j[8..11].copy_from_slice(n.as_slice());
+        j[8..11].copy_from_slice(nl.as_slice());
         Some((d - self.dead_zone, j))
     }
 
@@ -165,14 +165,14 @@ mod tests {
     }
 
     /// Parameters [ε1, ε2, ln a, δ, t] → (kernel, rotation, translation); δ is a right
-    /// increment of `base`.
+    /// increment of `base`, t the translation along `base`'s axes.
     fn at(
         theta: &[f64; 11],
         base: &UnitQuaternion<f64>,
     ) -> (RadialKernel, Matrix3<f64>, Vector3<f64>) {
         let kernel = RadialKernel::new([theta[2], theta[3], theta[4]], theta[0], theta[1]);
         let r = base * UnitQuaternion::from_scaled_axis(Vector3::new(theta[5], theta[6], theta[7]));
-        let t = Vector3::new(theta[8], theta[9], theta[10]);
+        let t = base * Vector3::new(theta[8], theta[9], theta[10]);
         (kernel, r.to_rotation_matrix().into_inner(), t)
     }
 
