@@ -247,3 +247,33 @@ def test_many_threads_at_once_give_the_same_grasps(barrett, sphere):
         )
     for a, b in zip(serial, threaded, strict=True):
         assert a.joints == b.joints and np.array_equal(a.contact_points, b.contact_points)
+
+
+def test_a_moved_mesh_gives_the_moved_contacts_and_the_same_epsilon(barrett):
+    """Simulated from the moved start, a grasp on a turned and shifted mug touches at the
+    moved points with the moved normals, and ε is the same. Contacts at an edge or a vertex
+    took the normal of whichever face the projection reported, which rests on rounding: before
+    2026-12-24, 276 of 477 planned starts changed ε by over 1e-6 (up to 0.32) under this
+    motion."""
+    from scipy.spatial.transform import Rotation
+
+    mug = sg.sample_object("mug")
+    motion = np.eye(4)
+    motion[:3, :3] = Rotation.from_rotvec([0.3, -0.5, 0.9]).as_matrix()
+    motion[:3, 3] = [0.2, -0.1, 0.05]
+    moved = mug.copy()
+    moved.apply_transform(motion)
+    plan = sg.plan_grasps(mug, barrett, n=2, seed=0, paper=True)
+    starts = plan.grasps[:: max(1, len(plan.grasps) // 60)]
+    rot = motion[:3, :3]
+    eps_diffs = []
+    for g in starts:
+        here = sg.simulate_grasp(barrett, mug, g.start_pose, dofs=g.preshape)
+        there = sg.simulate_grasp(barrett, moved, motion @ g.start_pose, dofs=g.preshape)
+        assert len(here.contact_points) == len(there.contact_points)
+        carried = here.contact_points @ rot.T + motion[:3, 3]
+        assert np.allclose(there.contact_points, carried, atol=1e-5)
+        assert np.allclose(there.contact_normals, here.contact_normals @ rot.T, atol=1e-4)
+        eps_diffs.append(abs(there.epsilon - here.epsilon))
+    assert len(eps_diffs) >= 40
+    assert max(eps_diffs) < 1e-4 and np.median(eps_diffs) < 1e-9

@@ -10,6 +10,7 @@ use parry::shape::{
 use rapier3d_f64::parry;
 
 use super::climbing::ClimbingHull;
+use super::feature_normals::FeatureNormals;
 use crate::error::{Error, Result};
 use crate::geometry::glam::{from_vec, to_glam, to_vec};
 use crate::geometry::{farthest_point_sampling, StopRule};
@@ -303,12 +304,12 @@ const OUTER_BOUND_POINTS: usize = 128;
 pub const MAX_HULL_VERTICES: usize = 128;
 
 /// A point this far (m) or farther outside an edge or vertex of the object may take its contact
-/// normal from its offset; nearer, the offset's direction is rounding noise and the face normal
-/// is used.
+/// normal from its offset; nearer, the offset's direction is rounding noise and the feature's
+/// normal is used.
 const FEATURE_NORMAL_MIN_OFFSET: f64 = 1e-7;
-/// At an edge or vertex, the face normal found is kept unless it is more than 60° from the
-/// offset (cos 60°): then it is the other face of a sharp crease (a box edge touched from the
-/// side), and the offset is the normal.
+/// At an edge or vertex, the feature's normal (the mean of its faces') is kept unless it is more
+/// than 60° from the offset (cos 60°): then the feature is a sharp crease touched from one side
+/// (a box edge touched from the side), and the offset is the normal.
 const CREASE_COS: f64 = 0.5;
 
 /// Most vertices the full convex hull is computed over. parry's hull grows faster than linearly
@@ -384,6 +385,8 @@ pub struct Scene {
     pub closed: bool,
     /// The torque reference of grasp quality on this object.
     pub frame: ObjectFrame,
+    /// The normals of the object's edges and vertices, for contacts found on them.
+    features: FeatureNormals,
 }
 
 /// The torque reference of an object's grasp quality: its centre of mass and the largest
@@ -581,7 +584,9 @@ impl Scene {
     pub fn new(object: TriMesh, obstacles: Vec<Obstacle>, closed: bool) -> Self {
         let hull = OuterBound::of(object.vertices());
         let frame = ObjectFrame::of_vertices(object.vertices());
+        let features = FeatureNormals::of(&object);
         Scene {
+            features,
             object,
             hull,
             obstacles,
@@ -763,11 +768,12 @@ impl Scene {
     }
 
     /// The projection of `x` on the object surface and the outward surface normal there: the
-    /// normal of the triangle the projection lands on (a surface normal, not the noisy vector
-    /// between closest points), except on a sharp edge or vertex (a box's), where that triangle
-    /// may be the other face: there the direction from the projection to an outside `x`
-    /// (normal to the surface there, and the direction a touching piece pushes in). `None` when the surface is farther than
-    /// `max_dist` from `x` (the search stops there).
+    /// normal of the face, edge or vertex the projection lands on (a surface normal, not the
+    /// noisy vector between closest points; an edge's and a vertex's are the means of the faces
+    /// there, see [`FeatureNormals`]), except on a sharp edge or vertex (a box's), where that
+    /// mean can be far from the push: there the direction from the projection to an outside
+    /// `x` (normal to the surface there, and the direction a touching piece pushes in). `None`
+    /// when the surface is farther than `max_dist` from `x` (the search stops there).
     pub(crate) fn surface_point(
         &self,
         x: Vector,
@@ -779,24 +785,26 @@ impl Scene {
         let y = from_vec(proj.point);
         let offset = from_vec(x) - y;
         let tri = proj.subshape;
-        let face = (tri < self.object.num_triangles() as u32)
-            .then(|| self.object.triangle(tri).normal())
-            .flatten()
-            .map(from_vec);
+        let surface = (tri < self.object.num_triangles() as u32)
+            .then(|| {
+                let feature = self.features.at(&self.object, tri, &location, &from_vec(x));
+                feature.or_else(|| self.object.triangle(tri).normal().map(from_vec))
+            })
+            .flatten();
         let on_feature = matches!(
             location,
             TrianglePointLocation::OnEdge(..) | TrianglePointLocation::OnVertex(_)
         );
         if on_feature && !proj.is_inside && offset.norm() > FEATURE_NORMAL_MIN_OFFSET {
-            // At a crease the triangle found may be the other face: keep its normal only if
-            // it agrees with the offset (a smooth tessellation), else the offset is the normal.
+            // At a crease the mean of the faces can be far from the push: keep it only if it
+            // agrees with the offset (a smooth tessellation), else the offset is the normal.
             let along = offset.normalize();
-            if face.is_none_or(|n| n.dot(&along) < CREASE_COS) {
+            if surface.is_none_or(|n| n.dot(&along) < CREASE_COS) {
                 return Some((y, along));
             }
         }
         let normal =
-            face.unwrap_or_else(|| if proj.is_inside { -offset } else { offset }.normalize());
+            surface.unwrap_or_else(|| if proj.is_inside { -offset } else { offset }.normalize());
         Some((y, normal))
     }
 }

@@ -17,6 +17,7 @@ mod approach;
 mod climbing;
 mod closing;
 mod contacts;
+mod feature_normals;
 mod geometry;
 mod parallel_jaw;
 mod simulate;
