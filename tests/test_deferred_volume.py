@@ -34,8 +34,12 @@ def test_a_planned_grasps_volume_is_qhulls(barrett, bottle):
         )
         try:
             expected = ConvexHull(w).volume
-        except QhullError:  # too few or rank-deficient wrenches: a degenerate GWS
-            assert g.volume == 0.0 and g.quality.status == "degenerate"
+        except QhullError:
+            if len(w) < 7 or np.linalg.matrix_rank(w - w.mean(axis=0)) < 6:
+                # too few or rank-deficient wrenches: a degenerate GWS
+                assert g.volume == 0.0 and g.quality.status == "degenerate"
+            # else Qhull's own precision failure on a nearly flat set ("QH6271 ... wide
+            # merge"): the oracle has nothing to say about that grasp
             continue
         assert g.volume == pytest.approx(expected, rel=1e-9)
         checked += 1
