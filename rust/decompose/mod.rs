@@ -2,8 +2,8 @@
 //! (paper §II.A–B and appendix; Chevalier, Jaillet & Baskurt 2003).
 //!
 //! Split: fit a superquadric to a region; while its scale-free error (mean |radial distance|
-//! over the region's bounding-box diagonal) is above the threshold and the region is large
-//! enough, cut it by the plane through its centroid normal to its principal axis. Merge: regions
+//! over the diagonal of the region's box along its principal axes) is above the threshold and
+//! the region is large enough, cut it by the plane through its centroid normal to its principal axis. Merge: regions
 //! are neighbours when a point of one is among the k nearest neighbours of a point of the other;
 //! the neighbouring pair whose union fits best is merged first. The n regions left when n remain
 //! are the leaves; merging on to a single root gives the tree.
@@ -28,8 +28,9 @@ use region::RegionFitter;
 pub const DEFAULT_LEAVES: usize = 6;
 /// The paper's neighbourhood size for merge candidates.
 pub const DEFAULT_NEIGHBOURS: usize = 7;
-/// Split threshold on mean |radial distance| over the region's bounding-box diagonal. The 2003
-/// paper's exact measure is not known; 1–3 % is the reference's range, 1 % keeps thin parts.
+/// Split threshold on mean |radial distance| over the diagonal of the region's box along its
+/// principal axes. The 2003 paper's exact measure is not known; 1–3 % is the reference's range
+/// (over the bounding-box diagonal), 1 % keeps thin parts.
 pub const DEFAULT_SPLIT_THRESHOLD: f64 = 0.01;
 /// Regions smaller than this are not split (the reference suggests 30–50 points).
 pub const DEFAULT_MIN_REGION_POINTS: usize = 40;

@@ -62,7 +62,7 @@ impl RegionFitter<'_> {
         // relative error that decides the splits changed as the input turned, and so did the
         // tree.
         let region: Vec<Point3<f64>> = indices.iter().map(|&i| self.points[i as usize]).collect();
-        let diag = principal_box_diagonal(&region).max(f64::MIN_POSITIVE);
+        let diag = principal_box_diagonal(&region, &principal_axes(&region)).max(f64::MIN_POSITIVE);
         Ok(Region {
             indices,
             sample,

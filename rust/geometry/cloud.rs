@@ -2,19 +2,6 @@ use nalgebra::{Matrix3, Point3, SymmetricEigen, Vector3};
 
 use crate::error::{Error, Result};
 
-/// Centroid, bounding box and spread of a point cloud, as checked by [`validate_cloud`].
-#[derive(Debug, Clone, Copy)]
-pub struct CloudStats {
-    /// Mean of the points.
-    pub centroid: Point3<f64>,
-    /// Lowest corner of the axis-aligned bounding box.
-    pub min: Point3<f64>,
-    /// Highest corner of the axis-aligned bounding box.
-    pub max: Point3<f64>,
-    /// Length of the bounding-box diagonal: the scale every relative tolerance refers to.
-    pub diagonal: f64,
-}
-
 /// Principal axes of a cloud: unit eigenvectors of its covariance, largest variance first.
 #[derive(Debug, Clone, Copy)]
 pub struct PrincipalAxes {
@@ -28,33 +15,49 @@ pub struct PrincipalAxes {
     pub variances: [f64; 3],
 }
 
+/// Projections within this fraction of the cloud's extent along an axis count as equal when the
+/// axis's sign is chosen, so that rounding cannot decide between two mirror-image extremes.
+const SIGN_TIE: f64 = 1e-9;
+
 /// `axis` or its opposite, whichever has the point farthest from `centroid` along the axis line
-/// on its positive side. The sign an eigen solver gives is its own, and a turn of the input can
-/// flip it (the largest component's sign, the rule before 2026-12-24, depends on the world
-/// axes); this rule reads the cloud only, so the axes turn with it.
+/// on its positive side; where the two sides' extremes tie (a symmetric cloud), the side of the
+/// first point (by index) among those at the extreme. The sign an eigen solver gives is its own,
+/// and a turn of the input can flip it (the largest component's sign, the rule before
+/// 2026-12-24, depends on the world axes); this rule reads the cloud only, so the axes turn with
+/// it.
 fn toward_farthest(
     points: &[Point3<f64>],
     centroid: &Point3<f64>,
     axis: &Vector3<f64>,
 ) -> Vector3<f64> {
-    let far = points
-        .iter()
-        .map(|p| (p - centroid).dot(axis))
-        .fold(
-            0.0,
-            |best: f64, x| if x.abs() > best.abs() { x } else { best },
-        );
-    if far < 0.0 {
-        -axis
+    let along = |p: &Point3<f64>| (p - centroid).dot(axis);
+    let (mut high, mut low) = (0.0f64, 0.0f64);
+    for p in points {
+        let x = along(p);
+        high = high.max(x);
+        low = low.max(-x);
+    }
+    let tie = SIGN_TIE * (high + low);
+    let positive = if (high - low).abs() > tie {
+        high > low
     } else {
+        let extreme = high.max(low) - tie;
+        points
+            .iter()
+            .map(along)
+            .find(|x| x.abs() >= extreme)
+            .is_none_or(|x| x >= 0.0)
+    };
+    if positive {
         *axis
+    } else {
+        -axis
     }
 }
 
-/// The diagonal of the cloud's box along its principal axes: the box along the world axes grows
-/// and shrinks as the cloud turns, this one turns with it.
-pub fn principal_box_diagonal(points: &[Point3<f64>]) -> f64 {
-    let pa = principal_axes(points);
+/// The diagonal of the box of `points` along their principal axes `pa`: the box along the world
+/// axes grows and shrinks as the cloud turns, this one turns with it.
+pub fn principal_box_diagonal(points: &[Point3<f64>], pa: &PrincipalAxes) -> f64 {
     let mut lo = Point3::from([f64::INFINITY; 3]);
     let mut hi = Point3::from([f64::NEG_INFINITY; 3]);
     for p in points {
@@ -132,14 +135,15 @@ pub enum Spread {
 /// Checks that a cloud can carry a shape: at least `min_points` points, all finite, not all
 /// identical, not collinear, and for [`Spread::Solid`] (a whole object) not coplanar and of a
 /// size in metres ([`span_problem`]; a decomposition's regions, [`Spread::Surface`], were
-/// checked as the whole cloud). `make_err` chooses the
-/// error variant for the caller's stage (a fit reports `Error::Fit`, a mesh `Error::Mesh`).
+/// checked as the whole cloud). `make_err` chooses the error variant for the caller's stage (a
+/// fit reports `Error::Fit`, a mesh `Error::Mesh`). Returns the cloud's principal axes, which
+/// the checks compute.
 pub fn validate_cloud(
     points: &[Point3<f64>],
     min_points: usize,
     spread_needed: Spread,
     make_err: fn(String) -> Error,
-) -> Result<CloudStats> {
+) -> Result<PrincipalAxes> {
     if points.len() < min_points {
         return Err(make_err(format!(
             "got {} points, need at least {min_points}",
@@ -159,7 +163,6 @@ pub fn validate_cloud(
     if extent.amax() == 0.0 {
         return Err(make_err("all points are identical".into()));
     }
-    let diagonal = extent.norm();
     if spread_needed == Spread::Solid {
         if let Some(problem) = span_problem(box_diagonal(&min, &max)) {
             return Err(make_err(format!("the points are {problem}")));
@@ -176,16 +179,12 @@ pub fn validate_cloud(
             "the points are coplanar: a 3-D shape needs spread in three directions".into(),
         ));
     }
-    Ok(CloudStats {
-        centroid: pa.centroid,
-        min,
-        max,
-        diagonal,
-    })
+    Ok(pa)
 }
 
-/// Principal axes of `points` (which must not be empty). Eigenvector signs are fixed so that the
-/// largest-magnitude component is positive, which makes the result a function of the cloud alone.
+/// Principal axes of `points` (which must not be empty). The first two axes point to the side of
+/// the cloud's farthest point along them (see `toward_farthest`), the third completes a
+/// right-handed frame: the frame is a function of the cloud alone and turns with it.
 pub fn principal_axes(points: &[Point3<f64>]) -> PrincipalAxes {
     let n = points.len().max(1) as f64;
     let centroid = Point3::from(points.iter().map(|p| p.coords).sum::<Vector3<f64>>() / n);
@@ -201,8 +200,13 @@ pub fn principal_axes(points: &[Point3<f64>]) -> PrincipalAxes {
     let mut axes = [Vector3::zeros(); 3];
     let mut variances = [0.0; 3];
     for (k, &i) in order.iter().enumerate() {
-        let v: Vector3<f64> = eig.eigenvectors.column(i).into_owned();
-        axes[k] = toward_farthest(points, &centroid, &v.normalize());
+        let v: Vector3<f64> = eig.eigenvectors.column(i).into_owned().normalize();
+        // The third axis is the cross product of the first two: its own sign is not needed.
+        axes[k] = if k < 2 {
+            toward_farthest(points, &centroid, &v)
+        } else {
+            v
+        };
         variances[k] = eig.eigenvalues[i].max(0.0);
     }
     // Right-handed frame: the smallest axis follows from the other two.

@@ -12,35 +12,12 @@
 //! point is nearest to crossing is the one it touches (a pad on a box's side, its corner at the
 //! box's edge, gets the side's normal), ties going to the lower face index.
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashMap;
 
 use nalgebra::Vector3;
 use rapier3d_f64::parry::shape::{TriMesh, TrianglePointLocation};
 
 use crate::geometry::glam::from_vec;
-
-/// The unit normals of a mesh's smooth vertices and edges (outward, as the faces wind; zero at
-/// a sharp one), and the faces around each feature.
-#[derive(Debug, Clone)]
-pub(crate) struct FeatureNormals {
-    vertex: Vec<Vector3<f64>>,
-    /// Per triangle, its edges in parry's order of `TrianglePointLocation::OnEdge`: AB, BC, AC.
-    edge: Vec<[Vector3<f64>; 3]>,
-    /// Each face's unit normal (`None` when degenerate).
-    faces: Vec<Option<Vector3<f64>>>,
-    /// Per triangle, the faces across its edges (in `edge`'s order; `NO_FACE` at a border).
-    across: Vec<[u32; 3]>,
-    /// The faces around vertex v: `around[around_start[v]..around_start[v + 1]]`.
-    around_start: Vec<u32>,
-    around: Vec<u32>,
-}
-
-/// No face across a border edge.
-const NO_FACE: u32 = u32::MAX;
-
-/// Plane distances within this many metres count as equal when a sharp feature picks its face
-/// (a point on the edge itself is as near to both), so rounding cannot decide between them.
-const PLANE_TIE: f64 = 1e-12;
 
 /// The vertex pairs of a triangle's edges in parry's `OnEdge` order.
 const EDGES: [(usize, usize); 3] = [(0, 1), (1, 2), (0, 2)];
@@ -50,70 +27,90 @@ const EDGES: [(usize, usize); 3] = [(0, 1), (1, 2), (0, 2)];
 /// mean.
 const SMOOTH_COS: f64 = 0.866_025_403_784_438_6;
 
-/// An edge by its vertex ids, smaller first.
-fn edge_key(idx: &[u32; 3], (a, b): (usize, usize)) -> (u32, u32) {
-    (idx[a].min(idx[b]), idx[a].max(idx[b]))
+/// Plane distances within this many metres count as equal when a sharp feature picks its face
+/// (a point on the edge itself is as near to both), so rounding cannot decide between them.
+const PLANE_TIE: f64 = 1e-12;
+
+/// A face whose edge vectors' cross product is below this fraction of their lengths' product
+/// (a sliver, its angle under about 2e-10 rad) has no normal and adds to no feature.
+const SLIVER: f64 = 1e-12;
+
+/// Lists of face ids, one per feature (compressed rows).
+#[derive(Debug, Clone, Default)]
+struct FaceLists {
+    start: Vec<u32>,
+    faces: Vec<u32>,
 }
 
-fn unit(v: Vector3<f64>) -> Vector3<f64> {
-    v.try_normalize(0.0).unwrap_or_else(Vector3::zeros)
+impl FaceLists {
+    /// The lists of `count` features from (feature, face) pairs, each list in face order.
+    fn of(count: usize, pairs: &[(u32, u32)]) -> Self {
+        let mut start = vec![0u32; count + 1];
+        for &(feature, _) in pairs {
+            start[feature as usize + 1] += 1;
+        }
+        for i in 0..count {
+            start[i + 1] += start[i];
+        }
+        let mut next = start.clone();
+        let mut faces = vec![0u32; pairs.len()];
+        for &(feature, face) in pairs {
+            faces[next[feature as usize] as usize] = face;
+            next[feature as usize] += 1;
+        }
+        FaceLists { start, faces }
+    }
+
+    fn of_feature(&self, feature: usize) -> &[u32] {
+        &self.faces[self.start[feature] as usize..self.start[feature + 1] as usize]
+    }
 }
 
-/// Each face's unit normal (`None` for a degenerate face, which adds to no feature).
+/// The normals of a mesh's vertices and edges (outward, as the faces wind), and the faces at
+/// each.
+#[derive(Debug, Clone)]
+pub(crate) struct FeatureNormals {
+    /// Each face's unit normal (`None` for a sliver).
+    faces: Vec<Option<Vector3<f64>>>,
+    /// Per vertex, the mean normal when it is smooth.
+    vertex: Vec<Option<Vector3<f64>>>,
+    /// Per edge, the mean normal when it is smooth.
+    edge: Vec<Option<Vector3<f64>>>,
+    /// Per triangle, its edges' ids in parry's `OnEdge` order: AB, BC, AC.
+    edge_ids: Vec<[u32; 3]>,
+    around_vertex: FaceLists,
+    along_edge: FaceLists,
+}
+
+/// Each face's unit normal, `None` for a sliver.
 fn face_normals(mesh: &TriMesh, vertices: &[Vector3<f64>]) -> Vec<Option<Vector3<f64>>> {
     mesh.indices()
         .iter()
         .map(|idx| {
             let p = idx.map(|i| vertices[i as usize]);
-            (p[1] - p[0]).cross(&(p[2] - p[0])).try_normalize(0.0)
+            let (u, w) = (p[1] - p[0], p[2] - p[0]);
+            let n = u.cross(&w);
+            (n.norm() > SLIVER * u.norm() * w.norm()).then(|| n.normalize())
         })
         .collect()
 }
 
-/// The faces across each triangle's edges, and the faces around each vertex (CSR).
-fn adjacency(mesh: &TriMesh, vertices: usize) -> (Vec<[u32; 3]>, Vec<u32>, Vec<u32>) {
-    let mut by_edge: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
-    let mut count = vec![0u32; vertices + 1];
-    for (t, idx) in mesh.indices().iter().enumerate() {
-        for pair in EDGES {
-            by_edge
-                .entry(edge_key(idx, pair))
-                .or_default()
-                .push(t as u32);
-        }
-        for &i in idx {
-            count[i as usize + 1] += 1;
-        }
-    }
-    let across = mesh
-        .indices()
+/// The mean of the face normals `faces` (weighted), if every one is within 30° of it.
+fn smooth_mean(
+    normals: &[Option<Vector3<f64>>],
+    faces: &[u32],
+    weight: impl Fn(u32) -> f64,
+) -> Option<Vector3<f64>> {
+    let sum: Vector3<f64> = faces
         .iter()
-        .enumerate()
-        .map(|(t, idx)| {
-            EDGES.map(|pair| {
-                let shared = &by_edge[&edge_key(idx, pair)];
-                // A non-manifold edge (three faces or more) names the first other one.
-                shared
-                    .iter()
-                    .copied()
-                    .find(|&f| f != t as u32)
-                    .unwrap_or(NO_FACE)
-            })
-        })
-        .collect();
-    for v in 0..vertices {
-        count[v + 1] += count[v];
-    }
-    let around_start = count.clone();
-    let mut around = vec![0u32; *count.last().unwrap_or(&0) as usize];
-    let mut next = count;
-    for (t, idx) in mesh.indices().iter().enumerate() {
-        for &i in idx {
-            around[next[i as usize] as usize] = t as u32;
-            next[i as usize] += 1;
-        }
-    }
-    (across, around_start, around)
+        .filter_map(|&f| normals[f as usize].map(|n| n * weight(f)))
+        .sum();
+    let mean = sum.try_normalize(0.0)?;
+    faces
+        .iter()
+        .filter_map(|&f| normals[f as usize])
+        .all(|n| n.dot(&mean) >= SMOOTH_COS)
+        .then_some(mean)
 }
 
 impl FeatureNormals {
@@ -121,71 +118,47 @@ impl FeatureNormals {
     pub(crate) fn of(mesh: &TriMesh) -> Self {
         let vertices: Vec<Vector3<f64>> = mesh.vertices().iter().map(|&v| from_vec(v)).collect();
         let faces = face_normals(mesh, &vertices);
-        let mut vertex = vec![Vector3::zeros(); vertices.len()];
-        let mut edge_sums: HashMap<(u32, u32), Vector3<f64>> = HashMap::new();
-        for (idx, n) in mesh.indices().iter().zip(&faces) {
-            let Some(n) = n else { continue };
-            let p = idx.map(|i| vertices[i as usize]);
-            for k in 0..3 {
-                let (u, w) = (p[(k + 1) % 3] - p[k], p[(k + 2) % 3] - p[k]);
-                vertex[idx[k] as usize] += n * u.angle(&w);
-            }
-            for pair in EDGES {
-                *edge_sums.entry(edge_key(idx, pair)).or_default() += n;
-            }
-        }
-        let (across, around_start, around) = adjacency(mesh, vertices.len());
-        let mut normals = FeatureNormals {
-            faces: faces.clone(),
-            across,
-            around_start,
-            around,
-            vertex: vertex.into_iter().map(unit).collect(),
-            edge: mesh
-                .indices()
-                .iter()
-                .map(|idx| {
-                    EDGES.map(|pair| {
-                        unit(
-                            edge_sums
-                                .get(&edge_key(idx, pair))
-                                .copied()
-                                .unwrap_or_default(),
-                        )
-                    })
+        let mut ids: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut edge_pairs = Vec::new();
+        let mut vertex_pairs = Vec::new();
+        let edge_ids: Vec<[u32; 3]> = mesh
+            .indices()
+            .iter()
+            .enumerate()
+            .map(|(t, idx)| {
+                vertex_pairs.extend(idx.iter().map(|&v| (v, t as u32)));
+                EDGES.map(|(a, b)| {
+                    let next = ids.len() as u32;
+                    let id = *ids
+                        .entry((idx[a].min(idx[b]), idx[a].max(idx[b])))
+                        .or_insert(next);
+                    edge_pairs.push((id, t as u32));
+                    id
                 })
-                .collect(),
+            })
+            .collect();
+        let around_vertex = FaceLists::of(vertices.len(), &vertex_pairs);
+        let along_edge = FaceLists::of(ids.len(), &edge_pairs);
+        // A vertex weighs each face by its angle there (the pseudo-normal), an edge alike.
+        let angle_at = |v: usize, f: u32| {
+            let idx = mesh.indices()[f as usize];
+            let k = idx.iter().position(|&i| i as usize == v).unwrap_or(0);
+            let p = idx.map(|i| vertices[i as usize]);
+            (p[(k + 1) % 3] - p[k]).angle(&(p[(k + 2) % 3] - p[k]))
         };
-        normals.drop_sharp(mesh, &faces);
-        normals
-    }
-
-    /// Zeroes the normal of every feature with a face more than 30° from it.
-    fn drop_sharp(&mut self, mesh: &TriMesh, faces: &[Option<Vector3<f64>>]) {
-        let mut sharp_vertex = vec![false; self.vertex.len()];
-        let mut sharp_edges = HashSet::new();
-        for (t, (idx, n)) in mesh.indices().iter().zip(faces).enumerate() {
-            let Some(n) = n else { continue };
-            for &i in idx {
-                sharp_vertex[i as usize] |= n.dot(&self.vertex[i as usize]) < SMOOTH_COS;
-            }
-            for (k, pair) in EDGES.into_iter().enumerate() {
-                if n.dot(&self.edge[t][k]) < SMOOTH_COS {
-                    sharp_edges.insert(edge_key(idx, pair));
-                }
-            }
-        }
-        for (v, sharp) in self.vertex.iter_mut().zip(sharp_vertex) {
-            if sharp {
-                *v = Vector3::zeros();
-            }
-        }
-        for (idx, normals) in mesh.indices().iter().zip(self.edge.iter_mut()) {
-            for (k, pair) in EDGES.into_iter().enumerate() {
-                if sharp_edges.contains(&edge_key(idx, pair)) {
-                    normals[k] = Vector3::zeros();
-                }
-            }
+        let vertex = (0..vertices.len())
+            .map(|v| smooth_mean(&faces, around_vertex.of_feature(v), |f| angle_at(v, f)))
+            .collect();
+        let edge = (0..ids.len())
+            .map(|e| smooth_mean(&faces, along_edge.of_feature(e), |_| 1.0))
+            .collect();
+        FeatureNormals {
+            faces,
+            vertex,
+            edge,
+            edge_ids,
+            around_vertex,
+            along_edge,
         }
     }
 
@@ -198,26 +171,18 @@ impl FeatureNormals {
         location: &TrianglePointLocation,
         x: &Vector3<f64>,
     ) -> Option<Vector3<f64>> {
-        let (smooth, faces): (Vector3<f64>, Vec<u32>) = match *location {
+        let (smooth, faces) = match *location {
             TrianglePointLocation::OnVertex(k) => {
                 let id = mesh.indices().get(tri as usize)?[k as usize] as usize;
-                let (a, b) = (self.around_start[id], self.around_start[id + 1]);
-                (
-                    self.vertex[id],
-                    self.around[a as usize..b as usize].to_vec(),
-                )
+                (self.vertex[id], self.around_vertex.of_feature(id))
             }
             TrianglePointLocation::OnEdge(k, _) => {
-                let other = self.across.get(tri as usize)?[k as usize];
-                let faces = [tri, other].into_iter().filter(|&f| f != NO_FACE);
-                (self.edge[tri as usize][k as usize], faces.collect())
+                let id = self.edge_ids.get(tri as usize)?[k as usize] as usize;
+                (self.edge[id], self.along_edge.of_feature(id))
             }
             TrianglePointLocation::OnFace(..) | TrianglePointLocation::OnSolid => return None,
         };
-        if smooth != Vector3::zeros() {
-            return Some(smooth);
-        }
-        self.least_behind(mesh, &faces, x)
+        smooth.or_else(|| self.least_behind(mesh, faces, x))
     }
 
     /// The normal of the face among `faces` whose plane `x` is least behind (ties within
@@ -291,22 +256,24 @@ mod tests {
                     vertices[idx[pair.0] as usize],
                     vertices[idx[pair.1] as usize],
                 );
-                let n = normals.edge[t][k];
+                let n = normals.edge[normals.edge_ids[t][k] as usize];
                 if p.z != q.z && (p - q).xy().norm() < 1e-12 {
                     // A vertical side edge: between two side faces, radial.
                     let radial = Vector3::new(p.x, p.y, 0.0).normalize();
+                    let n = n.expect("a smooth edge");
                     assert!((n - radial).norm() < 1e-12, "edge {t}/{k}: {n:?}");
                 } else if p.z == q.z && p.xy().norm() > 0.5 && q.xy().norm() > 0.5 {
                     // A rim edge: a side face and a cap meet at 90°.
-                    assert_eq!(n, Vector3::zeros(), "rim edge {t}/{k}");
+                    assert_eq!(n, None, "rim edge {t}/{k}");
                 }
             }
         }
         // Every rim vertex touches a cap: sharp; the cap centres are smooth (flat).
         assert!(normals.vertex[..2 * sides as usize]
             .iter()
-            .all(|n| *n == Vector3::zeros()));
-        assert!((normals.vertex[2 * sides as usize] + Vector3::z()).norm() < 1e-12);
+            .all(Option::is_none));
+        let bottom = normals.vertex[2 * sides as usize].expect("a flat cap centre");
+        assert!((bottom + Vector3::z()).norm() < 1e-12);
     }
 
     #[test]
@@ -334,13 +301,16 @@ mod tests {
             .map(|(t, idx)| {
                 let k = EDGES
                     .iter()
-                    .position(|&pair| edge_key(idx, pair) == (0, sides))
+                    .position(|&(a, b)| idx[a].min(idx[b]) == 0 && idx[a].max(idx[b]) == sides)
                     .unwrap();
-                normals.edge[t][k]
+                let at = TrianglePointLocation::OnEdge(k as u32, [0.5, 0.5]);
+                normals.at(&mesh, t as u32, &at, &x.coords)
             })
             .collect();
         assert_eq!(at_edge.len(), 2);
-        assert!(at_edge.iter().all(|m| (m - Vector3::x()).norm() < 1e-12));
+        assert!(at_edge
+            .iter()
+            .all(|m| (m.unwrap() - Vector3::x()).norm() < 1e-12));
         // On a face: its own normal, not the feature's.
         let inside_face = Point3::new(1.1 * (0.1f64).cos(), 1.1 * (0.1f64).sin(), 0.3);
         let (_, (tri, location)) =

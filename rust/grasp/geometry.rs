@@ -307,9 +307,10 @@ pub const MAX_HULL_VERTICES: usize = 128;
 /// normal from its offset; nearer, the offset's direction is rounding noise and the feature's
 /// normal is used.
 const FEATURE_NORMAL_MIN_OFFSET: f64 = 1e-7;
-/// At an edge or vertex, the feature's normal (the mean of its faces') is kept unless it is more
-/// than 60° from the offset (cos 60°): then the feature is a sharp crease touched from one side
-/// (a box edge touched from the side), and the offset is the normal.
+/// At an edge or vertex, the feature's normal (the mean of its faces at a smooth one, the face
+/// the point is least behind at a sharp one) is kept unless it is more than 60° from the offset
+/// (cos 60°): then the feature is a crease touched from the other side (a box edge touched from
+/// the side), and the offset is the normal.
 const CREASE_COS: f64 = 0.5;
 
 /// Most vertices the full convex hull is computed over. parry's hull grows faster than linearly
@@ -769,11 +770,12 @@ impl Scene {
 
     /// The projection of `x` on the object surface and the outward surface normal there: the
     /// normal of the face, edge or vertex the projection lands on (a surface normal, not the
-    /// noisy vector between closest points; an edge's and a vertex's are the means of the faces
-    /// there, see [`FeatureNormals`]), except on a sharp edge or vertex (a box's), where that
-    /// mean can be far from the push: there the direction from the projection to an outside
-    /// `x` (normal to the surface there, and the direction a touching piece pushes in). `None`
-    /// when the surface is farther than `max_dist` from `x` (the search stops there).
+    /// noisy vector between closest points; at a smooth edge or vertex the mean of the faces
+    /// there, at a sharp one the face `x` is least behind, see [`FeatureNormals`]), except where
+    /// that normal is more than 60° from the offset to an outside `x` (a crease touched from
+    /// the other side): there the offset's direction (normal to the surface there, and the
+    /// direction a touching piece pushes in). `None` when the surface is farther than
+    /// `max_dist` from `x` (the search stops there).
     pub(crate) fn surface_point(
         &self,
         x: Vector,
@@ -796,8 +798,8 @@ impl Scene {
             TrianglePointLocation::OnEdge(..) | TrianglePointLocation::OnVertex(_)
         );
         if on_feature && !proj.is_inside && offset.norm() > FEATURE_NORMAL_MIN_OFFSET {
-            // At a crease the mean of the faces can be far from the push: keep it only if it
-            // agrees with the offset (a smooth tessellation), else the offset is the normal.
+            // At a crease touched from the other side the feature's normal is far from the
+            // push: keep it only if it agrees with the offset, else the offset is the normal.
             let along = offset.normalize();
             if surface.is_none_or(|n| n.dot(&along) < CREASE_COS) {
                 return Some((y, along));

@@ -254,6 +254,8 @@ impl PyValidation {
         let control_rotation: Option<f64> =
             optional_field(&control_rotation, "control_rotation", real)?;
         guarded(|| {
+            // The measures first, then the control's, then the phase (the order of before).
+            let mut inner = ShakeResult::recorded(held, slip, rotation, time_held, None, duration)?;
             let control = match (control_held, control_slip, control_rotation) {
                 (Some(held), Some(slip), Some(rotation)) => {
                     Some(NoLoadControl::recorded(held, slip, rotation)?)
@@ -265,8 +267,7 @@ impl PyValidation {
                     ))
                 }
             };
-            let lost_in = Phase::from_name(lost_in)?;
-            let inner = ShakeResult::recorded(held, slip, rotation, time_held, lost_in, duration)?;
+            inner.lost_in = Phase::from_name(lost_in)?;
             Ok(PyValidation { inner, control })
         })
     }

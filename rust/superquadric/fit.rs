@@ -129,10 +129,14 @@ impl std::str::FromStr for StartKind {
                 let plain = !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit());
                 plain.then(|| digits.parse().ok().map(kind)).flatten()
             })
+            // A cloud has three principal axes, so only k < 3 names an axis start.
+            .filter(
+                |s| !matches!(s, StartKind::PrincipalAxis(k) | StartKind::CutPlane(k) if *k > 2),
+            )
             .ok_or_else(|| {
                 crate::error::input_err!(
-                    "start {name:?} is not a start's name (principal_axis_k, cut_plane_k or \
-                     warm_i, k and i whole numbers)"
+                    "start {name:?} is not a start's name (principal_axis_k or cut_plane_k with \
+                     k 0, 1 or 2, or warm_i with i a whole number)"
                 )
             })
     }
@@ -589,11 +593,11 @@ pub fn fit_superquadric(points: &[Point3<f64>], opts: &FitOptions) -> Result<Fit
         Spread::Solid
     };
     crate::interrupt::check()?;
-    validate_cloud(points, MIN_FIT_POINTS, spread, Error::Fit)?;
+    let axes = validate_cloud(points, MIN_FIT_POINTS, spread, Error::Fit)?;
     opts.check()?;
     // The box along the principal axes, not the world's: the bounds, and so the fit, turn with
     // the cloud.
-    let diagonal = principal_box_diagonal(points);
+    let diagonal = principal_box_diagonal(points, &axes);
     let bounds = Bounds {
         ln_a_min: (SIZE_FLOOR * diagonal).ln(),
         ln_a_max: (SIZE_CAP * diagonal).ln(),
@@ -768,7 +772,7 @@ mod tests {
 
     #[test]
     fn start_names_round_trip_and_others_are_refused() {
-        for k in [0, 2, 11] {
+        for k in [0, 1, 2] {
             for s in [
                 StartKind::PrincipalAxis(k),
                 StartKind::CutPlane(k),
@@ -777,6 +781,7 @@ mod tests {
                 assert_eq!(s.to_string().parse::<StartKind>().unwrap(), s);
             }
         }
+        assert_eq!("warm_11".parse::<StartKind>().unwrap(), StartKind::Warm(11));
         assert_eq!(
             "cut_plane_1".parse::<StartKind>().unwrap(),
             StartKind::CutPlane(1)
@@ -786,6 +791,8 @@ mod tests {
             "warm_x",
             "warm_+1",
             "principal_axis_-1",
+            "principal_axis_3",
+            "cut_plane_7",
             "cut_plane_1 ",
             "warm",
         ] {

@@ -149,8 +149,8 @@ impl Terms {
 pub type ParamJacobian = [f64; 11];
 
 impl RadialKernel {
-    /// Residual and Jacobian row for one local point `q`. `rotation` is the world-from-local
-    /// rotation matrix; `volume_factor` multiplies the residual by k = (a1·a2·a3)^(1/4).
+    /// Residual and Jacobian row for one local point `q` (every column in the local frame, see
+    /// [`ParamJacobian`]); `volume_factor` multiplies the residual by k = (a1·a2·a3)^(1/4).
     #[inline]
     pub fn residual_jacobian(&self, q: &Vector3<f64>, volume_factor: bool) -> (f64, ParamJacobian) {
         let (e1, e2) = (self.e1, self.e2);
