@@ -64,17 +64,12 @@ fn union_sorted(a: &[u32], b: &[u32]) -> Vec<u32> {
     out
 }
 
-fn sorted(indices: &[u32]) -> Vec<u32> {
-    let mut out = indices.to_vec();
-    out.sort_unstable();
-    out
-}
-
 fn fit_union(fitter: &RegionFitter, slots: &[Region], a: usize, b: usize) -> Result<Candidate> {
     let (ra, rb) = (&slots[a], &slots[b]);
     let indices = union_sorted(&ra.indices, &rb.indices);
     // In index order: the subsample then starts from the same point whichever child came first.
-    let sample_from = union_sorted(&sorted(&ra.sample), &sorted(&rb.sample));
+    let mut sample_from = [ra.sample.as_slice(), rb.sample.as_slice()].concat();
+    sample_from.sort_unstable();
     let warm = vec![ra.superquadric.clone(), rb.superquadric.clone()];
     let union = fitter.fit(indices, &sample_from, None, warm)?;
     Ok(Candidate { a, b, union })

@@ -107,12 +107,15 @@ const START_NAMES: [(&str, fn(usize) -> StartKind); 3] = [
 
 impl std::fmt::Display for StartKind {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let (kind, index) = match *self {
-            StartKind::PrincipalAxis(k) => (0, k),
-            StartKind::CutPlane(k) => (1, k),
-            StartKind::Warm(i) => (2, i),
+        let index = match *self {
+            StartKind::PrincipalAxis(k) | StartKind::CutPlane(k) | StartKind::Warm(k) => k,
         };
-        write!(f, "{}{index}", START_NAMES[kind].0)
+        // The prefix is the one whose constructor makes this kind (START_NAMES, one list).
+        let prefix = START_NAMES
+            .iter()
+            .find(|(_, kind)| kind(index) == *self)
+            .map_or("", |(prefix, _)| prefix);
+        write!(f, "{prefix}{index}")
     }
 }
 
