@@ -7,10 +7,11 @@ each, a seeded choice), each solver setting is run
 - as the full test, at its time step and at half of it: the verdicts should not change.
 
 Prints one Markdown row per setting: squeeze-only losses, held rate, verdict changes between
-dt and dt/2, the largest slip / rotation difference between them among grasps both held, and
-the wall time per test.
+dt and dt/2, the largest slip / rotation difference between them among grasps both held, how
+many of those differ by over 1 mm / 1°, and the wall time per test.
 
 Run:  python benches/shake_diagnostics.py [--meshes DIR] [--per-object 10] [--only a,b]
+                                          [--settings 'default;stabilisation 8'] [--cache DIR]
 """
 
 from __future__ import annotations
@@ -42,6 +43,15 @@ SETTINGS: dict[str, tuple[float, dict[str, Any]]] = {
     "pgs 8": (DT, {"pgs_iterations": 8}),
     "pgs 4, friction in bias pass": (DT, {"pgs_iterations": 4, "friction_in_bias_pass": True}),
     "no stabilisation pass": (DT, {"stabilization_iterations": 0}),
+    "stabilisation 2": (DT, {"stabilization_iterations": 2}),
+    "stabilisation 4": (DT, {"stabilization_iterations": 4}),
+    "stabilisation 8": (DT, {"stabilization_iterations": 8}),
+    "stabilisation 16": (DT, {"stabilization_iterations": 16}),
+    "stabilisation 8, pgs 2": (DT, {"stabilization_iterations": 8, "pgs_iterations": 2}),
+    "stabilisation 8, contact 120 Hz": (
+        DT,
+        {"stabilization_iterations": 8, "contact_frequency": 120.0},
+    ),
     "no warm start": (DT, {"warmstart": 0.0}),
     "no contact recycling": (DT, {"contact_recycle_distance": 0.0}),
     "clustering (rapier's default)": (DT, {"contact_clustering": True}),
@@ -105,16 +115,19 @@ def main() -> None:
     parser.add_argument("--meshes", type=Path, default=DEFAULT_MESHES)
     parser.add_argument("--per-object", type=int, default=10)
     parser.add_argument("--only", default="")
-    parser.add_argument("--settings", default="", help="comma-separated names (default all)")
+    parser.add_argument("--settings", default="", help="names separated by ';' (default all)")
     parser.add_argument("--cache", type=Path, default=None, help="folder keeping the planned set")
     args = parser.parse_args()
     hand = sg.Hand.barrett()
     sets = grasp_set(args.meshes, args.per_object, args.only, args.cache)
     n = sum(len(s[3]) for s in sets)
     print(f"{n} grasps with ε ≥ 0.1 on {len(sets)} objects\n")
-    print("| setting | squeeze-only lost | held | changed at dt/2 | Δslip mm | Δrot ° | ms |")
-    print("|---|---:|---:|---:|---:|---:|---:|")
-    names = args.settings.split(",") if args.settings else list(SETTINGS)
+    print(
+        "| setting | squeeze-only lost | held | changed at dt/2 | Δslip mm | Δrot ° "
+        "| over 1 mm / 1° | ms |"
+    )
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    names = args.settings.split(";") if args.settings else list(SETTINGS)
     for name in names:
         dt, solver = SETTINGS[name]
         control, _ = run(hand, sets, dt, solver, **NO_LOAD)
@@ -124,11 +137,13 @@ def main() -> None:
         held = np.mean([v.held for v in full])
         changed = sum(a.held != b.held for a, b in zip(full, half, strict=True))
         both = [(a, b) for a, b in zip(full, half, strict=True) if a.held and b.held]
-        dslip = max((abs(a.slip - b.slip) for a, b in both), default=0.0)
-        drot = max((abs(a.rotation - b.rotation) for a, b in both), default=0.0)
+        dslip = np.array([abs(a.slip - b.slip) for a, b in both] or [0.0])
+        drot = np.array([abs(a.rotation - b.rotation) for a, b in both] or [0.0])
+        over = f"{int((dslip > 1e-3).sum())} / {int((drot > np.radians(1.0)).sum())}"
         print(
             f"| {name} | {lost} ({lost / n:.0%}) | {held:.0%} | {changed} ({changed / n:.0%}) "
-            f"| {1e3 * dslip:.1f} | {np.degrees(drot):.1f} | {1e3 * seconds:.0f} |",
+            f"| {1e3 * dslip.max():.1f} | {np.degrees(drot.max()):.1f} | {over} "
+            f"| {1e3 * seconds:.0f} |",
             flush=True,
         )
 
