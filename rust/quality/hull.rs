@@ -91,9 +91,10 @@ fn plane_from_ridge(
     interior: &Vec6,
     tol: f64,
 ) -> Option<(Vec6, f64)> {
-    let pts = pts.map(Into::into);
+    let pts: [simplex::V6; DIM] = pts.map(Into::into);
     let (visible, hidden, inside) = ((*n_visible).into(), (*n_hidden).into(), (*interior).into());
-    simplex::plane_from_ridge(&pts, apex_slot, &visible, &hidden, &inside, tol)
+    let order = [0, 1, 2, 3, 4, 5];
+    simplex::plane_from_ridge(&pts, &order, apex_slot, &visible, &hidden, &inside, tol)
         .map(|(n, d)| (Vec6::from(n), d))
 }
 

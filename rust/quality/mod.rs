@@ -7,7 +7,6 @@
 
 mod hull;
 mod polytope;
-mod ridges;
 mod simplex;
 mod wrench;
 

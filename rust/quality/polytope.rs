@@ -5,18 +5,16 @@
 //! hull. The inner polytope's nearest facet bounds ε from below and each support value bounds it
 //! from above, so a threshold question usually stops long before the answer is exact.
 //!
-//! Facets are stored in one array with their neighbours; new facets are linked to each other
-//! directly where their horizon ridges lie on the same seen facet, else through a table of the
-//! horizon's 4-faces (`ridges.rs`); conflict lists share one pool, and all buffers live in a
-//! per-thread workspace, so the loop does not allocate once the workspace has grown to the
-//! problem size.
+//! Facets are stored in one array with their neighbours; new facets are linked to each other by
+//! walking the seen facets around each 4-face of the horizon (no table, no sorting); conflict
+//! lists share one pool, and all buffers live in a per-thread workspace, so the loop does not
+//! allocate once the workspace has grown to the problem size.
 
 use std::cell::RefCell;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 use super::hull::{HullError, Ordered, DIM, PLANE_TOLERANCE, RANK_TOLERANCE};
-use super::ridges::{face_keys, RidgeTable};
 use super::simplex::{checked_scale, det6, dot, initial_simplex, plane, plane_from_ridge, sub, V6};
 
 const NONE: u32 = u32::MAX;
@@ -61,8 +59,6 @@ pub(crate) struct Polytope {
     tol: f64,
     interior: V6,
     faces: Vec<Face>,
-    /// Pairs the new facets of an expansion across their shared ridges.
-    ridges: RidgeTable,
     stamp: Vec<u32>,
     generation: u32,
     pool: Vec<u32>,
@@ -247,10 +243,10 @@ impl Polytope {
             let (v, slot) = (v as usize, slot as usize);
             let mut verts = self.faces[v].v;
             verts[slot] = apex;
-            let at = verts.map(|i| self.pts[i as usize]);
             let (n_v, n_o) = (&self.faces[v].n, &self.faces[other as usize].n);
-            let (n, d) = plane_from_ridge(&at, slot, n_v, n_o, &self.interior, self.tol)
-                .ok_or(broken.clone())?;
+            let (n, d) =
+                plane_from_ridge(&self.pts, &verts, slot, n_v, n_o, &self.interior, self.tol)
+                    .ok_or(broken.clone())?;
             let id = self.faces.len() as u32;
             let o = &mut self.faces[other as usize];
             let back =
@@ -258,6 +254,8 @@ impl Polytope {
                     .position(|&x| x == v as u32)
                     .ok_or(broken.clone())?;
             o.nb[back] = id;
+            // The seen facet's horizon slot names its new facet, for `link_new`'s walks.
+            self.faces[v].nb[slot] = id;
             let (out_start, out_len, far) = if lists {
                 self.conflicts(&n, d, [v, other as usize], apex)
             } else {
@@ -284,51 +282,62 @@ impl Polytope {
     }
 
     /// Links the new facets from `first` on to each other across their ridges through the apex
-    /// (the apex sits in each one's horizon slot, the one slot already linked). The horizon lists
-    /// each seen facet's ridges together, so two horizon ridges of the same seen facet are found
-    /// in its run; the rest (the ridges whose 4-face is shared with another seen facet) are
-    /// paired by the table.
+    /// (the apex sits in each one's horizon slot, the one slot already linked). Each such ridge
+    /// is the apex joined to a 4-face of the horizon; its other new facet is found by walking the
+    /// seen facets around that 4-face ([`Polytope::across_apex`]).
     fn link_new(&mut self, first: usize, broken: &HullError) -> Result<(), HullError> {
-        self.ridges.reset(self.faces.len() - first);
-        let mut start = 0;
-        while start < self.horizon.len() {
-            let v = self.horizon[start].0;
-            let end = start
-                + self.horizon[start..]
-                    .iter()
-                    .take_while(|&&(w, _, _)| w == v)
-                    .count();
-            let mut on_slot = [NONE; DIM];
-            for h in start..end {
-                on_slot[self.horizon[h].1 as usize] = (first + h) as u32;
-            }
-            for h in start..end {
-                let (slot, nf) = (self.horizon[h].1 as usize, first + h);
-                let mut keys = None;
-                for s in (0..DIM).filter(|&s| s != slot) {
-                    if on_slot[s] != NONE {
-                        // The new facet on the seen facet's ridge `s`: its vertex `slot` is the
-                        // one off the shared ridge, and it links back when its turn comes.
-                        self.faces[nf].nb[s] = on_slot[s];
-                        continue;
-                    }
-                    let keys = keys.get_or_insert_with(|| face_keys(&self.faces[nf].v, slot));
-                    if let Some((pf, ps)) = self.ridges.pair(keys[s], nf as u32, s as u8) {
-                        self.faces[nf].nb[s] = pf;
-                        self.faces[pf as usize].nb[ps as usize] = nf as u32;
-                    }
+        for nf in first..self.faces.len() {
+            let (seen, slot, _) = self.horizon[nf - first];
+            let slot = slot as usize;
+            for s in (0..DIM).filter(|&s| s != slot) {
+                if self.faces[nf].nb[s] != NONE {
+                    continue;
                 }
+                let (other, t) = self
+                    .across_apex(seen as usize, slot, s, first)
+                    .ok_or(broken.clone())?;
+                self.faces[nf].nb[s] = other;
+                self.faces[other as usize].nb[t] = nf as u32;
             }
-            start = end;
         }
-        let linked = self.faces[first..]
-            .iter()
-            .all(|f| f.nb.iter().all(|&g| g != NONE));
-        if linked {
-            Ok(())
-        } else {
-            Err(broken.clone())
+        Ok(())
+    }
+
+    /// The new facet across ridge `s` of the new facet on ridge `slot` of seen facet `seen`, and
+    /// the slot of that ridge in it. The ridge is the apex joined to the 4-face F of `seen`'s
+    /// vertices but those at `slot` and `s`. The facets around F form a cycle, and the seen ones
+    /// an arc of it: the walk leaves `seen` across its ridge omitting the vertex at `s`, and goes
+    /// on through seen facets, each time across the ridge omitting the vertex it kept from the
+    /// facet before, until it crosses a horizon ridge, whose new facet is the answer (every
+    /// horizon slot of a seen facet names its new facet by then). `None` if the links are
+    /// inconsistent (a broken polytope).
+    fn across_apex(
+        &self,
+        seen: usize,
+        slot: usize,
+        s: usize,
+        first: usize,
+    ) -> Option<(u32, usize)> {
+        let faces = &self.faces;
+        let (mut at, mut omit, mut keep) = (seen, faces[seen].v[s], faces[seen].v[slot]);
+        for _ in 0..self.visible.len() {
+            let k = faces[at].v.iter().position(|&x| x == omit)?;
+            let next = faces[at].nb[k];
+            if next as usize >= first {
+                let t = faces[next as usize].v.iter().position(|&x| x == keep)?;
+                return Some((next, t));
+            }
+            if self.stamp[next as usize] != self.generation {
+                return None; // a hidden facet across a ridge that is not on the horizon
+            }
+            // A seen facet: its vertices are F, `keep` and the one across from `at`.
+            let back = faces[next as usize]
+                .nb
+                .iter()
+                .position(|&x| x == at as u32)?;
+            (omit, keep, at) = (keep, faces[next as usize].v[back], next as usize);
         }
+        None
     }
 
     /// Builds the whole hull of `points`.

@@ -24,7 +24,8 @@ fn orient(mut n: V6, on: &V6, interior: &V6) -> Option<(V6, f64)> {
     if !(len.is_finite() && len > 0.0) {
         return None;
     }
-    n.iter_mut().for_each(|x| *x /= len);
+    let inverse = 1.0 / len;
+    n.iter_mut().for_each(|x| *x *= inverse);
     let mut offset = dot(&n, on);
     if dot(&n, interior) > offset {
         n.iter_mut().for_each(|x| *x = -*x);
@@ -73,30 +74,32 @@ pub(crate) fn plane(pts: &[V6; DIM], interior: &V6) -> Option<(V6, f64)> {
     orient(n, &pts[0], interior)
 }
 
-/// The plane of a new facet (a horizon ridge plus the apex at `apex_slot`): the ridge's
-/// orthogonal complement is spanned by the normals of the two facets that met there, so the new
-/// normal is their combination orthogonal to (apex − ridge point). Falls back to [`plane`] when
-/// that is ill-conditioned or misses a vertex by more than `tol`.
+/// The plane of a new facet, the points `points[v[k]]` (a horizon ridge plus the apex at
+/// `apex_slot`): the ridge's orthogonal complement is spanned by the normals of the two facets
+/// that met there, so the new normal is their combination orthogonal to (apex − ridge point).
+/// Falls back to [`plane`] when that is ill-conditioned or misses a vertex by more than `tol`.
 pub(crate) fn plane_from_ridge(
-    pts: &[V6; DIM],
+    points: &[V6],
+    v: &[u32; DIM],
     apex_slot: usize,
     n_visible: &V6,
     n_hidden: &V6,
     interior: &V6,
     tol: f64,
 ) -> Option<(V6, f64)> {
-    let r0 = pts[(apex_slot + 1) % DIM];
-    let e = sub(&pts[apex_slot], &r0);
+    let at = |k: usize| &points[v[k] as usize];
+    let r0 = at((apex_slot + 1) % DIM);
+    let e = sub(at(apex_slot), r0);
     let (a, b) = (dot(n_hidden, &e), dot(n_visible, &e));
     let n: V6 = std::array::from_fn(|k| n_visible[k] * a - n_hidden[k] * b);
     if dot(&n, &n) > 1e-12 * dot(&e, &e) {
-        if let Some((n, offset)) = orient(n, &r0, interior) {
-            if pts.iter().all(|x| (dot(&n, x) - offset).abs() <= tol) {
+        if let Some((n, offset)) = orient(n, r0, interior) {
+            if (0..DIM).all(|k| (dot(&n, at(k)) - offset).abs() <= tol) {
                 return Some((n, offset));
             }
         }
     }
-    plane(pts, interior)
+    plane(&std::array::from_fn(|k| *at(k)), interior)
 }
 
 /// Determinant of the 6 × 6 matrix with these rows (elimination with partial pivoting).
