@@ -441,3 +441,51 @@ impl Polytope {
         Err(HullError::Flat(DIM - 1))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// Every live facet's neighbour across slot k is live, links back, and shares exactly the
+    /// five vertices other than v[k]: the links the walks around the horizon made are the
+    /// polytope's adjacency.
+    fn assert_linked(poly: &Polytope) {
+        for (id, f) in poly.faces.iter().enumerate().filter(|(_, f)| f.alive) {
+            for k in 0..DIM {
+                let g = &poly.faces[f.nb[k] as usize];
+                assert!(g.alive, "facet {id} links a dead facet across slot {k}");
+                assert!(
+                    g.nb.contains(&(id as u32)),
+                    "facet {id}'s neighbour does not link back"
+                );
+                let ridge = (0..DIM).filter(|&j| j != k).map(|j| f.v[j]);
+                assert!(
+                    ridge.clone().all(|x| g.v.contains(&x)),
+                    "facet {id}: ridge not shared"
+                );
+                assert!(
+                    !g.v.contains(&f.v[k]),
+                    "facet {id}: neighbour shares the whole facet"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_whole_hull_and_the_nearest_search_keep_their_facets_linked() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for count in [7usize, 20, 60, 150] {
+            let points: Vec<V6> = (0..count)
+                .map(|_| std::array::from_fn(|_| rng.random_range(-1.0..1.0)))
+                .collect();
+            let mut poly = Polytope::default();
+            poly.build(&points).unwrap();
+            assert_linked(&poly);
+            let live = poly.faces.iter().filter(|f| f.alive).count();
+            assert!(live > DIM, "{count} points: {live} facets");
+            poly.nearest(&points, &[0.0; DIM], Stop::Exact).unwrap();
+            assert_linked(&poly);
+        }
+    }
+}
