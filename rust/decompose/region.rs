@@ -4,7 +4,9 @@ use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
 
 use crate::error::Result;
-use crate::geometry::{farthest_point_sampling, principal_axes, principal_box_diagonal, StopRule};
+use crate::geometry::{
+    farthest_point_sampling, principal_axes, principal_box_diagonal, PrincipalAxes, StopRule,
+};
 use crate::superquadric::{fit_superquadric, CutPlane, FitOptions, Superquadric};
 
 /// A set of points (indices into the cloud, sorted) and the superquadric fitted to them.
@@ -19,6 +21,8 @@ pub(crate) struct Region {
     /// `error` over the diagonal of the region's box along its principal axes (scale-free, and
     /// the same in any frame).
     pub relative_error: f64,
+    /// The principal axes of all the region's points: its box for `relative_error`, and its cut.
+    pub axes: PrincipalAxes,
 }
 
 pub(crate) struct RegionFitter<'a> {
@@ -62,13 +66,15 @@ impl RegionFitter<'_> {
         // relative error that decides the splits changed as the input turned, and so did the
         // tree.
         let region: Vec<Point3<f64>> = indices.iter().map(|&i| self.points[i as usize]).collect();
-        let diag = principal_box_diagonal(&region, &principal_axes(&region)).max(f64::MIN_POSITIVE);
+        let axes = principal_axes(&region);
+        let diag = principal_box_diagonal(&region, &axes).max(f64::MIN_POSITIVE);
         Ok(Region {
             indices,
             sample,
             superquadric: report.superquadric,
             error: report.mean_radial_error,
             relative_error: report.mean_radial_error / diag,
+            axes,
         })
     }
 
@@ -88,16 +94,11 @@ impl RegionFitter<'_> {
     /// The cut of a region: the plane through its centroid normal to its principal axis, and
     /// the two halves (each sorted). `None` when a half would be too small to fit.
     pub fn cut(&self, region: &Region) -> Option<(CutPlane, Vec<u32>, Vec<u32>)> {
-        let pts: Vec<Point3<f64>> = region
-            .indices
-            .iter()
-            .map(|&i| self.points[i as usize])
-            .collect();
-        let pa = principal_axes(&pts);
+        let pa = &region.axes;
         let axis: Vector3<f64> = pa.axes[0];
         let (mut above, mut below) = (Vec::new(), Vec::new());
-        for (&i, p) in region.indices.iter().zip(&pts) {
-            if (p - pa.centroid).dot(&axis) > 0.0 {
+        for &i in &region.indices {
+            if (self.points[i as usize] - pa.centroid).dot(&axis) > 0.0 {
                 above.push(i);
             } else {
                 below.push(i);
