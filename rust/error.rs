@@ -34,6 +34,18 @@ macro_rules! input_err {
 }
 pub(crate) use input_err;
 
+/// `value` if it is finite and ≥ 0, else an input error naming it: the one check of every
+/// length, angle, ε and measure that may be zero.
+pub(crate) fn non_negative(name: &str, value: f64) -> Result<f64> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(input_err!(
+            "{name} must be non-negative and finite, got {value}"
+        ))
+    }
+}
+
 /// A number as a message shows it: plainly at everyday magnitudes, in scientific notation
 /// beyond them (Rust's `{}` writes 1e200 with 200 zeros).
 pub(crate) fn shown(v: f64) -> String {

@@ -8,7 +8,7 @@ use super::contacts::{collect_contacts, Contact};
 use super::geometry::{HandGeometry, Scene};
 use super::parallel_jaw::ParallelJaw;
 use super::{CONTACT_THRESHOLD, MAX_APPROACH};
-use crate::error::{input_err, Error, Result};
+use crate::error::{input_err, non_negative, Error, Result};
 use crate::geometry::glam::to_pose;
 use crate::hand::{Dof, HandModel};
 use crate::quality::{
@@ -95,12 +95,7 @@ impl SimulateOptions {
                 self.contact_threshold
             ));
         }
-        if !(self.max_approach.is_finite() && self.max_approach >= 0.0) {
-            return Err(input_err!(
-                "max approach must be non-negative, got {}",
-                self.max_approach
-            ));
-        }
+        non_negative("max approach", self.max_approach)?;
         if let Some(problem) = self.friction.and_then(friction_problem) {
             return Err(Error::Input(problem));
         }

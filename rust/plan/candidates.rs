@@ -10,7 +10,7 @@
 
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
-use crate::error::{input_err, Result};
+use crate::error::{non_negative, Result};
 use crate::grasp::{HandGeometry, ParallelJaw};
 use crate::hand::HandModel;
 use crate::superquadric::Superquadric;
@@ -117,9 +117,7 @@ pub fn superquadric_candidates(
     jaw: Option<&JawStroke>,
     thumbs: usize,
 ) -> Result<Vec<Isometry3<f64>>> {
-    if !(standoff.is_finite() && standoff >= 0.0) {
-        return Err(input_err!("standoff must be non-negative, got {standoff}"));
-    }
+    non_negative("standoff", standoff)?;
     let (points, normals) = sq.sample_surface(spacing)?;
     let axes: Vec<Vector3<f64>> = (0..3)
         .map(|k| sq.pose().rotation * Vector3::ith(k, 1.0))

@@ -3,7 +3,7 @@
 
 use nalgebra::{Isometry3, Vector3};
 
-use crate::error::{input_err, Result};
+use crate::error::{input_err, non_negative, Result};
 
 /// Two grasps look alike when their palms are closer than this (m) ...
 pub const DISTINCT_POSITION: f64 = 0.02;
@@ -20,16 +20,8 @@ pub fn distinct(
     position: f64,
     angle: f64,
 ) -> Result<Vec<usize>> {
-    if !(position.is_finite() && position >= 0.0) {
-        return Err(input_err!(
-            "position must be non-negative and finite, got {position}"
-        ));
-    }
-    if !(angle.is_finite() && angle >= 0.0) {
-        return Err(input_err!(
-            "angle must be non-negative and finite, got {angle}"
-        ));
-    }
+    non_negative("position", position)?;
+    non_negative("angle", angle)?;
     let a = approach
         .try_normalize(1e-12)
         .ok_or_else(|| input_err!("the approach axis must not be zero"))?;

@@ -1,7 +1,7 @@
 //! [`PlanOptions`]: every knob of the planner, with its default and its unit, checked once.
 
 use crate::decompose::DEFAULT_LEAVES;
-use crate::error::{input_err, Result};
+use crate::error::{input_err, non_negative, Result};
 use crate::grasp::SimulateOptions;
 use crate::quality::STABLE_EPSILON;
 use crate::validate::ShakeOptions;
@@ -174,12 +174,7 @@ impl PlanOptions {
                 return Err(input_err!("{name} must be positive and finite, got {v}"));
             }
         }
-        if !(self.standoff.is_finite() && self.standoff >= 0.0) {
-            return Err(input_err!(
-                "standoff must be non-negative and finite, got {}",
-                self.standoff
-            ));
-        }
+        non_negative("standoff", self.standoff)?;
         if !(self.threshold.is_finite() && (0.0..=1.0).contains(&self.threshold)) {
             return Err(input_err!(
                 "threshold (the stable ε) must be in [0, 1], got {}",

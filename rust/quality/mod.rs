@@ -18,7 +18,7 @@ pub use hull::{
 };
 use wrench::{contact_wrenches, Wrench};
 
-use crate::error::{input_err, Error, Result};
+use crate::error::{input_err, non_negative, Error, Result};
 
 /// ε at or below this fraction of the wrenches' size (their largest entry; 1 or so for a
 /// grasp's, which are per unit normal force) counts as "on the boundary", not force-closed:
@@ -145,11 +145,7 @@ impl GraspQuality {
         closure: Closure,
         wrenches: usize,
     ) -> Result<Self> {
-        if !(epsilon.is_finite() && epsilon >= 0.0) {
-            return Err(input_err!(
-                "epsilon must be non-negative and finite, got {epsilon}"
-            ));
-        }
+        non_negative("epsilon", epsilon)?;
         if epsilon > 0.0 && closure != Closure::ForceClosed {
             return Err(input_err!(
                 "epsilon is 0 unless the grasp is force-closed, got {epsilon} with status {}",

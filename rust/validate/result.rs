@@ -1,7 +1,7 @@
 //! What a shake test reports: its phases, its outcome and the no-load control's, and the checks
 //! an outcome rebuilt from its recorded fields (a pickle, a saved plan) must pass.
 
-use crate::error::{input_err, Result};
+use crate::error::{input_err, non_negative, Result};
 
 /// Phase of the shake test.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -55,18 +55,6 @@ pub struct ShakeResult {
     pub duration: f64,
 }
 
-/// `value` if it is a measure a test can report (finite and ≥ 0), else an input error naming
-/// the field.
-fn measure(name: &str, value: f64) -> Result<f64> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(value)
-    } else {
-        Err(input_err!(
-            "{name} must be non-negative and finite, got {value}"
-        ))
-    }
-}
-
 impl ShakeResult {
     /// An outcome rebuilt from its recorded fields, each measure checked.
     pub fn recorded(
@@ -79,11 +67,11 @@ impl ShakeResult {
     ) -> Result<Self> {
         Ok(ShakeResult {
             held,
-            slip: measure("slip", slip)?,
-            rotation: measure("rotation", rotation)?,
-            time_held: measure("time_held", time_held)?,
+            slip: non_negative("slip", slip)?,
+            rotation: non_negative("rotation", rotation)?,
+            time_held: non_negative("time_held", time_held)?,
             lost_in,
-            duration: measure("duration", duration)?,
+            duration: non_negative("duration", duration)?,
         })
     }
 }
@@ -106,8 +94,8 @@ impl NoLoadControl {
     pub fn recorded(held: bool, slip: f64, rotation: f64) -> Result<Self> {
         Ok(NoLoadControl {
             held,
-            slip: measure("control_slip", slip)?,
-            rotation: measure("control_rotation", rotation)?,
+            slip: non_negative("control_slip", slip)?,
+            rotation: non_negative("control_rotation", rotation)?,
         })
     }
 }
