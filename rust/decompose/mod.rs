@@ -3,10 +3,10 @@
 //!
 //! Split: fit a superquadric to a region; while its scale-free error (mean |radial distance|
 //! over the diagonal of the region's box along its principal axes) is above the threshold and
-//! the region is large enough, cut it by the plane through its centroid normal to its principal axis. Merge: regions
-//! are neighbours when a point of one is among the k nearest neighbours of a point of the other;
-//! the neighbouring pair whose union fits best is merged first. The n regions left when n remain
-//! are the leaves; merging on to a single root gives the tree.
+//! the region is large enough, cut it by the plane through its centroid normal to its principal
+//! axis. Merge: regions are neighbours when a point of one is among the k nearest neighbours of
+//! a point of the other; the neighbouring pair whose union fits best is merged first. The n
+//! regions left when n remain are the leaves; merging on to a single root gives the tree.
 
 mod merge;
 mod region;
