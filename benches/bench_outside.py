@@ -9,7 +9,7 @@ outside share over all nodes, over the leaves, the worst node, the mean radial e
 and the tree time (best of ``--repeat``). Run:
 
     python benches/bench_outside.py [--meshes DIR] [--repeat 3] [--surface-weight λ]
-        [--max-regions M]
+        [--internal-surface-weight λ] [--max-regions M]
 """
 
 from __future__ import annotations
@@ -83,6 +83,7 @@ def timed_tree(
     repeat: int,
     weight: float | None = None,
     max_regions: int | None = None,
+    internal_weight: float | None = None,
 ) -> tuple[sg.DecompositionTree, float]:
     best = float("inf")
     for _ in range(repeat):
@@ -95,6 +96,7 @@ def timed_tree(
                 seed=0,
                 two_sided=two_sided,
                 surface_weight=weight if two_sided else None,  # the paper's fit has no λ
+                internal_surface_weight=internal_weight if two_sided else None,
                 max_regions=max_regions,
             )
         best = min(best, time.perf_counter() - t0)
@@ -106,6 +108,12 @@ def main() -> None:
     parser.add_argument("--meshes", type=Path, default=DEFAULT_MESHES)
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--surface-weight", type=float, default=None, help="λ (default: core's)")
+    parser.add_argument(
+        "--internal-surface-weight",
+        type=float,
+        default=None,
+        help="λ of the internal nodes (default: core's; = --surface-weight: no refit)",
+    )
     parser.add_argument("--only", default="", help="objects whose name contains this")
     parser.add_argument(
         "--max-regions", type=int, default=None, help="split cap (default: the core's)"
@@ -129,7 +137,12 @@ def main() -> None:
         row = {}
         for two_sided in (False, True):
             tree, seconds = timed_tree(
-                points, two_sided, args.repeat, args.surface_weight, args.max_regions
+                points,
+                two_sided,
+                args.repeat,
+                args.surface_weight,
+                args.max_regions,
+                args.internal_surface_weight,
             )
             out = measure(mesh, tree)
             row[two_sided] = (out, tree.cut_error(tree.n), seconds)

@@ -218,3 +218,85 @@ fn degenerate_input_is_an_error_or_a_documented_smaller_tree() {
     .unwrap();
     assert_eq!(one.tree.nodes().len(), 1);
 }
+
+/// A flask-like cloud: a round body and a narrow neck on top, each part's points inside the
+/// other part dropped; with the two parts.
+fn body_and_neck(rng: &mut rand_chacha::ChaCha8Rng) -> ([Superquadric; 2], Vec<Point3<f64>>) {
+    let body = Superquadric::new([0.05, 0.05, 0.045], [1.0, 1.0], Isometry3::identity()).unwrap();
+    let neck = Superquadric::new(
+        [0.012, 0.012, 0.05],
+        [0.2, 1.0],
+        Isometry3::translation(0.0, 0.0, 0.08),
+    )
+    .unwrap();
+    let mut pts: Vec<Point3<f64>> = cloud_of(&body, 4000, rng)
+        .into_iter()
+        .filter(|p| neck.inside_outside(p) > 1.0)
+        .collect();
+    pts.extend(
+        cloud_of(&neck, 1000, rng)
+            .into_iter()
+            .filter(|p| body.inside_outside(p) > 1.0),
+    );
+    ([body, neck], pts)
+}
+
+/// Share of `sq`'s surface (its tessellation's vertices) more than `margin` outside both parts
+/// (distance to the nearest of the parts' dense surface points, for samples inside neither).
+fn outside_share(sq: &Superquadric, parts: &[Superquadric; 2], margin: f64) -> f64 {
+    let dense: Vec<Point3<f64>> = parts.iter().flat_map(|p| surface_points(p, 128)).collect();
+    let samples = surface_points(sq, 32);
+    let outside = samples
+        .iter()
+        .filter(|s| parts.iter().all(|p| p.inside_outside(s) > 1.0))
+        .filter(|s| dense.iter().all(|d| (*s - d).norm() > margin))
+        .count();
+    outside as f64 / samples.len() as f64
+}
+
+#[test]
+fn heavier_internal_weight_keeps_the_merges_on_a_flask_and_leaves_the_leaves() {
+    let (parts, pts) = body_and_neck(&mut rng(8));
+    let two_sided = DecomposeOptions {
+        two_sided: true,
+        ..Default::default()
+    };
+    let same_weight = DecomposeOptions {
+        internal_surface_weight: two_sided.surface_weight,
+        ..two_sided.clone()
+    };
+    let heavier = decompose(&pts, &two_sided).unwrap().tree;
+    let merged = decompose(&pts, &same_weight).unwrap().tree;
+    check_structure(&heavier, pts.len());
+    let n = heavier.leaf_count();
+    assert_eq!(
+        heavier.leaves(),
+        merged.leaves(),
+        "the leaves must not change"
+    );
+    for (a, b) in heavier.nodes()[n..].iter().zip(&merged.nodes()[n..]) {
+        assert_eq!(
+            (a.children, &a.point_indices),
+            (b.children, &b.point_indices)
+        );
+    }
+    let (before, after) = (
+        outside_share(&merged.root().superquadric, &parts, 0.005),
+        outside_share(&heavier.root().superquadric, &parts, 0.005),
+    );
+    assert!(
+        before > 0.02,
+        "the root is expected to reach past the neck ({before:.3})"
+    );
+    assert!(
+        after <= 0.5 * before,
+        "root outside share {before:.3} → {after:.3}"
+    );
+    // Pulled in, the root is the body (the part most points lie on), not something smaller.
+    let off_body = surface_error(&heavier.root().superquadric, &parts[0]);
+    assert!(
+        off_body < 0.03,
+        "the root is {:.1} % off the body",
+        100.0 * off_body
+    );
+}

@@ -214,6 +214,14 @@ WRONG_TYPE = {
         lambda: sg.DecomposeOptions(two_sided=True, surface_weight=3.0).replace(two_sided=False),
         r"surface_weight 3 weighs the two-sided fit's",
     ),
+    "DecomposeOptions internal_surface_weight=10, one-sided": (
+        lambda: sg.DecomposeOptions(internal_surface_weight=10.0),
+        r"internal_surface_weight 10 weighs the two-sided fit's surface term, .* two_sided=True",
+    ),
+    "DecomposeOptions internal_surface_weight=-1": (
+        lambda: sg.DecomposeOptions(two_sided=True, internal_surface_weight=-1.0),
+        "internal_surface_weight must be non-negative and finite, got -1",
+    ),
     "FitOptions max_points=-1": (
         lambda: sg.FitOptions(max_points=-1),
         "max_points must be a non-negative integer",

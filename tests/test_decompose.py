@@ -231,6 +231,7 @@ def test_same_tree_with_one_or_two_threads(tmp_path):
         "fit = sg.fit_superquadric(tree.points, seed=2)\n"
         "two = sg.fit_superquadric(tree.points[:2000], seed=2, two_sided=True)\n"
         "tree.save(sys.argv[1])\n"
+        "sg.decompose(tree.points, n=6, seed=2, two_sided=True).save(sys.argv[1] + '.two')\n"
         "open(sys.argv[1] + '.fit', 'w').write(repr((fit.to_dict(), two.to_dict())))\n"
     )
     outputs = []
@@ -239,18 +240,22 @@ def test_same_tree_with_one_or_two_threads(tmp_path):
         env = dict(os.environ, RAYON_NUM_THREADS=threads)
         subprocess.run([sys.executable, "-c", script, str(out)], check=True, env=env)
         outputs.append(
-            (json.loads(out.read_text()), (tmp_path / f"tree{threads}.json.fit").read_text())
+            (
+                json.loads(out.read_text()),
+                (tmp_path / f"tree{threads}.json.fit").read_text(),
+                json.loads((tmp_path / f"tree{threads}.json.two").read_text()),
+            )
         )
     assert outputs[0] == outputs[1]
 
 
-def _outside_share(mesh, tree) -> float:
+def _outside_share(mesh, nodes) -> float:
     """Share of the nodes' surface samples (4 mm apart) more than 5 mm outside ``mesh``."""
     import trimesh
 
     query = trimesh.proximity.ProximityQuery(mesh)
     out = total = 0
-    for node in tree:
+    for node in nodes:
         samples, _ = node.superquadric.sample_surface(0.004)
         out += int(np.count_nonzero(query.signed_distance(samples) < -0.005))  # + inside
         total += len(samples)
@@ -260,8 +265,10 @@ def _outside_share(mesh, tree) -> float:
 def test_two_sided_fits_stay_on_the_flask():
     """The paper's one-sided fits let nodes reach into empty space (the diamond below the
     flask); the two-sided fit at least halves the share of node surface outside. Both split
-    into 24 regions (the default cap until 2026-12-20): with the default 12 the one-sided tree
-    reaches out less (0.19 against 0.29) and the two-sided fit gains less (0.16)."""
+    into 24 regions (the default cap until 2026-12-20): 0.30 → 0.04 (0.15 with the internal
+    nodes at the leaves' weight). With the default 12 the one-sided tree reaches out less
+    (0.20), and the two-sided fit's leaves alone would gain less (0.17; 0.06 with the
+    internal nodes' refit)."""
     mesh = sg.sample_object("flask")
     points, _ = sg.sample_surface(mesh, count=5000, seed=0)
     paper = sg.decompose(points, n=6, seed=0, two_sided=False, max_regions=24)
@@ -271,12 +278,33 @@ def test_two_sided_fits_stay_on_the_flask():
     assert b <= 0.5 * a, f"outside share: paper {a:.3f}, two-sided {b:.3f}"
 
 
+def test_two_sided_internal_nodes_are_refitted_heavier_and_the_leaves_kept():
+    """A two-sided tree's internal nodes are refitted at ``internal_surface_weight`` (100)
+    once merged: on the flask their surface outside the mesh falls from 0.26 to 0.07 of it
+    (trimesh's signed distance), while the leaves and the tree's shape are those of the tree
+    whose internal nodes keep their merge fits (the weight equal to the leaves')."""
+    mesh = sg.sample_object("flask")
+    points, _ = sg.sample_surface(mesh, count=5000, seed=0)
+    heavier = sg.decompose(points, n=6, seed=0, two_sided=True)
+    merged = sg.decompose(points, n=6, seed=0, two_sided=True, internal_surface_weight=1.0)
+    assert sg.DecomposeOptions(two_sided=True).internal_surface_weight > 1.0
+    leaves = [node.superquadric.to_dict() for node in heavier if node.is_leaf]
+    assert leaves == [node.superquadric.to_dict() for node in merged if node.is_leaf]
+    assert [(a.children, list(a.point_indices)) for a in heavier] == [
+        (b.children, list(b.point_indices)) for b in merged
+    ]
+    a = _outside_share(mesh, [node for node in merged if not node.is_leaf])
+    b = _outside_share(mesh, [node for node in heavier if not node.is_leaf])
+    assert a > 0.05, f"the merges are expected to reach past the flask here ({a:.3f})"
+    assert b <= 0.5 * a, f"internal nodes' outside share: {a:.3f} → {b:.3f}"
+
+
 def test_decompose_options_replace_overlays_a_copy_and_checks_it():
     base = sg.DecomposeOptions(n=4, seed=2, two_sided=False)
     changed = base.replace(k=5)
     assert changed == sg.DecomposeOptions(n=4, seed=2, two_sided=False, k=5) != base
     assert base.k == sg.DecomposeOptions().k  # the original is unchanged
-    assert "two_sided=False" in repr(changed) and "surface_weight=" in repr(changed)
+    assert "two_sided=False" in repr(changed) and "internal_surface_weight=" in repr(changed)
     with pytest.raises(sg.InputError, match="k"):
         base.replace(k=0)
 

@@ -139,6 +139,7 @@ def _options_far_from_defaults() -> list:
             seed=3, max_points=500, max_iterations=40, two_sided=True, surface_weight=0.3
         ),
         sg.DecomposeOptions(),
+        sg.DecomposeOptions(two_sided=True, surface_weight=0.5, internal_surface_weight=30.5),
         sg.DecomposeOptions(
             n=4, k=5, seed=9, max_regions=10, two_sided=False, split_threshold=0.02
         ),

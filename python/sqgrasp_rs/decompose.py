@@ -263,6 +263,7 @@ def decompose(
     region_fit_points: int | None = None,
     two_sided: bool | None = None,
     surface_weight: float | None = None,
+    internal_surface_weight: float | None = None,
 ) -> DecompositionTree:
     """Decompose a mesh (sampled evenly with ``count`` points, default {count}) or an (N, 3)
     point cloud into a binary tree of 2n − 1 superquadrics by split–merge (paper §II.A–B).
@@ -286,7 +287,10 @@ def decompose(
     ``two_sided=True`` fits every region two-sided (see :func:`fit_superquadric`) against the
     free space of the whole cloud, so that nodes stay nearer the object, at 2.4× the time;
     the default is the paper's one-sided fit. ``surface_weight`` (λ) weighs the surface term
-    (with ``two_sided=True`` only).
+    (with ``two_sided=True`` only). Once merged, a two-sided tree's internal nodes are refitted
+    with the heavier ``internal_surface_weight`` (default {internal_surface_weight}; equal to
+    ``surface_weight``: no refit), which keeps the merges of unlike parts on the object and
+    leaves the leaves as they are.
     """
     given: dict[str, Any] = dict(
         n=n,
@@ -298,6 +302,7 @@ def decompose(
         region_fit_points=region_fit_points,
         two_sided=two_sided,
         surface_weight=surface_weight,
+        internal_surface_weight=internal_surface_weight,
     )
     fields = {key: v for key, v in given.items() if v is not None}
     if options is not None and fields:
@@ -326,6 +331,14 @@ def decompose(
 quote_defaults(
     decompose,
     _core.DecomposeOptions(),
-    ("n", "k", "seed", "split_threshold", "min_region_points", "region_fit_points"),
+    (
+        "n",
+        "k",
+        "seed",
+        "split_threshold",
+        "min_region_points",
+        "region_fit_points",
+        "internal_surface_weight",
+    ),
     count=_core.DEFAULT_TREE_SAMPLES,
 )

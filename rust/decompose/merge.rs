@@ -174,7 +174,7 @@ pub(crate) fn merge(
         ));
     }
     let leaves = leaves.expect("the merge passes through every region count down to one");
-    tree_from_history(fitter, &slots, &leaves, &merges)
+    tree_from_history(&slots, &leaves, &merges)
 }
 
 /// The regions' adjacency from the points' k-nearest-neighbour graph: each region's
@@ -248,9 +248,8 @@ fn nearest_live_pairs(
 
 /// The tree of the merge history: it starts at the snapshot of the n live regions `leaves`
 /// (earlier merges only shaped leaves) and takes every later merge of two tree nodes; each
-/// node's fit error is the mean radial distance of its points.
+/// node's fit error is left at 0 (see [`super::refit::set_fit_errors`]).
 fn tree_from_history(
-    fitter: &RegionFitter,
     slots: &[Region],
     leaves: &[usize],
     merges: &[([usize; 2], usize)],
@@ -272,20 +271,5 @@ fn tree_from_history(
             ));
         }
     }
-    let mut tree = DecompositionTree::from_merges(tree_leaves, tree_merges)?;
-    let errors = fitter.map(tree.nodes(), |node| {
-        let total: f64 = node
-            .point_indices
-            .iter()
-            .map(|&i| {
-                node.superquadric
-                    .radial_distance(&fitter.points[i as usize], false)
-            })
-            .sum();
-        total / node.point_indices.len().max(1) as f64
-    });
-    for (node, e) in tree.nodes_mut().iter_mut().zip(errors) {
-        node.fit_error = e;
-    }
-    Ok(tree)
+    DecompositionTree::from_merges(tree_leaves, tree_merges)
 }

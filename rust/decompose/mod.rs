@@ -7,8 +7,11 @@
 //! axis. Merge: regions are neighbours when a point of one is among the k nearest neighbours of
 //! a point of the other; the neighbouring pair whose union fits best is merged first. The n
 //! regions left when n remain are the leaves; merging on to a single root gives the tree.
+//! Two-sided trees then refit their internal nodes at a heavier surface weight (see
+//! [`DecomposeOptions::internal_surface_weight`]).
 
 mod merge;
+mod refit;
 mod region;
 mod split;
 mod tree;
@@ -21,7 +24,7 @@ pub use tree::{DecompositionTree, TreeNode};
 
 use crate::error::{input_err, Error, Result};
 use crate::geometry::{validate_cloud, DistinctPoints, FreeSpace, Spread};
-use crate::superquadric::{FitOptions, DEFAULT_SURFACE_WEIGHT};
+use crate::superquadric::{surface_weight_problem, FitOptions, DEFAULT_SURFACE_WEIGHT};
 use region::RegionFitter;
 
 /// The paper's leaf count for the three-fingered Barrett hand.
@@ -46,6 +49,15 @@ pub const MIN_SPLIT_REGIONS: usize = 12;
 pub const DEFAULT_TREE_SAMPLES: usize = 5000;
 /// Points each region's fits run on (an even subsample); keeps a tree of 5000 points fast.
 pub const DEFAULT_REGION_FIT_POINTS: usize = 200;
+
+/// λ of the internal nodes' two-sided refits ([`DecomposeOptions::internal_surface_weight`]).
+/// Measured on the outside-share benchmark (`benches/bench_outside.py`, 11 watertight objects,
+/// leaves at λ = 1): the worst node's share (median over the objects) falls from 27.5 % with
+/// the internal nodes at λ = 1 to 23.4 / 10.7 / 6.8 / 5.9 / 5.9 % at 10 / 30 / 100 / 300 /
+/// 1000, all nodes' from 13.2 % to 11.4 / 10.6 / 10.1 / 9.4 / 8.9 %; 100 is the first weight
+/// that brings the worst node under issue 13's 10 %. The leaves, and so cut(n)'s radial error,
+/// do not change.
+pub const DEFAULT_INTERNAL_SURFACE_WEIGHT: f64 = 100.0;
 
 /// Refinement iterations of each region fit: a tree makes hundreds of fits, and the choice
 /// between candidate merges does not need the last digits.
@@ -78,6 +90,13 @@ pub struct DecomposeOptions {
     pub two_sided: bool,
     /// λ of the two-sided fits (see [`FitOptions::surface_weight`]).
     pub surface_weight: f64,
+    /// λ of the internal nodes in a two-sided tree: once the merges have made the tree, each
+    /// internal node is refitted two-sided with this weight, warm-started from its merge fit.
+    /// The merges above the leaves are where one superquadric must cover parts it cannot hug
+    /// (a flask's body and neck), and their radial error is no part of cut(n)'s, so they can
+    /// keep their surface on the object at a heavier weight than the leaves. Equal to
+    /// `surface_weight`: no refit, every node as its merge fitted it.
+    pub internal_surface_weight: f64,
 }
 
 impl Default for DecomposeOptions {
@@ -93,6 +112,7 @@ impl Default for DecomposeOptions {
             parallel: true,
             two_sided: false,
             surface_weight: DEFAULT_SURFACE_WEIGHT,
+            internal_surface_weight: DEFAULT_INTERNAL_SURFACE_WEIGHT,
         }
     }
 }
@@ -123,10 +143,24 @@ impl DecomposeOptions {
                 self.split_threshold
             ));
         }
-        match crate::superquadric::surface_weight_problem(self.surface_weight, self.two_sided) {
-            Some(problem) => Err(Error::Input(problem)),
-            None => Ok(()),
+        let weights = [
+            (
+                "surface_weight",
+                self.surface_weight,
+                DEFAULT_SURFACE_WEIGHT,
+            ),
+            (
+                "internal_surface_weight",
+                self.internal_surface_weight,
+                DEFAULT_INTERNAL_SURFACE_WEIGHT,
+            ),
+        ];
+        for (name, weight, default) in weights {
+            if let Some(problem) = surface_weight_problem(name, weight, default, self.two_sided) {
+                return Err(Error::Input(problem));
+            }
         }
+        Ok(())
     }
 }
 
@@ -201,7 +235,11 @@ fn decompose_distinct(
     };
     let regions = split::split(&fitter, opts, &mut warnings)?;
     let split_regions = regions.len();
-    let tree = merge::merge(&fitter, regions, opts, &mut warnings)?;
+    let mut tree = merge::merge(&fitter, regions, opts, &mut warnings)?;
+    if opts.two_sided && opts.internal_surface_weight != opts.surface_weight {
+        refit::refit_internal_nodes(&fitter, &mut tree, opts.internal_surface_weight)?;
+    }
+    refit::set_fit_errors(&fitter, &mut tree);
     Ok(Decomposition {
         tree,
         split_regions,

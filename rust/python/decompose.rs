@@ -17,7 +17,8 @@ use crate::error::{input_err, Result};
 /// Options of the split–merge decomposition (paper §II.A–B): n leaves, k merge neighbours,
 /// the split threshold (mean |radial distance| over the diagonal of the region's box along its
 /// principal axes), the smallest region split, the most regions the split may make (`None`: max(2n, 12)), the
-/// points each region is fitted on, and the seed.
+/// points each region is fitted on, the seed, and the two-sided fits with their weights (the
+/// leaves' and the internal nodes').
 #[pyclass(
     name = "DecomposeOptions",
     module = "sqgrasp_rs._core",
@@ -59,6 +60,9 @@ fn overlay(mut o: DecomposeOptions, a: DecomposeArgs<'_>) -> Result<DecomposeOpt
     if let Some(v) = a.surface_weight {
         o.surface_weight = v;
     }
+    if let Some(v) = a.internal_surface_weight {
+        o.internal_surface_weight = v;
+    }
     o.check()?;
     Ok(o)
 }
@@ -73,7 +77,8 @@ keyword_options_methods!(
     max_regions: Option<Bound<'py, PyAny>>,
     region_fit_points: Option<Bound<'py, PyAny>>,
     two_sided: Option<bool>,
-    surface_weight: Option<f64>;
+    surface_weight: Option<f64>,
+    internal_surface_weight: Option<f64>;
 
     /// n: leaves of the tree.
     #[getter]
@@ -120,11 +125,17 @@ keyword_options_methods!(
     fn surface_weight(&self) -> f64 {
         self.inner.surface_weight
     }
+    /// λ of a two-sided tree's internal nodes, refitted once the merges are done.
+    #[getter]
+    fn internal_surface_weight(&self) -> f64 {
+        self.inner.internal_surface_weight
+    }
     fn __repr__(&self) -> String {
         let o = &self.inner;
         format!(
             "DecomposeOptions(n={}, k={}, seed={}, split_threshold={}, min_region_points={}, \
-             max_regions={}, region_fit_points={}, two_sided={}, surface_weight={})",
+             max_regions={}, region_fit_points={}, two_sided={}, surface_weight={}, \
+             internal_surface_weight={})",
             o.leaves,
             o.neighbours,
             o.seed,
@@ -133,7 +144,8 @@ keyword_options_methods!(
             super::convert::py_option(o.max_regions),
             o.region_fit_points,
             super::convert::py_bool(o.two_sided),
-            o.surface_weight
+            o.surface_weight,
+            o.internal_surface_weight
         )
     }
 );

@@ -57,20 +57,25 @@ const REFINE_TIE: f64 = 1.02;
 /// nodes further onto the object but double to quadruple the radial error (README).
 pub const DEFAULT_SURFACE_WEIGHT: f64 = 1.0;
 
-/// Why `weight` is not a two-sided fit's λ (finite and ≥ 0), or one given to a fit that is not
-/// two-sided (which has no surface term: the weight did nothing), or `None`: the one rule for
-/// the fit's and the decomposition's options.
-pub fn surface_weight_problem(weight: f64, two_sided: bool) -> Option<String> {
+/// Why `weight`, the option `name` with default `default`, is not a two-sided fit's λ (finite
+/// and ≥ 0), or is one given to a fit that is not two-sided (which has no surface term: the
+/// weight did nothing), or `None`: the one rule for the fit's and the decomposition's weights.
+pub fn surface_weight_problem(
+    name: &str,
+    weight: f64,
+    default: f64,
+    two_sided: bool,
+) -> Option<String> {
     if !(weight.is_finite() && weight >= 0.0) {
         return Some(format!(
-            "surface_weight must be non-negative and finite, got {weight}"
+            "{name} must be non-negative and finite, got {weight}"
         ));
     }
-    (!two_sided && weight != DEFAULT_SURFACE_WEIGHT).then(|| {
+    (!two_sided && weight != default).then(|| {
         format!(
-            "surface_weight {weight} weighs the two-sided fit's surface term, which the \
-             paper's one-sided fit has not: give two_sided=True with it (in the same call), \
-             or leave surface_weight at {DEFAULT_SURFACE_WEIGHT}"
+            "{name} {weight} weighs the two-sided fit's surface term, which the paper's \
+             one-sided fit has not: give two_sided=True with it (in the same call), or leave \
+             {name} at {default}"
         )
     })
 }
@@ -207,7 +212,12 @@ impl FitOptions {
                 "max_iterations and screen_iterations must be at least 1"
             ));
         }
-        match surface_weight_problem(self.surface_weight, self.two_sided) {
+        match surface_weight_problem(
+            "surface_weight",
+            self.surface_weight,
+            DEFAULT_SURFACE_WEIGHT,
+            self.two_sided,
+        ) {
             Some(problem) => Err(crate::error::Error::Input(problem)),
             None => Ok(()),
         }
