@@ -385,7 +385,16 @@ def test_superquadric_methods(scale, shape, pose, points, spacing, segments):
 OPTION_VALUES = st.integers(-(2**70), 2**70) | st.floats() | st.booleans() | st.none()
 OPTION_FIELDS = {
     sg.PlanOptions: ["n", "level", "spacing", "standoff", "threshold", "spread", "seed"],
-    sg.DecomposeOptions: ["n", "k", "seed", "split_threshold", "min_region_points"],
+    sg.DecomposeOptions: [
+        "n",
+        "k",
+        "seed",
+        "split_threshold",
+        "min_region_points",
+        "two_sided",
+        "surface_weight",
+        "internal_surface_weight",
+    ],
     sg.SimulateOptions: ["friction", "contact_threshold", "max_approach"],
     sg.validate.ShakeOptions: ["mass", "timestep", "gravity_time", "shake_amplitude"],
 }
