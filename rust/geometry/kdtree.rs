@@ -10,6 +10,8 @@ pub struct KdTree<'a> {
     points: Cow<'a, [Point3<f64>]>,
     /// Point indices, permuted so that every node's points are a contiguous range.
     order: Vec<u32>,
+    /// The points in `order`: a leaf's points lie side by side for the nearest-point scan.
+    ordered: Vec<Point3<f64>>,
     nodes: Vec<KdNode>,
 }
 
@@ -26,6 +28,10 @@ struct KdNode {
 
 /// Points per leaf bucket.
 const LEAF_SIZE: usize = 12;
+/// A far cell is skipped only when its distance bound exceeds the best found by more than
+/// this factor: the bound is updated incrementally, and its rounding (a few ulps) must not
+/// skip a point tied with the best (ties go to the lower index).
+const BOUND_SLACK: f64 = 1.0 + 1e-12;
 
 #[derive(PartialEq)]
 struct Near(f64, u32);
@@ -58,11 +64,17 @@ impl<'a> KdTree<'a> {
         let mut tree = KdTree {
             points,
             order: (0..len as u32).collect(),
+            ordered: Vec::new(),
             nodes: Vec::new(),
         };
         if len > 0 {
             tree.build(0, len);
         }
+        tree.ordered = tree
+            .order
+            .iter()
+            .map(|&i| tree.points[i as usize])
+            .collect();
         tree
     }
 
@@ -78,30 +90,48 @@ impl<'a> KdTree<'a> {
             return None;
         }
         let mut best = (f64::INFINITY, u32::MAX);
-        self.search_one(0, query, &mut best);
+        self.search_one(0, query, &mut best, &mut [0.0; 3], 0.0);
         Some((best.1 as usize, best.0))
     }
 
-    fn search_one(&self, node: u32, q: &Point3<f64>, best: &mut (f64, u32)) {
+    /// Nearest-point search below `node`. `offsets` are the query's distances to the node's
+    /// cell along each axis (0 where it lies within the cell's extent) and `cell_distance` the
+    /// sum of their squares, a lower bound on any of its points' squared distances (Arya and
+    /// Mount's incremental distance): a far side is searched only when that bound can still
+    /// match the best found, which skips more of the tree than the split distance alone.
+    fn search_one(
+        &self,
+        node: u32,
+        q: &Point3<f64>,
+        best: &mut (f64, u32),
+        offsets: &mut [f64; 3],
+        cell_distance: f64,
+    ) {
         let n = self.nodes[node as usize];
         if n.left == u32::MAX {
-            for &i in &self.order[n.start as usize..n.end as usize] {
-                let d = (self.points[i as usize] - q).norm_squared();
+            let range = n.start as usize..n.end as usize;
+            for (p, &i) in self.ordered[range.clone()].iter().zip(&self.order[range]) {
+                let d = (p - q).norm_squared();
                 if d < best.0 || (d == best.0 && i < best.1) {
                     *best = (d, i);
                 }
             }
             return;
         }
-        let diff = q[n.axis as usize] - n.split;
+        let axis = n.axis as usize;
+        let diff = q[axis] - n.split;
         let (near, far) = if diff < 0.0 {
             (n.left, n.right)
         } else {
             (n.right, n.left)
         };
-        self.search_one(near, q, best);
-        if diff * diff <= best.0 {
-            self.search_one(far, q, best);
+        self.search_one(near, q, best, offsets, cell_distance);
+        let before = offsets[axis];
+        let far_distance = cell_distance - before * before + diff * diff;
+        if far_distance <= best.0 * BOUND_SLACK {
+            offsets[axis] = diff;
+            self.search_one(far, q, best, offsets, far_distance);
+            offsets[axis] = before;
         }
     }
 
@@ -154,18 +184,28 @@ impl<'a> KdTree<'a> {
     pub fn nearest(&self, query: &Point3<f64>, k: usize) -> Vec<usize> {
         let mut heap = BinaryHeap::with_capacity(k + 1);
         if k > 0 && !self.nodes.is_empty() {
-            self.search(0, query, k, &mut heap);
+            self.search(0, query, k, &mut heap, &mut [0.0; 3], 0.0);
         }
         let mut out: Vec<Near> = heap.into_vec();
         out.sort();
         out.into_iter().map(|n| n.1 as usize).collect()
     }
 
-    fn search(&self, node: u32, q: &Point3<f64>, k: usize, heap: &mut BinaryHeap<Near>) {
+    /// k-nearest search below `node`, with the cell distances of [`KdTree::search_one`].
+    fn search(
+        &self,
+        node: u32,
+        q: &Point3<f64>,
+        k: usize,
+        heap: &mut BinaryHeap<Near>,
+        offsets: &mut [f64; 3],
+        cell_distance: f64,
+    ) {
         let n = self.nodes[node as usize];
         if n.left == u32::MAX {
-            for &i in &self.order[n.start as usize..n.end as usize] {
-                let d = (self.points[i as usize] - q).norm_squared();
+            let range = n.start as usize..n.end as usize;
+            for (p, &i) in self.ordered[range.clone()].iter().zip(&self.order[range]) {
+                let d = (p - q).norm_squared();
                 if heap.len() < k {
                     heap.push(Near(d, i));
                 } else if let Some(top) = heap.peek() {
@@ -177,16 +217,21 @@ impl<'a> KdTree<'a> {
             }
             return;
         }
-        let diff = q[n.axis as usize] - n.split;
+        let axis = n.axis as usize;
+        let diff = q[axis] - n.split;
         let (near, far) = if diff < 0.0 {
             (n.left, n.right)
         } else {
             (n.right, n.left)
         };
-        self.search(near, q, k, heap);
+        self.search(near, q, k, heap, offsets, cell_distance);
         let worst = heap.peek().map(|t| t.0).unwrap_or(f64::INFINITY);
-        if heap.len() < k || diff * diff <= worst {
-            self.search(far, q, k, heap);
+        let before = offsets[axis];
+        let far_distance = cell_distance - before * before + diff * diff;
+        if heap.len() < k || far_distance <= worst * BOUND_SLACK {
+            offsets[axis] = diff;
+            self.search(far, q, k, heap, offsets, far_distance);
+            offsets[axis] = before;
         }
     }
 }
@@ -194,6 +239,19 @@ impl<'a> KdTree<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The k nearest of `pts` to `q` by brute force, ties to the lower index.
+    fn brute_force(pts: &[Point3<f64>], q: &Point3<f64>, k: usize) -> Vec<usize> {
+        let mut all: Vec<usize> = (0..pts.len()).collect();
+        all.sort_by(|&a, &b| {
+            (pts[a] - q)
+                .norm_squared()
+                .total_cmp(&(pts[b] - q).norm_squared())
+                .then(a.cmp(&b))
+        });
+        all.truncate(k);
+        all
+    }
 
     #[test]
     fn matches_brute_force() {
@@ -210,16 +268,42 @@ mod tests {
         let tree = KdTree::new(&pts);
         for qi in (0..2000).step_by(37) {
             let q = pts[qi] + nalgebra::Vector3::new(0.01, -0.02, 0.005);
-            let got = tree.nearest(&q, 7);
-            let mut all: Vec<usize> = (0..pts.len()).collect();
-            all.sort_by(|&a, &b| {
-                (pts[a] - q)
-                    .norm_squared()
-                    .total_cmp(&(pts[b] - q).norm_squared())
-                    .then(a.cmp(&b))
-            });
-            assert_eq!(got, all[..7].to_vec());
+            let all = brute_force(&pts, &q, 7);
+            assert_eq!(tree.nearest(&q, 7), all);
             assert_eq!(tree.nearest_one(&q).map(|n| n.0), Some(all[0]));
+        }
+    }
+
+    /// On a shuffled grid of spacing 0.1, queries at nodes, edge midpoints, face and cell
+    /// centres are equidistant from 2 to 8 points: the searches must still keep the lowest
+    /// indices, however the cells' distance bounds round.
+    #[test]
+    fn ties_on_a_grid_go_to_the_lower_index() {
+        let mut pts: Vec<Point3<f64>> = Vec::new();
+        for i in 0..12 {
+            for j in 0..11 {
+                for k in 0..10 {
+                    pts.push(Point3::new(i as f64, j as f64, k as f64) * 0.1);
+                }
+            }
+        }
+        // A fixed shuffle, so that the indices do not follow the coordinates.
+        let n = pts.len();
+        for a in 0..n {
+            pts.swap(a, (a * 7919 + 13) % n);
+        }
+        let tree = KdTree::new(&pts);
+        let halves = [0.0, 0.05];
+        for (a, base) in pts.iter().enumerate().step_by(11) {
+            for (dx, dy, dz) in halves
+                .iter()
+                .flat_map(|&x| halves.iter().flat_map(move |&y| halves.map(|z| (x, y, z))))
+            {
+                let q = base + nalgebra::Vector3::new(dx, dy, dz);
+                let all = brute_force(&pts, &q, 9);
+                assert_eq!(tree.nearest(&q, 9), all, "query {a} + ({dx}, {dy}, {dz})");
+                assert_eq!(tree.nearest_one(&q).map(|n| n.0), Some(all[0]));
+            }
         }
     }
 }
