@@ -33,6 +33,38 @@ const LEAF_SIZE: usize = 12;
 /// skip a point tied with the best (ties go to the lower index).
 const BOUND_SLACK: f64 = 1.0 + 1e-12;
 
+/// An inner node as a query sees it: the child on its side, the other one, the split axis, the
+/// query's signed distance to the split plane, and the far child's cell distance bound.
+struct Split {
+    near: u32,
+    far: u32,
+    axis: usize,
+    diff: f64,
+    far_distance: f64,
+}
+
+impl Split {
+    /// `n` seen from `q`, whose cell offsets and bound (see [`KdTree::search_one`]) are those
+    /// of `n`'s cell.
+    fn of(n: &KdNode, q: &Point3<f64>, offsets: &[f64; 3], cell_distance: f64) -> Split {
+        let axis = n.axis as usize;
+        let diff = q[axis] - n.split;
+        let (near, far) = if diff < 0.0 {
+            (n.left, n.right)
+        } else {
+            (n.right, n.left)
+        };
+        let before = offsets[axis];
+        Split {
+            near,
+            far,
+            axis,
+            diff,
+            far_distance: cell_distance - before * before + diff * diff,
+        }
+    }
+}
+
 #[derive(PartialEq)]
 struct Near(f64, u32);
 impl Eq for Near {}
@@ -118,20 +150,12 @@ impl<'a> KdTree<'a> {
             }
             return;
         }
-        let axis = n.axis as usize;
-        let diff = q[axis] - n.split;
-        let (near, far) = if diff < 0.0 {
-            (n.left, n.right)
-        } else {
-            (n.right, n.left)
-        };
-        self.search_one(near, q, best, offsets, cell_distance);
-        let before = offsets[axis];
-        let far_distance = cell_distance - before * before + diff * diff;
-        if far_distance <= best.0 * BOUND_SLACK {
-            offsets[axis] = diff;
-            self.search_one(far, q, best, offsets, far_distance);
-            offsets[axis] = before;
+        let split = Split::of(&n, q, offsets, cell_distance);
+        self.search_one(split.near, q, best, offsets, cell_distance);
+        if split.far_distance <= best.0 * BOUND_SLACK {
+            let before = std::mem::replace(&mut offsets[split.axis], split.diff);
+            self.search_one(split.far, q, best, offsets, split.far_distance);
+            offsets[split.axis] = before;
         }
     }
 
@@ -217,21 +241,13 @@ impl<'a> KdTree<'a> {
             }
             return;
         }
-        let axis = n.axis as usize;
-        let diff = q[axis] - n.split;
-        let (near, far) = if diff < 0.0 {
-            (n.left, n.right)
-        } else {
-            (n.right, n.left)
-        };
-        self.search(near, q, k, heap, offsets, cell_distance);
+        let split = Split::of(&n, q, offsets, cell_distance);
+        self.search(split.near, q, k, heap, offsets, cell_distance);
         let worst = heap.peek().map(|t| t.0).unwrap_or(f64::INFINITY);
-        let before = offsets[axis];
-        let far_distance = cell_distance - before * before + diff * diff;
-        if heap.len() < k || far_distance <= worst * BOUND_SLACK {
-            offsets[axis] = diff;
-            self.search(far, q, k, heap, offsets, far_distance);
-            offsets[axis] = before;
+        if heap.len() < k || split.far_distance <= worst * BOUND_SLACK {
+            let before = std::mem::replace(&mut offsets[split.axis], split.diff);
+            self.search(split.far, q, k, heap, offsets, split.far_distance);
+            offsets[split.axis] = before;
         }
     }
 }
