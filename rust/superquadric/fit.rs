@@ -51,6 +51,13 @@ const SCREEN_ITERATIONS: usize = 20;
 /// the screening subsample (near-symmetric shapes) are separate basins that only the full set
 /// tells apart.
 const REFINE_TIE: f64 = 1.02;
+/// In a two-sided fit, tied starts are each refined for this fraction (1 / parts) of the
+/// iterations, and only the one of least cost goes on to the full count: an iteration of the
+/// two-sided objective costs about three of the paper's (the surface samples' nearest-point
+/// searches), and the basin that leads after a quarter of the iterations is nearly always the
+/// one that leads at the end (benches/bench_outside.py: the same outside shares and cut(n)
+/// error as refining every tied start to the end, trees 20 % faster).
+const TWO_SIDED_PROBE_PARTS: usize = 4;
 /// λ of the two-sided fit: the mean squared excess distance of the surface samples outside the
 /// cloud counts this many times the mean squared radial error of the points. Chosen on the
 /// outside-share benchmark (benches/bench_outside.py): heavier terms (10, 100, 1000) pull the
@@ -459,20 +466,40 @@ fn radial_cost(points: &[Point3<f64>], surface: Option<&SurfaceTerm>, p: &Params
     data + surface.map_or(0.0, |s| s.cost(&kernel, &rot, &p.translation))
 }
 
-/// Bounded LM from `start`. Returns the end point, its cost and the iterations used.
+/// LM's damping at a fresh start.
+const INITIAL_DAMPING: f64 = 1e-3;
+
+/// Where an LM run ended.
+#[derive(Debug, Clone, Copy)]
+struct Descent {
+    params: Params,
+    cost: f64,
+    iterations: usize,
+    /// The damping to go on with when the run stopped at its iteration count; `None` when it
+    /// stopped on its own (converged, diverged or out of accepted steps), so that going on
+    /// from here with this damping is the same run as one with more iterations.
+    resume: Option<f64>,
+}
+
+/// Bounded LM from `start` with damping `lambda` ([`INITIAL_DAMPING`] for a fresh start).
 fn levenberg_marquardt(
     obj: &Objective,
     start: Params,
+    mut lambda: f64,
     bounds: &Bounds,
     max_iterations: usize,
     tolerance: f64,
-) -> (Params, f64, usize) {
+) -> Descent {
     let mut p = start;
     let (mut cost, mut jtj, mut jte) = normal_equations(obj, &p);
     if !cost.is_finite() {
-        return (p, f64::INFINITY, 0);
+        return Descent {
+            params: p,
+            cost: f64::INFINITY,
+            iterations: 0,
+            resume: None,
+        };
     }
-    let mut lambda = 1e-3;
     let mut iterations = 0;
     while iterations < max_iterations {
         iterations += 1;
@@ -499,7 +526,12 @@ fn levenberg_marquardt(
             lambda *= 10.0;
         }
         let Some((trial, c, a, g)) = accepted else {
-            break;
+            return Descent {
+                params: p,
+                cost,
+                iterations,
+                resume: None,
+            };
         };
         let gain = (cost - c) / cost.max(f64::MIN_POSITIVE);
         p = trial;
@@ -507,10 +539,20 @@ fn levenberg_marquardt(
         jtj = a;
         jte = g;
         if gain < tolerance {
-            break;
+            return Descent {
+                params: p,
+                cost,
+                iterations,
+                resume: None,
+            };
         }
     }
-    (p, cost, iterations)
+    Descent {
+        params: p,
+        cost,
+        iterations,
+        resume: Some(lambda),
+    }
 }
 
 /// Initial guesses: each principal axis as local z at the centroid, and (for half-clouds) the
@@ -679,6 +721,9 @@ struct Run {
     /// The plain radial cost, by which basins are compared.
     radial: f64,
     iterations: usize,
+    /// The damping a refinement that stopped at its iteration count goes on with (see
+    /// [`Descent::resume`]); `None` for a screening run, whose refinement starts afresh.
+    resume: Option<f64>,
 }
 
 /// A short LM run from every start on the screening subsample, serial or in parallel.
@@ -695,20 +740,21 @@ fn screen_starts(
         parallel: false,
     };
     let run = |(kind, start): &(StartKind, Params)| {
-        let (params, cost, iterations) = levenberg_marquardt(
+        let descent = levenberg_marquardt(
             &objective,
             *start,
+            INITIAL_DAMPING,
             bounds,
             opts.screen_iterations,
             SCREEN_TOLERANCE,
         );
-        let radial = radial_cost(screen, None, &params);
         Run {
             kind: *kind,
-            params,
-            cost,
-            radial,
-            iterations,
+            params: descent.params,
+            cost: descent.cost,
+            radial: radial_cost(screen, None, &descent.params),
+            iterations: descent.iterations,
+            resume: None,
         }
     };
     if opts.parallel {
@@ -719,7 +765,9 @@ fn screen_starts(
 }
 
 /// Refines on the whole fitting set every screened start within [`REFINE_TIE`] of the best
-/// screened radial cost, and keeps the refined run of least radial cost.
+/// screened radial cost, and keeps the refined run of least radial cost. In a two-sided fit the
+/// tied starts are refined for a share of the iterations ([`TWO_SIDED_PROBE_PARTS`]) and the
+/// leader alone for the rest.
 fn refine_best(
     fit_set: &[Point3<f64>],
     surface: Option<&SurfaceTerm>,
@@ -744,36 +792,53 @@ fn refine_best(
         parallel: opts.parallel,
     };
     // Screening stops early, so the best starts are always refined on the whole fitting set.
-    let refine = |&i: &usize| {
-        let seed = screened[i];
-        let (params, cost, more) = levenberg_marquardt(
+    let refine = |seed: &Run, iterations: usize| {
+        let damping = seed.resume.unwrap_or(INITIAL_DAMPING);
+        let descent = levenberg_marquardt(
             &objective,
             seed.params,
+            damping,
             bounds,
-            opts.max_iterations,
+            iterations,
             COST_TOLERANCE,
         );
         Run {
             kind: seed.kind,
-            params,
-            cost,
-            radial: radial_cost(fit_set, surface, &params),
-            iterations: seed.iterations + more,
+            params: descent.params,
+            cost: descent.cost,
+            radial: radial_cost(fit_set, surface, &descent.params),
+            iterations: seed.iterations + descent.iterations,
+            resume: descent.resume,
         }
     };
     let best_cost = screened[ranked[0]].radial;
-    let best_few: Vec<usize> = ranked
+    let best_few: Vec<Run> = ranked
         .iter()
-        .copied()
-        .filter(|&i| screened[i].radial <= best_cost * REFINE_TIE)
+        .filter(|&&i| screened[i].radial <= best_cost * REFINE_TIE)
+        .map(|&i| screened[i])
         .collect();
-    let refined: Vec<Run> = if opts.parallel {
-        best_few.par_iter().map(refine).collect()
+    let probe = if surface.is_some() && best_few.len() > 1 {
+        opts.max_iterations.div_ceil(TWO_SIDED_PROBE_PARTS)
     } else {
-        best_few.iter().map(refine).collect()
+        opts.max_iterations
     };
-    refined
-        .into_iter()
+    let refined: Vec<Run> = if opts.parallel {
+        best_few.par_iter().map(|r| refine(r, probe)).collect()
+    } else {
+        best_few.iter().map(|r| refine(r, probe)).collect()
+    };
+    let best = least_radial(refined)?;
+    if probe == opts.max_iterations || best.resume.is_none() {
+        return Ok(best);
+    }
+    // The leader goes on from where its probe stopped, with its damping: the same run as one
+    // refined to the end from the start.
+    Ok(refine(&best, opts.max_iterations - probe))
+}
+
+/// The finite run of least radial cost.
+fn least_radial(runs: Vec<Run>) -> Result<Run> {
+    runs.into_iter()
         .filter(|r| r.cost.is_finite() && r.radial.is_finite())
         .min_by(|a, b| a.radial.total_cmp(&b.radial))
         .ok_or_else(|| Error::Fit("every start diverged; check the input points".into()))
@@ -845,5 +910,77 @@ mod tests {
             e.contains(r#"start "warm_7" is not among the starts tried"#),
             "{e}"
         );
+    }
+    /// Half clouds of near-symmetric superquadrics: their screened starts tie within
+    /// [`REFINE_TIE`], so a two-sided fit takes the probe path.
+    fn tied_half_clouds() -> Vec<Vec<Point3<f64>>> {
+        let cases = [
+            ([0.04, 0.04, 0.04], [1.0, 1.0]),
+            ([0.04, 0.0402, 0.06], [0.5, 0.5]),
+        ];
+        cases
+            .iter()
+            .map(|&(size, shape)| {
+                let sq = Superquadric::new(size, shape, nalgebra::Isometry3::identity()).unwrap();
+                let (points, _) = sq.sample_surface(0.002).unwrap();
+                points.into_iter().filter(|p| p.x > 0.0).collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn two_sided_probe_ends_where_refining_every_tied_start_does() {
+        for (case, cloud) in tied_half_clouds().iter().enumerate() {
+            let opts = FitOptions {
+                two_sided: true,
+                max_iterations: 20,
+                ..FitOptions::default()
+            };
+            let axes = validate_cloud(cloud, MIN_FIT_POINTS, Spread::Surface, Error::Fit).unwrap();
+            let diagonal = principal_box_diagonal(cloud, &axes);
+            let bounds = Bounds {
+                ln_a_min: (SIZE_FLOOR * diagonal).ln(),
+                ln_a_max: (SIZE_CAP * diagonal).ln(),
+            };
+            let (fit_set, screen) = subsamples(cloud, &opts).unwrap();
+            let surface = surface_term(&opts, &fit_set).unwrap();
+            let screened =
+                screen_starts(&screen, &starts(&fit_set, &opts, &bounds), &opts, &bounds);
+            let best_screened = screened
+                .iter()
+                .map(|r| r.radial)
+                .fold(f64::INFINITY, f64::min);
+            let tied: Vec<&Run> = screened
+                .iter()
+                .filter(|r| r.radial <= best_screened * REFINE_TIE)
+                .collect();
+            assert!(tied.len() > 1, "case {case}: no tied starts");
+            // Every tied start refined for all the iterations, as the one-sided fit does.
+            let objective = Objective {
+                points: &fit_set,
+                surface: surface.as_ref(),
+                volume_factor: opts.volume_factor,
+                parallel: false,
+            };
+            let exhaustive = tied
+                .iter()
+                .map(|r| {
+                    let descent = levenberg_marquardt(
+                        &objective,
+                        r.params,
+                        INITIAL_DAMPING,
+                        &bounds,
+                        opts.max_iterations,
+                        COST_TOLERANCE,
+                    );
+                    radial_cost(&fit_set, surface.as_ref(), &descent.params)
+                })
+                .fold(f64::INFINITY, f64::min);
+            let probed =
+                refine_best(&fit_set, surface.as_ref(), &screened, &opts, &bounds).unwrap();
+            // The leader after the probe is the leader at the end here, and it goes on with
+            // its damping, so the probe path is the same run to the last bit.
+            assert_eq!(probed.radial, exhaustive, "case {case}");
+        }
     }
 }
