@@ -285,7 +285,7 @@ def decompose(
     :class:`DecompositionWarning` says so. Separate bodies are bridged through their nearest
     regions (also with a warning).
     ``two_sided=True`` fits every region two-sided (see :func:`fit_superquadric`) against the
-    free space of the whole cloud, so that nodes stay nearer the object, at about 2× the time;
+    free space of the whole cloud, so that nodes stay nearer the object, at about 1.8× the time;
     the default is the paper's one-sided fit. ``surface_weight`` (λ) weighs the surface term
     (with ``two_sided=True`` only). Once merged, a two-sided tree's internal nodes are refitted
     with the heavier ``internal_surface_weight`` (default {internal_surface_weight}; equal to

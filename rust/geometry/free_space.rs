@@ -187,6 +187,20 @@ impl FreeSpace {
             .expect("a free space is built on a non-empty cloud");
         self.tree.points()[i]
     }
+
+    /// The index of the cloud point nearest to `p`, searched from the point `hint` (any
+    /// index; see [`KdTree::nearest_one_from`]): the same answer as without the hint.
+    pub fn nearest_index_from(&self, p: &Point3<f64>, hint: usize) -> usize {
+        self.tree
+            .nearest_one_from(p, hint)
+            .expect("a free space is built on a non-empty cloud")
+            .0
+    }
+
+    /// The cloud point of index `i`.
+    pub fn point(&self, i: usize) -> Point3<f64> {
+        self.tree.points()[i]
+    }
 }
 
 #[cfg(test)]

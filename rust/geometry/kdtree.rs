@@ -126,6 +126,18 @@ impl<'a> KdTree<'a> {
         Some((best.1 as usize, best.0))
     }
 
+    /// [`KdTree::nearest_one`] that starts from `hint`, a point index the caller expects to lie
+    /// near `query` (for a query that moves little between calls): the search then begins with
+    /// the hint's distance as the bound to beat, and its answer is the same as without it.
+    pub fn nearest_one_from(&self, query: &Point3<f64>, hint: usize) -> Option<(usize, f64)> {
+        let Some(start) = self.points.get(hint) else {
+            return self.nearest_one(query);
+        };
+        let mut best = ((start - query).norm_squared(), hint as u32);
+        self.search_one(0, query, &mut best, &mut [0.0; 3], 0.0);
+        Some((best.1 as usize, best.0))
+    }
+
     /// Nearest-point search below `node`. `offsets` are the query's distances to the node's
     /// cell along each axis (0 where it lies within the cell's extent) and `cell_distance` the
     /// sum of their squares, a lower bound on any of its points' squared distances (Arya and
@@ -287,6 +299,10 @@ mod tests {
             let all = brute_force(&pts, &q, 7);
             assert_eq!(tree.nearest(&q, 7), all);
             assert_eq!(tree.nearest_one(&q).map(|n| n.0), Some(all[0]));
+            // Any hint, near, far or no point at all, gives the same answer.
+            for hint in [all[0], all[6], (qi * 31 + 500) % 2000, usize::MAX] {
+                assert_eq!(tree.nearest_one_from(&q, hint), tree.nearest_one(&q));
+            }
         }
     }
 
@@ -319,6 +335,11 @@ mod tests {
                 let all = brute_force(&pts, &q, 9);
                 assert_eq!(tree.nearest(&q, 9), all, "query {a} + ({dx}, {dy}, {dz})");
                 assert_eq!(tree.nearest_one(&q).map(|n| n.0), Some(all[0]));
+                // A hint tied with the nearest but of a higher index must not win the tie.
+                for hint in [all[1], all[8], (a * 31 + 7) % n] {
+                    let found = tree.nearest_one_from(&q, hint).map(|n| n.0);
+                    assert_eq!(found, Some(all[0]), "query {a}, hint {hint}");
+                }
             }
         }
     }

@@ -19,7 +19,7 @@ use nalgebra::{
 use rayon::prelude::*;
 
 use super::kernel::{ParamJacobian, RadialKernel};
-use super::two_sided::SurfaceTerm;
+use super::two_sided::{SurfaceDirection, SurfaceTerm};
 use super::Superquadric;
 use crate::error::{Error, Result};
 use crate::geometry::{
@@ -426,7 +426,7 @@ fn normal_equations(obj: &Objective, p: &Params) -> Normal {
     };
     let (mut cost, mut jtj, mut jte) = chunked(obj.points, obj.parallel, data);
     if let Some(term) = obj.surface {
-        let surface = |chunk: &[Vector3<f64>]| {
+        let surface = |chunk: &[SurfaceDirection]| {
             let (mut cost, mut jtj, mut jte) = (0.0, Mat11::zeros(), Vec11::zeros());
             for u in chunk {
                 if let Some((e, j)) = term.weighted(&kernel, &rot, &p.translation, u, vf) {

@@ -63,6 +63,8 @@ fn clamp_coord(c: f64, floor: f64) -> f64 {
 #[derive(Debug, Clone, Copy)]
 pub struct RadialKernel {
     ln_a: [f64; 3],
+    /// The sizes a = e^ln_a, for the surface samples.
+    sizes: [f64; 3],
     e1: f64,
     e2: f64,
     floor: f64,
@@ -75,6 +77,7 @@ impl RadialKernel {
         let ln_sum = ln_a[0] + ln_a[1] + ln_a[2];
         RadialKernel {
             ln_a,
+            sizes: ln_a.map(f64::exp),
             e1,
             e2,
             floor: COORD_FLOOR * (ln_sum / 3.0).exp(),
@@ -99,6 +102,12 @@ fn terms(q: &Vector3<f64>, ln_a: &[f64; 3], e1: f64, e2: f64, floor: f64) -> Ter
     let lx = q.x.abs().ln() - ln_a[0];
     let ly = q.y.abs().ln() - ln_a[1];
     let lz = q.z.abs().ln() - ln_a[2];
+    terms_of_logs(q, [lx, ly, lz], e1, e2)
+}
+
+/// [`terms`] once the clamped point's ln|x|/a1, ln|y|/a2, ln|z|/a3 are known.
+#[inline]
+fn terms_of_logs(q: Vector3<f64>, [lx, ly, lz]: [f64; 3], e1: f64, e2: f64) -> Terms {
     let ln_u = 2.0 / e2 * lx;
     let ln_v = 2.0 / e2 * ly;
     let ln_w = 2.0 / e1 * lz;
@@ -183,6 +192,23 @@ impl RadialKernel {
     }
 }
 
+/// A fixed direction u of a fit's surface samples, with ln|u| per axis: the sample's local
+/// point is diag(a)·u·σ, so its ln|x|/a1, ln|y|/a2, ln|z|/a3 are ln|u| whatever the sizes.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SampleDirection {
+    pub u: Vector3<f64>,
+    ln_abs: [f64; 3],
+}
+
+impl SampleDirection {
+    pub fn new(u: Vector3<f64>) -> Self {
+        SampleDirection {
+            u,
+            ln_abs: [u.x.abs().ln(), u.y.abs().ln(), u.z.abs().ln()],
+        }
+    }
+}
+
 /// A point of the surface along a size-scaled direction, and how it moves with the shape.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SurfaceSample {
@@ -199,18 +225,21 @@ impl RadialKernel {
         self.volume_k
     }
 
-    /// The surface point on the ray through diag(a)·`u` (σ = F^(−ε1/2) there), with the
+    /// The surface point on the ray through diag(a)·u (σ = F^(−ε1/2) there), with the
     /// derivatives of ln σ: the same log-space terms as the radial residual, whose ε-derivatives
     /// are −|q|·∂σ/∂ε.
     #[inline]
-    pub(crate) fn surface_sample(&self, u: &Vector3<f64>) -> SurfaceSample {
+    pub(crate) fn surface_sample(&self, direction: &SampleDirection) -> SurfaceSample {
         let (e1, e2) = (self.e1, self.e2);
-        let scaled = Vector3::new(
-            u.x * self.ln_a[0].exp(),
-            u.y * self.ln_a[1].exp(),
-            u.z * self.ln_a[2].exp(),
-        );
-        let t = self.terms(&scaled);
+        let u = &direction.u;
+        let a = &self.sizes;
+        let scaled = Vector3::new(u.x * a[0], u.y * a[1], u.z * a[2]);
+        let floor = self.floor;
+        let t = if scaled.iter().all(|c| c.abs() >= floor) {
+            terms_of_logs(scaled, direction.ln_abs, e1, e2)
+        } else {
+            self.terms(&scaled)
+        };
         let d1 = -(0.5 * t.ln_f - 0.5 * e2 / e1 * t.ph * t.ln_g - t.pw * t.lz / e1);
         let d2 = -t.ph * (0.5 * t.ln_g - (t.pu * t.lx + t.pv * t.ly) / e2);
         SurfaceSample {

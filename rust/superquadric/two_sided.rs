@@ -9,11 +9,12 @@
 //! point and the inside/outside class are held fixed within the Jacobian (they change only where
 //! the distance field is not differentiable), so the Jacobian row is n·∂x/∂θ with n = (x − p)/|x − p|.
 
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Arc;
 
 use nalgebra::{Matrix3, Point3, Vector3};
 
-use super::kernel::{ParamJacobian, RadialKernel, SurfaceSample};
+use super::kernel::{ParamJacobian, RadialKernel, SampleDirection, SurfaceSample};
 use crate::geometry::FreeSpace;
 
 /// Surface samples per fit (a Fibonacci lattice of directions). 150 resolve a region's outline
@@ -23,10 +24,21 @@ pub const SURFACE_SAMPLES: usize = 150;
 /// fit's surface lies up to about one spacing from the nearest sample.
 pub const DEAD_ZONE_SPACINGS: f64 = 1.0;
 
+/// One direction of a fit's surface samples, and the cloud point last found nearest to its
+/// sample. The sample moves little from one LM evaluation to the next, so that point settles
+/// most samples in the dead zone without a search and bounds the search of the others; it
+/// never changes an answer, only how fast it comes (so the fits' runs may share it).
+#[derive(Debug)]
+pub(crate) struct SurfaceDirection {
+    pub sample: SampleDirection,
+    /// The point's index, `u32::MAX` before the first search.
+    last_nearest: AtomicU32,
+}
+
 /// The surface term of one fit: directions, the cloud's free space, dead zone and weight.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub(crate) struct SurfaceTerm {
-    directions: Vec<Vector3<f64>>,
+    directions: Vec<SurfaceDirection>,
     free: Arc<FreeSpace>,
     dead_zone: f64,
     /// Residual multiplier √(λ·N/M): λ weighs the mean squared surface excess against the mean
@@ -50,7 +62,13 @@ fn fibonacci_directions(count: usize) -> Vec<Vector3<f64>> {
 impl SurfaceTerm {
     /// The term for a fit to `data_points` points, weighted by `weight` (λ).
     pub fn new(free: Arc<FreeSpace>, data_points: usize, weight: f64) -> SurfaceTerm {
-        let directions = fibonacci_directions(SURFACE_SAMPLES);
+        let directions: Vec<SurfaceDirection> = fibonacci_directions(SURFACE_SAMPLES)
+            .into_iter()
+            .map(|u| SurfaceDirection {
+                sample: SampleDirection::new(u),
+                last_nearest: AtomicU32::new(u32::MAX),
+            })
+            .collect();
         let scale = (weight * data_points as f64 / directions.len() as f64).sqrt();
         SurfaceTerm {
             directions,
@@ -60,7 +78,7 @@ impl SurfaceTerm {
         }
     }
 
-    pub fn directions(&self) -> &[Vector3<f64>] {
+    pub fn directions(&self) -> &[SurfaceDirection] {
         &self.directions
     }
 
@@ -79,14 +97,21 @@ impl SurfaceTerm {
         kernel: &RadialKernel,
         rotation: &Matrix3<f64>,
         translation: &Vector3<f64>,
-        u: &Vector3<f64>,
+        u: &SurfaceDirection,
     ) -> Option<(f64, ParamJacobian)> {
-        let sample = kernel.surface_sample(u);
+        let sample = kernel.surface_sample(&u.sample);
         let x = Self::world(&sample, rotation, translation);
         if self.free.is_interior(&x) {
             return None;
         }
-        let offset = x - self.free.nearest(&x);
+        let hint = u.last_nearest.load(Ordering::Relaxed) as usize;
+        if hint != u32::MAX as usize && (x - self.free.point(hint)).norm() <= self.dead_zone {
+            // The nearest point is no farther than the last one: in the dead zone too.
+            return None;
+        }
+        let nearest = self.free.nearest_index_from(&x, hint);
+        u.last_nearest.store(nearest as u32, Ordering::Relaxed);
+        let offset = x - self.free.point(nearest);
         let d = offset.norm();
         if d <= self.dead_zone {
             return None;
@@ -113,7 +138,7 @@ impl SurfaceTerm {
         kernel: &RadialKernel,
         rotation: &Matrix3<f64>,
         translation: &Vector3<f64>,
-        u: &Vector3<f64>,
+        u: &SurfaceDirection,
         volume_factor: bool,
     ) -> Option<(f64, ParamJacobian)> {
         let (e, mut j) = self.residual_jacobian(kernel, rotation, translation, u)?;
@@ -209,7 +234,7 @@ mod tests {
                     // are not a test of the Jacobian.
                     let nearest = |kn: &RadialKernel, r: &Matrix3<f64>, tt: &Vector3<f64>| {
                         term.free
-                            .nearest(&SurfaceTerm::world(&kn.surface_sample(u), r, tt))
+                            .nearest(&SurfaceTerm::world(&kn.surface_sample(&u.sample), r, tt))
                     };
                     let here = nearest(&kernel, &rot, &t);
                     let eval = |s: f64| {
@@ -258,5 +283,45 @@ mod tests {
             (per_sample - (0.05 - term.dead_zone)).abs() < 1e-3,
             "{per_sample}"
         );
+    }
+
+    #[test]
+    fn remembered_nearest_points_change_no_residual() {
+        // Residuals of a fresh term against one that has seen a walk of other poses first (its
+        // remembered points are those of the walk's last step, near or far): the same bits.
+        let free = Arc::new(FreeSpace::new(&cloud()));
+        let walked = SurfaceTerm::new(free.clone(), 200, 1.0);
+        let base = UnitQuaternion::from_euler_angles(0.2, 0.4, -0.9);
+        let pose = |step: f64| {
+            let theta = [
+                0.5 + 0.1 * step,
+                1.0,
+                (0.04 + 0.01 * step).ln(),
+                0.05f64.ln(),
+                (0.07 - 0.005 * step).ln(),
+                0.1 * step,
+                0.0,
+                -0.05 * step,
+                0.01 * step,
+                -0.02,
+                0.0,
+            ];
+            at(&theta, &base)
+        };
+        let residuals = |term: &SurfaceTerm, step: f64| -> Vec<Option<(f64, ParamJacobian)>> {
+            let (kernel, rot, t) = pose(step);
+            term.directions()
+                .iter()
+                .map(|u| term.weighted(&kernel, &rot, &t, u, true))
+                .collect()
+        };
+        let mut outside = 0;
+        for step in 0..8 {
+            let seen = residuals(&walked, step as f64);
+            let fresh = residuals(&SurfaceTerm::new(free.clone(), 200, 1.0), step as f64);
+            assert_eq!(seen, fresh, "step {step}");
+            outside += fresh.iter().flatten().count();
+        }
+        assert!(outside > 100, "only {outside} samples cost anything");
     }
 }
