@@ -24,7 +24,7 @@ use super::Superquadric;
 use crate::error::{Error, Result};
 use crate::geometry::{
     farthest_point_sampling, principal_axes, principal_box_diagonal, validate_cloud, FreeSpace,
-    Spread, StopRule,
+    PrincipalAxes, Spread, StopRule,
 };
 
 /// Shape exponents are kept in this box while fitting: at 2 the gradient of F jumps at the origin
@@ -56,7 +56,7 @@ const REFINE_TIE: f64 = 1.02;
 /// two-sided objective costs about three of the paper's (the surface samples' nearest-point
 /// searches), and the basin that leads after a quarter of the iterations is nearly always the
 /// one that leads at the end (benches/bench_outside.py: the same outside shares and cut(n)
-/// error as refining every tied start to the end, trees 20 % faster).
+/// error as refining every tied start to the end, two-sided trees a quarter faster).
 const TWO_SIDED_PROBE_PARTS: usize = 4;
 /// λ of the two-sided fit: the mean squared excess distance of the surface samples outside the
 /// cloud counts this many times the mean squared radial error of the points. Chosen on the
@@ -319,6 +319,18 @@ struct Params {
 struct Bounds {
     ln_a_min: f64,
     ln_a_max: f64,
+}
+
+impl Bounds {
+    /// The size bounds of a fit to `points`, from their box along their principal `axes` (not
+    /// the world's: the bounds, and so the fit, turn with the cloud).
+    fn of(points: &[Point3<f64>], axes: &PrincipalAxes) -> Bounds {
+        let diagonal = principal_box_diagonal(points, axes);
+        Bounds {
+            ln_a_min: (SIZE_FLOOR * diagonal).ln(),
+            ln_a_max: (SIZE_CAP * diagonal).ln(),
+        }
+    }
 }
 
 impl Params {
@@ -650,13 +662,7 @@ pub fn fit_superquadric(points: &[Point3<f64>], opts: &FitOptions) -> Result<Fit
     crate::interrupt::check()?;
     let axes = validate_cloud(points, MIN_FIT_POINTS, spread, Error::Fit)?;
     opts.check()?;
-    // The box along the principal axes, not the world's: the bounds, and so the fit, turn with
-    // the cloud.
-    let diagonal = principal_box_diagonal(points, &axes);
-    let bounds = Bounds {
-        ln_a_min: (SIZE_FLOOR * diagonal).ln(),
-        ln_a_max: (SIZE_CAP * diagonal).ln(),
-    };
+    let bounds = Bounds::of(points, &axes);
     let (fit_set, screen) = subsamples(points, opts)?;
     let surface = surface_term(opts, &fit_set)?;
     let starts = starts(&fit_set, opts, &bounds);
@@ -911,6 +917,7 @@ mod tests {
             "{e}"
         );
     }
+
     /// Half clouds of near-symmetric superquadrics: their screened starts tie within
     /// [`REFINE_TIE`], so a two-sided fit takes the probe path.
     fn tied_half_clouds() -> Vec<Vec<Point3<f64>>> {
@@ -937,11 +944,7 @@ mod tests {
                 ..FitOptions::default()
             };
             let axes = validate_cloud(cloud, MIN_FIT_POINTS, Spread::Surface, Error::Fit).unwrap();
-            let diagonal = principal_box_diagonal(cloud, &axes);
-            let bounds = Bounds {
-                ln_a_min: (SIZE_FLOOR * diagonal).ln(),
-                ln_a_max: (SIZE_CAP * diagonal).ln(),
-            };
+            let bounds = Bounds::of(cloud, &axes);
             let (fit_set, screen) = subsamples(cloud, &opts).unwrap();
             let surface = surface_term(&opts, &fit_set).unwrap();
             let screened =

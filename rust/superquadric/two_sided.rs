@@ -30,7 +30,7 @@ pub const DEAD_ZONE_SPACINGS: f64 = 1.0;
 /// never changes an answer, only how fast it comes (so the fits' runs may share it).
 #[derive(Debug)]
 pub(crate) struct SurfaceDirection {
-    pub sample: SampleDirection,
+    pub direction: SampleDirection,
     /// The point's index, `u32::MAX` before the first search.
     last_nearest: AtomicU32,
 }
@@ -65,7 +65,7 @@ impl SurfaceTerm {
         let directions: Vec<SurfaceDirection> = fibonacci_directions(SURFACE_SAMPLES)
             .into_iter()
             .map(|u| SurfaceDirection {
-                sample: SampleDirection::new(u),
+                direction: SampleDirection::new(u),
                 last_nearest: AtomicU32::new(u32::MAX),
             })
             .collect();
@@ -99,7 +99,7 @@ impl SurfaceTerm {
         translation: &Vector3<f64>,
         u: &SurfaceDirection,
     ) -> Option<(f64, ParamJacobian)> {
-        let sample = kernel.surface_sample(&u.sample);
+        let sample = kernel.surface_sample(&u.direction);
         let x = Self::world(&sample, rotation, translation);
         if self.free.is_interior(&x) {
             return None;
@@ -233,8 +233,11 @@ mod tests {
                     // change it (a sample far from a sphere has many near-equidistant points)
                     // are not a test of the Jacobian.
                     let nearest = |kn: &RadialKernel, r: &Matrix3<f64>, tt: &Vector3<f64>| {
-                        term.free
-                            .nearest(&SurfaceTerm::world(&kn.surface_sample(&u.sample), r, tt))
+                        term.free.nearest(&SurfaceTerm::world(
+                            &kn.surface_sample(&u.direction),
+                            r,
+                            tt,
+                        ))
                     };
                     let here = nearest(&kernel, &rot, &t);
                     let eval = |s: f64| {
