@@ -118,22 +118,27 @@ impl<'a> KdTree<'a> {
     /// The point nearest to `query` and its squared distance (`None` for an empty tree).
     /// Ties resolve to the lower index, as in [`KdTree::nearest`]; no allocation.
     pub fn nearest_one(&self, query: &Point3<f64>) -> Option<(usize, f64)> {
-        if self.nodes.is_empty() {
-            return None;
-        }
-        let mut best = (f64::INFINITY, u32::MAX);
-        self.search_one(0, query, &mut best, &mut [0.0; 3], 0.0);
-        Some((best.1 as usize, best.0))
+        self.nearest_beating(query, (f64::INFINITY, u32::MAX))
     }
 
     /// [`KdTree::nearest_one`] that starts from `hint`, a point index the caller expects to lie
     /// near `query` (for a query that moves little between calls): the search then begins with
     /// the hint's distance as the bound to beat, and its answer is the same as without it.
     pub fn nearest_one_from(&self, query: &Point3<f64>, hint: usize) -> Option<(usize, f64)> {
-        let Some(start) = self.points.get(hint) else {
-            return self.nearest_one(query);
-        };
-        let mut best = ((start - query).norm_squared(), hint as u32);
+        let start = self
+            .points
+            .get(hint)
+            .map_or((f64::INFINITY, u32::MAX), |p| {
+                ((p - query).norm_squared(), hint as u32)
+            });
+        self.nearest_beating(query, start)
+    }
+
+    /// The nearest point, searched with `best` (squared distance, index) as the one to beat.
+    fn nearest_beating(&self, query: &Point3<f64>, mut best: (f64, u32)) -> Option<(usize, f64)> {
+        if self.nodes.is_empty() {
+            return None;
+        }
         self.search_one(0, query, &mut best, &mut [0.0; 3], 0.0);
         Some((best.1 as usize, best.0))
     }
