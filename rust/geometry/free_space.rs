@@ -1,7 +1,8 @@
 //! The free space around a sampled surface: which places are outside the object, and how far
 //! they are from its points. Built once per cloud and shared by every fit that asks for it.
 //!
-//! A voxel grid of side `cell` is laid over the cloud; voxels within one voxel (26-neighbourhood)
+//! A voxel grid of side `cell` is laid over the cloud along its principal axes (so that the
+//! grid, and every answer, turns and moves with the cloud); voxels within one voxel (26-neighbourhood)
 //! of a point form the shell, and the voxels a 6-connected flood fill reaches from the grid's
 //! border without crossing the shell are outside. The remaining voxels are enclosed by the
 //! shell: the object's interior, for a closed surface sampled more densely than the voxel size.
@@ -10,9 +11,9 @@
 
 use std::collections::VecDeque;
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Matrix3, Point3, Vector3};
 
-use super::KdTree;
+use super::{principal_axes, KdTree};
 
 /// The voxel side is this multiple of the cloud's point spacing: two spacings close the gaps
 /// between neighbouring samples (after the one-voxel dilation) without filling concavities much
@@ -37,6 +38,10 @@ pub struct FreeSpace {
     tree: KdTree<'static>,
     /// Median nearest-neighbour distance of the cloud, metres.
     spacing: f64,
+    /// The grid's frame: the cloud's centroid and principal axes (rows of `to_grid`).
+    centroid: Point3<f64>,
+    to_grid: Matrix3<f64>,
+    /// The grid's lowest corner in that frame.
     origin: Point3<f64>,
     cell: f64,
     dims: [usize; 3],
@@ -78,8 +83,15 @@ impl FreeSpace {
     pub fn new(points: &[Point3<f64>]) -> FreeSpace {
         let tree = KdTree::owning(points.to_vec());
         let spacing = median_spacing(&tree, points);
-        let (mut lo, mut hi) = (points[0], points[0]);
-        for p in points {
+        let frame = principal_axes(points);
+        let [a, b, c] = frame.axes;
+        let to_grid = Matrix3::from_rows(&[a.transpose(), b.transpose(), c.transpose()]);
+        let local: Vec<Point3<f64>> = points
+            .iter()
+            .map(|p| Point3::from(to_grid * (p - frame.centroid)))
+            .collect();
+        let (mut lo, mut hi) = (local[0], local[0]);
+        for p in &local {
             lo = lo.inf(p);
             hi = hi.sup(p);
         }
@@ -93,12 +105,14 @@ impl FreeSpace {
         let mut space = FreeSpace {
             tree,
             spacing,
+            centroid: frame.centroid,
+            to_grid,
             origin,
             cell,
             dims,
             cells: vec![Cell::Interior; dims[0] * dims[1] * dims[2]],
         };
-        space.mark_shell(points);
+        space.mark_shell(&local);
         space.flood_outside();
         space
     }
@@ -107,7 +121,7 @@ impl FreeSpace {
         (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
     }
 
-    /// The voxel holding `p`, if inside the grid.
+    /// The voxel holding `p` (in the grid's frame), if inside the grid.
     fn voxel(&self, p: &Point3<f64>) -> Option<[usize; 3]> {
         let l = (p - self.origin) / self.cell;
         let mut c = [0usize; 3];
@@ -120,8 +134,9 @@ impl FreeSpace {
         Some(c)
     }
 
-    fn mark_shell(&mut self, points: &[Point3<f64>]) {
-        for p in points {
+    /// Marks the shell around `local`, the cloud in the grid's frame.
+    fn mark_shell(&mut self, local: &[Point3<f64>]) {
+        for p in local {
             let Some(c) = self.voxel(p) else { continue };
             // The margin keeps every neighbour of a point's voxel inside the grid.
             for dz in 0..3 {
@@ -175,7 +190,8 @@ impl FreeSpace {
 
     /// Whether `p` lies in the region the cloud encloses (not outside and not on the shell).
     pub fn is_interior(&self, p: &Point3<f64>) -> bool {
-        self.voxel(p)
+        let local = Point3::from(self.to_grid * (p - self.centroid));
+        self.voxel(&local)
             .is_some_and(|c| self.cells[self.index(c)] == Cell::Interior)
     }
 
@@ -232,6 +248,36 @@ mod tests {
         assert!((fs.spacing() / expected - 1.0).abs() < 0.3, "{fs:?}");
         let q = Point3::new(0.0, 0.0, 0.2);
         assert!(((fs.nearest(&q) - q).norm() - 0.1).abs() < 0.01);
+    }
+
+    #[test]
+    fn the_grid_turns_and_moves_with_the_cloud() {
+        // An ellipsoid of three different axes (so its principal axes are well defined),
+        // classified at random places, and the same cloud and places turned and moved.
+        let pts: Vec<_> = sphere(1.0, 4000)
+            .into_iter()
+            .map(|p| Point3::new(0.1 * p.x, 0.06 * p.y, 0.04 * p.z))
+            .collect();
+        let motion =
+            nalgebra::Isometry3::new(Vector3::new(0.3, -0.2, 0.1), Vector3::new(0.3, -0.5, 0.9));
+        let moved: Vec<_> = pts.iter().map(|p| motion * p).collect();
+        let (fs, fs_moved) = (FreeSpace::new(&pts), FreeSpace::new(&moved));
+        let mut state = 7u64;
+        let mut uniform = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let (mut interior, mut differ) = (0, 0);
+        for _ in 0..20_000 {
+            let q = Point3::new(0.12 * uniform(), 0.08 * uniform(), 0.06 * uniform());
+            let inside = fs.is_interior(&q);
+            interior += usize::from(inside);
+            differ += usize::from(inside != fs_moved.is_interior(&(motion * q)));
+        }
+        assert_eq!(differ, 0, "{interior} interior of 20000");
+        assert!(interior > 1000, "{interior}");
     }
 
     #[test]
