@@ -1,5 +1,6 @@
-"""Time per decomposition tree (n = 6, 5000 surface points) over the shipped sample objects and
-the shared meshes, with the error of each cut. Run:  python benches/bench_decompose.py [--meshes DIR]
+"""Time per decomposition tree (n = 6, 5000 surface points; the default two-sided fits, or the
+paper's with ``--one-sided``) over the shipped sample objects and the shared meshes, with the
+error of each cut. Run:  python benches/bench_decompose.py [--meshes DIR] [--one-sided]
 """
 
 from __future__ import annotations
@@ -19,9 +20,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--meshes", type=Path, default=DEFAULT_MESHES)
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--one-sided", action="store_true", help="the paper's one-sided fits")
     args = parser.parse_args()
+    fits = "one-sided (the paper's)" if args.one_sided else "two-sided (the default)"
     print(
-        f"# {platform.machine()}, {os.cpu_count()} cores; n = 6, 5000 points, best of {args.repeat}"
+        f"# {platform.machine()}, {os.cpu_count()} cores; n = 6, 5000 points, {fits} fits, "
+        f"best of {args.repeat}"
     )
     print("| object | split regions | tree time | cut(1) error | cut(3) error | cut(6) error |")
     print("|---|---|---|---|---|---|")
@@ -33,7 +37,7 @@ def main() -> None:
             t0 = time.perf_counter()
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", sg.DecompositionWarning)
-                tree = sg.decompose(points, n=6, seed=0)
+                tree = sg.decompose(points, n=6, seed=0, two_sided=not args.one_sided)
             best = min(best, time.perf_counter() - t0)
         times.append(best)
         errs = [1e3 * tree.cut_error(m) for m in (1, 3, 6)]

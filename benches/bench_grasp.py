@@ -46,12 +46,13 @@ def facing_poses(mesh, count, rng):
 
 
 def planned_poses(mesh, hand, count):
-    """The paper's candidates on every node of a default tree (n = 6, seed 0) at the default
-    spacing and standoff, a seeded choice of at most ``count``."""
+    """The paper's candidates on every node of a plan's default tree (n = 6, seed 0, the
+    paper's one-sided fits) at the default spacing and standoff, a seeded choice of at most
+    ``count``."""
     opts = sg.PlanOptions()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", sg.DecompositionWarning)
-        tree = sg.decompose(mesh, n=opts.n, seed=opts.seed)
+        tree = sg.decompose(mesh, n=opts.n, seed=opts.seed, two_sided=opts.two_sided_tree)
     sets = _core.superquadric_candidates(
         hand._model, [node.superquadric for node in tree.nodes], opts.spacing, opts.standoff
     )

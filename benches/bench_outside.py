@@ -1,5 +1,5 @@
 """How far decomposition nodes reach outside the object: the paper's one-sided fits
-(``two_sided=False``, the default) against the two-sided fits, in one run.
+(``two_sided=False``) against the two-sided fits (the default), in one run.
 
 For every watertight object (the shipped samples and the watertight meshes under ``--meshes``):
 5000 even surface points, a tree with n = 6, every node's superquadric sampled about 3 mm apart

@@ -106,15 +106,24 @@ fn tree(c: &mut Criterion) {
     let pts = composite_cloud();
     let mut group = c.benchmark_group("decompose");
     group.sample_size(10);
+    // The paper's one-sided fits under the names these figures have always had (the README's
+    // history, and its check of the machine's speed), then the default two-sided tree.
+    let paper = DecomposeOptions {
+        two_sided: false,
+        ..DecomposeOptions::default()
+    };
     group.bench_function("n6/5000_points", |b| {
-        b.iter(|| decompose(black_box(&pts), &DecomposeOptions::default()).unwrap())
+        b.iter(|| decompose(black_box(&pts), &paper).unwrap())
     });
     let one_core = DecomposeOptions {
         parallel: false,
-        ..DecomposeOptions::default()
+        ..paper.clone()
     };
     group.bench_function("n6/5000_points/one_core", |b| {
         b.iter(|| decompose(black_box(&pts), &one_core).unwrap())
+    });
+    group.bench_function("n6/5000_points/two_sided", |b| {
+        b.iter(|| decompose(black_box(&pts), &DecomposeOptions::default()).unwrap())
     });
     group.finish();
 }

@@ -215,8 +215,16 @@ WRONG_TYPE = {
         r"surface_weight 3 weighs the two-sided fit's",
     ),
     "DecomposeOptions internal_surface_weight=10, one-sided": (
-        lambda: sg.DecomposeOptions(internal_surface_weight=10.0),
+        lambda: sg.DecomposeOptions(two_sided=False, internal_surface_weight=10.0),
         r"internal_surface_weight 10 weighs the two-sided fit's surface term, .* two_sided=True",
+    ),
+    "PlanOptions two_sided_tree with uniform": (
+        lambda: sg.PlanOptions(strategy="uniform", two_sided_tree=True),
+        r"two_sided_tree=True fits the plan's tree: \"uniform\" has none",
+    ),
+    "PlanOptions two_sided_tree=1": (
+        lambda: sg.PlanOptions(two_sided_tree=1),
+        "two_sided_tree must be True or False",
     ),
     "DecomposeOptions internal_surface_weight=-1": (
         lambda: sg.DecomposeOptions(two_sided=True, internal_surface_weight=-1.0),
@@ -617,7 +625,11 @@ def test_fewer_leaves_than_asked_is_a_visible_warning(monkeypatch):
     real = sg.plan.decompose
     # A tree of 2 leaves standing for a cloud that allows fewer leaves than asked (n = 3):
     # the real case (n = 10000 on 5000 samples) takes half a minute.
-    monkeypatch.setattr(sg.plan, "decompose", lambda mesh, n, seed: real(mesh, n=2, seed=seed))
+    monkeypatch.setattr(
+        sg.plan,
+        "decompose",
+        lambda mesh, n, seed, two_sided: real(mesh, n=2, seed=seed, two_sided=two_sided),
+    )
     with pytest.warns(sg.DecompositionWarning, match="2 leaves, fewer than n = 3"):
         plan = sg.plan_grasps(_bottle(), n=3)
     assert plan.tree is not None and plan.tree.n == 2

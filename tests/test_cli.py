@@ -34,6 +34,12 @@ def test_decompose_command_saves_and_renders(tmp_path, capsys):
     tree = sg.DecompositionTree.load(tree_path)
     assert tree.n == 4 and drawn_hues(picture) >= 4
     assert isinstance(trimesh.load(mesh_path), trimesh.Trimesh)
+    # The default tree is two-sided; --one-sided is the paper's.
+    argv = ["decompose", str(mesh_path), "--n", "4", "--one-sided", "--out", str(tree_path)]
+    assert main(argv) == 0
+    paper = sg.DecompositionTree.load(tree_path)
+    fits, points = [node.superquadric for node in paper], paper.points
+    assert fits == [node.superquadric for node in sg.decompose(points, n=4, two_sided=False)]
 
 
 def test_fit_command(tmp_path, capsys):

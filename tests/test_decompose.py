@@ -124,23 +124,56 @@ OBLIQUE_TURN = Rotation.from_rotvec([0.3, -0.5, 0.9]).as_matrix()
 )
 def test_rigid_motion_moves_the_tree(name, rot):
     """The tree of a moved cloud is the moved tree: the same regions and each superquadric
-    carried by the motion, frame included. Before 2026-12-24 the mug's tree changed under both
-    turns (6 and 7 of 11 regions): the split halves were ordered by the eigen solver's sign of
-    the principal axis, the relative error was taken over the box along the world axes, and
-    the fits stepped the centre along the world axes."""
+    carried by the motion, frame included (the paper's one-sided fits). Before 2026-12-24 the
+    mug's tree changed under both turns (6 and 7 of 11 regions): the split halves were ordered
+    by the eigen solver's sign of the principal axis, the relative error was taken over the box
+    along the world axes, and the fits stepped the centre along the world axes."""
+    tree, moved, motion = _tree_and_moved_tree(name, rot, two_sided=False)
+    assert moved.cut_error(6) == pytest.approx(tree.cut_error(6), rel=1e-9)
+    for a, b in zip(tree, moved, strict=True):
+        assert np.allclose(b.superquadric.pose, motion @ a.superquadric.pose, atol=1e-9)
+        assert np.allclose(b.superquadric.scale, a.superquadric.scale, rtol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("name", "rot"),
+    [("hourglass", QUARTER_TURN), ("mug", QUARTER_TURN), ("mug", OBLIQUE_TURN)],
+    ids=["hourglass-quarter", "mug-quarter", "mug-oblique"],
+)
+def test_rigid_motion_moves_the_two_sided_tree(name, rot):
+    """The default two-sided tree moves with the cloud too: the same regions, the leaves
+    carried by the motion. Its free-space grid lies along the cloud's principal axes; along the
+    world axes (before 2026-12-25) the hourglass kept 3 of its 11 regions under the quarter
+    turn. The internal nodes' heavy refits (λ = 100) are the one part that rounding moves: a
+    relative change of 1e-14 in the points moves the mug's root by 0.3 % (shape and size), so
+    they are held to 5 % of their fit error, size and shape."""
+    tree, moved, motion = _tree_and_moved_tree(name, rot, two_sided=True)
+    assert moved.cut_error(6) == pytest.approx(tree.cut_error(6), rel=1e-9)
+    for a, b in zip(tree, moved, strict=True):
+        sa, sb = a.superquadric, b.superquadric
+        if a.is_leaf:
+            assert np.allclose(sb.pose, motion @ sa.pose, atol=1e-9)
+            assert np.allclose(sb.scale, sa.scale, rtol=1e-9)
+        else:
+            assert b.fit_error == pytest.approx(a.fit_error, rel=0.05)
+            assert np.allclose(sb.scale, sa.scale, rtol=0.05)
+            assert np.allclose(sb.shape, sa.shape, atol=0.05)
+
+
+def _tree_and_moved_tree(name, rot, two_sided):
+    """The trees of a sample's cloud and of the cloud turned by ``rot`` and shifted, with the
+    same regions and children, and the motion."""
     mesh = sg.sample_object(name)
     points, _ = sg.sample_surface(mesh, count=3000, seed=0)
-    tree = sg.decompose(points)
-    moved = sg.decompose(points @ rot.T + [0.3, -0.2, 0.1])
-    assert moved.cut_error(6) == pytest.approx(tree.cut_error(6), rel=1e-9)
+    tree = sg.decompose(points, two_sided=two_sided)
+    moved = sg.decompose(points @ rot.T + [0.3, -0.2, 0.1], two_sided=two_sided)
     motion = np.eye(4)
     motion[:3, :3], motion[:3, 3] = rot, [0.3, -0.2, 0.1]
     assert len(moved) == len(tree)
     for a, b in zip(tree, moved, strict=True):
         assert np.array_equal(a.point_indices, b.point_indices)
         assert a.children == b.children
-        assert np.allclose(b.superquadric.pose, motion @ a.superquadric.pose, atol=1e-9)
-        assert np.allclose(b.superquadric.scale, a.superquadric.scale, rtol=1e-9)
+    return tree, moved, motion
 
 
 @pytest.mark.parametrize("repeats", [3, 10])

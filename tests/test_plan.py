@@ -135,6 +135,25 @@ def test_save_and_load(bottle_plan, tmp_path, suffix):
             sg.load_plan(tmp_path / bad)
 
 
+def test_a_plans_tree_is_the_papers_unless_two_sided_is_asked(barrett):
+    """`decompose` fits two-sided by default, a plan's tree one-sided (PLAN_TREE_TWO_SIDED:
+    plans on two-sided trees were no better); ``two_sided_tree=True`` plans on the default
+    tree, and the paper's preset never does."""
+    mesh = sg.sample_object("bottle")
+
+    def fits(tree):
+        return [node.superquadric for node in tree]
+
+    one_sided = fits(sg.decompose(mesh, n=2, seed=0, two_sided=False))
+    two_sided = fits(sg.decompose(mesh, n=2, seed=0))
+    assert two_sided == fits(sg.decompose(mesh, n=2, seed=0, two_sided=True)) != one_sided
+    plain = sg.plan_grasps(mesh, barrett, n=2, refine=0, spacing=0.05)
+    asked = sg.plan_grasps(mesh, barrett, n=2, refine=0, spacing=0.05, two_sided_tree=True)
+    assert fits(plain.tree) == one_sided and fits(asked.tree) == two_sided
+    assert not sg.PlanOptions().two_sided_tree and not sg.PlanOptions.paper().two_sided_tree
+    assert sg.PlanOptions.paper().replace(two_sided_tree=True).two_sided_tree
+
+
 def test_a_level_beyond_the_trees_leaves_names_the_level(barrett):
     """A tree with fewer leaves than n (the cloud allows no more) and a level between them:
     the core said "cut size must be in 1..=3, got 5", naming neither the level nor why."""
@@ -427,7 +446,7 @@ def test_screen_mask_matches_simulation_on_the_superquadric(barrett):
     from sqgrasp_rs.grasp import make_scene
 
     mesh = sg.sample_object("flask")
-    tree = sg.decompose(mesh, n=2, seed=0)
+    tree = sg.decompose(mesh, n=2, seed=0, two_sided=False)  # a plan's tree
     node = tree[1]
     (poses,) = _core.superquadric_candidates(barrett._model, [node.superquadric], 0.0254, 0.08)
     poses = poses[::5][:24]

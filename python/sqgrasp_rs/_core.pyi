@@ -563,6 +563,7 @@ class PlanOptions:
         n: int | None = None,
         strategy: str | None = None,
         level: int | None = None,
+        two_sided_tree: bool | None = None,
         spacing: float | None = None,
         standoff: float | None = None,
         threshold: float | None = None,
@@ -590,6 +591,7 @@ class PlanOptions:
         n: int | None = None,
         strategy: str | None = None,
         level: int | None = None,
+        two_sided_tree: bool | None = None,
         spacing: float | None = None,
         standoff: float | None = None,
         threshold: float | None = None,
@@ -613,6 +615,8 @@ class PlanOptions:
     ) -> PlanOptions: ...
     @staticmethod
     def paper() -> PlanOptions: ...
+    @property
+    def two_sided_tree(self) -> bool: ...
     @property
     def preshapes(self) -> bool: ...
     @property

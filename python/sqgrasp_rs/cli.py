@@ -78,7 +78,14 @@ def _decompose(args: argparse.Namespace) -> int:
     mesh = sample_object(args.object) if args.mesh is None else load_mesh(args.mesh, args.units)
     source = mesh.metadata.get("sqgrasp", {}).get("source", args.mesh)
     t0 = time.perf_counter()
-    tree = decompose(mesh, n=args.n, k=args.k, seed=args.seed, count=args.points)
+    tree = decompose(
+        mesh,
+        n=args.n,
+        k=args.k,
+        seed=args.seed,
+        count=args.points,
+        two_sided=not args.one_sided,
+    )
     seconds = time.perf_counter() - t0
     print(f"object  {source}  ({len(mesh.faces)} faces, extents {mesh.extents.round(4)} m)")
     print(
@@ -124,6 +131,7 @@ def _plan(args: argparse.Namespace) -> int:
         paper=getattr(args, "paper", False),
         refine=getattr(args, "refine", None),
         preshapes=getattr(args, "preshapes", None) or None,
+        two_sided_tree=getattr(args, "two_sided_tree", None) or None,
     )
     bar.close()
     st = plan.stats
@@ -396,6 +404,11 @@ def _plan_parser(sub: Any, common: argparse.ArgumentParser) -> None:
     plan.add_argument(
         "--preshapes", action="store_true", help="close every candidate from each preshape"
     )
+    plan.add_argument(
+        "--two-sided-tree",
+        action="store_true",
+        help="plan on a tree of two-sided fits (default: the paper's one-sided fits)",
+    )
     plan.set_defaults(run=_plan, object=None)
 
 
@@ -524,6 +537,11 @@ def _tree_options(parser: argparse.ArgumentParser, sampling: bool = True) -> Non
         )
         parser.add_argument(
             "--points", type=int, default=DEFAULT_TREE_SAMPLES, help="surface samples"
+        )
+        parser.add_argument(
+            "--one-sided",
+            action="store_true",
+            help="the paper's one-sided fits (default: two-sided, which stay on the object)",
         )
     parser.add_argument("--seed", type=int, default=defaults.seed)
 

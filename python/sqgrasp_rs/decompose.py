@@ -284,10 +284,11 @@ def decompose(
     region is cut further; if that is impossible the tree has fewer leaves and a
     :class:`DecompositionWarning` says so. Separate bodies are bridged through their nearest
     regions (also with a warning).
-    ``two_sided=True`` fits every region two-sided (see :func:`fit_superquadric`) against the
-    free space of the whole cloud, so that nodes stay nearer the object, at about 1.8× the time;
-    the default is the paper's one-sided fit. ``surface_weight`` (λ) weighs the surface term
-    (with ``two_sided=True`` only). Once merged, a two-sided tree's internal nodes are refitted
+    Every region is fitted two-sided by default (see :func:`fit_superquadric`) against the
+    free space of the whole cloud, so that nodes stay on the object (issue 13);
+    ``two_sided=False`` gives the paper's one-sided fits, at about half the time and with a
+    smaller radial error. ``surface_weight`` (λ) weighs the surface term (two-sided trees
+    only). Once merged, a two-sided tree's internal nodes are refitted
     with the heavier ``internal_surface_weight`` (default {internal_surface_weight}; equal to
     ``surface_weight``: no refit), which keeps the merges of unlike parts on the object and
     leaves the leaves as they are.

@@ -191,7 +191,7 @@ def _candidate_source(
         return {"points": points, "normals": normals}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DecompositionWarning)
-        tree = decompose(mesh, n=opts.n, seed=opts.seed)
+        tree = decompose(mesh, n=opts.n, seed=opts.seed, two_sided=opts.two_sided_tree)
     timings["decompose"] = time.perf_counter() - t
     if tree.n < opts.n:  # the one note of the tree that changes the plan asked for
         warnings.warn(
@@ -213,6 +213,7 @@ def plan_grasps(
     n: int | None = None,
     strategy: str | None = None,
     level: int | None = None,
+    two_sided_tree: bool | None = None,
     spacing: float | None = None,
     standoff: float | None = None,
     threshold: float | None = None,
@@ -253,7 +254,9 @@ def plan_grasps(
     Strategies: ``"tree"`` plans on all 2n − 1 nodes of the decomposition tree; ``"greedy"``
     goes top-down and stops at the first level holding a grasp with ε ≥ ``threshold``;
     ``"level"`` plans on the single level ``level=m``; ``"uniform"`` approaches along the
-    mesh's own normals at the same spacing (no tree). Every candidate is simulated on the
+    mesh's own normals at the same spacing (no tree). The plan's tree is fitted the paper's
+    way (one-sided) unless ``two_sided_tree=True`` (:func:`sqgrasp_rs.decompose`'s default):
+    measured, plans on two-sided trees were no better and took about 0.1 s more. Every candidate is simulated on the
     original mesh (approach, close, contacts, ε) in parallel in the core, which runs the whole
     pipeline in one call (``_core.plan``) without the GIL; this function samples the mesh,
     builds the tree and ranks the grasps (best ε first).
@@ -294,6 +297,7 @@ def plan_grasps(
             n=n,
             strategy=strategy,
             level=level,
+            two_sided_tree=two_sided_tree,
             spacing=spacing,
             standoff=standoff,
             threshold=threshold,

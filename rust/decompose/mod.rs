@@ -7,8 +7,10 @@
 //! axis. Merge: regions are neighbours when a point of one is among the k nearest neighbours of
 //! a point of the other; the neighbouring pair whose union fits best is merged first. The n
 //! regions left when n remain are the leaves; merging on to a single root gives the tree.
-//! Two-sided trees then refit their internal nodes at a heavier surface weight (see
-//! [`DecomposeOptions::internal_surface_weight`]).
+//! Trees are fitted two-sided by default (every region against the free space of the whole
+//! cloud, issue 13), and then refit their internal nodes at a heavier surface weight (see
+//! [`DecomposeOptions::internal_surface_weight`]); `two_sided: false` gives the paper's
+//! one-sided fits.
 
 mod merge;
 mod refit;
@@ -86,7 +88,8 @@ pub struct DecomposeOptions {
     /// Run independent fits on rayon's pool (the tree does not depend on it).
     pub parallel: bool,
     /// Fit every region two-sided, against the free space of the whole cloud, so that no node
-    /// reaches far into empty space (off: the paper's one-sided fits).
+    /// reaches far into empty space (the default; off: the paper's one-sided fits, which
+    /// leave cut(n) a smaller radial error and take about 0.6× the time).
     pub two_sided: bool,
     /// λ of the two-sided fits (see [`FitOptions::surface_weight`]).
     pub surface_weight: f64,
@@ -110,7 +113,7 @@ impl Default for DecomposeOptions {
             region_fit_points: DEFAULT_REGION_FIT_POINTS,
             seed: 0,
             parallel: true,
-            two_sided: false,
+            two_sided: true,
             surface_weight: DEFAULT_SURFACE_WEIGHT,
             internal_surface_weight: DEFAULT_INTERNAL_SURFACE_WEIGHT,
         }

@@ -15,7 +15,8 @@ use rayon::prelude::*;
 pub use candidates::{superquadric_candidates, surface_candidates, JawStroke};
 pub use distinct::{distinct, DISTINCT_ANGLE, DISTINCT_POSITION};
 pub use options::{
-    PlanOptions, Strategy, DEFAULT_SPACING, DEFAULT_STANDOFF, PAPER_THUMBS, THUMB_CHOICES,
+    PlanOptions, Strategy, DEFAULT_SPACING, DEFAULT_STANDOFF, PAPER_THUMBS, PLAN_TREE_TWO_SIDED,
+    THUMB_CHOICES,
 };
 pub use pipeline::{
     check_graspable, plan, Plan, PlanSource, PlannedGrasp, Progress, Stage, VALIDATE_CHUNK,

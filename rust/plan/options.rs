@@ -23,6 +23,13 @@ pub const THUMB_CHOICES: [usize; 2] = [3, 6];
 /// own bar, the plan's threshold 0.1, screens out 52 % and loses 4.5 % (0.336).
 pub const DEFAULT_SCREEN_THRESHOLD: f64 = 0.02;
 
+/// Whether a plan's tree is fitted two-sided by default: no. Measured on the 13 objects of
+/// `benches/bench_compare.py` (2026-12-25, the default planner with its tree swapped): two-sided
+/// trees gave a mean ε of the 10 best distinct grasps of 0.350 against 0.355 on the paper's
+/// one-sided trees, and cost a plan about 0.1 s more. A candidate's approach ends on the mesh
+/// whether or not its node reaches past the object.
+pub const PLAN_TREE_TWO_SIDED: bool = false;
+
 /// Where the candidates come from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Strategy {
@@ -83,6 +90,9 @@ pub struct PlanOptions {
     pub strategy: Strategy,
     /// n: leaves of the decomposition tree (2n − 1 superquadrics).
     pub leaves: usize,
+    /// Build the plan's tree from two-sided fits (`decompose`'s default); off by default, the
+    /// paper's one-sided fits (see [`PLAN_TREE_TWO_SIDED`]).
+    pub two_sided_tree: bool,
     /// Distance between approach points on each superquadric (m; the paper's inch).
     pub spacing: f64,
     /// How far off the surface each candidate starts (m).
@@ -124,6 +134,7 @@ impl Default for PlanOptions {
         PlanOptions {
             strategy: Strategy::Tree,
             leaves: DEFAULT_LEAVES,
+            two_sided_tree: PLAN_TREE_TWO_SIDED,
             spacing: DEFAULT_SPACING,
             standoff: DEFAULT_STANDOFF,
             threshold: STABLE_EPSILON,
@@ -147,6 +158,7 @@ impl PlanOptions {
     /// approach point, no refinement, no screening (for the paper's experiments).
     pub fn paper() -> Self {
         PlanOptions {
+            two_sided_tree: false,
             preshapes: false,
             thumbs: PAPER_THUMBS,
             refine: RefineOptions::off(),
@@ -191,6 +203,11 @@ impl PlanOptions {
             if !s.is_finite() {
                 return Err(input_err!("spread must be finite, got {s}"));
             }
+        }
+        if self.two_sided_tree && !self.strategy.uses_tree() {
+            return Err(input_err!(
+                "two_sided_tree=True fits the plan's tree: \"uniform\" has none"
+            ));
         }
         if self.screen && !self.strategy.uses_tree() {
             return Err(input_err!(

@@ -332,6 +332,7 @@ impl PyPlanOptions {
         set!(spacing => o.spacing, standoff => o.standoff, threshold => o.threshold,
              screen => o.screen, screen_threshold => o.screen_threshold,
              validate => o.validate, preshapes => o.preshapes,
+             two_sided_tree => o.two_sided_tree,
              refine_translation => o.refine.translation, refine_rotation => o.refine.rotation,
              self_collision => o.simulate.self_collision, mass => o.shake.mass);
         if a.spread.is_some() {
@@ -365,6 +366,7 @@ keyword_options_methods!(
     n: Option<Bound<'py, PyAny>>,
     strategy: Option<String>,
     level: Option<Bound<'py, PyAny>>,
+    two_sided_tree: Option<bool>,
     spacing: Option<f64>,
     standoff: Option<f64>,
     threshold: Option<f64>,
@@ -393,6 +395,11 @@ keyword_options_methods!(
         PyPlanOptions {
             inner: PlanOptions::paper(),
         }
+    }
+    /// Whether the plan's tree is fitted two-sided (off: the paper's one-sided fits).
+    #[getter]
+    fn two_sided_tree(&self) -> bool {
+        self.inner.two_sided_tree
     }
     /// Whether every preshape of the hand's spec is tried on every candidate.
     #[getter]
@@ -520,7 +527,7 @@ keyword_options_methods!(
     fn __repr__(&self) -> String {
         let o = &self.inner;
         format!(
-            "PlanOptions(n={}, strategy={:?}, level={}, spacing={}, standoff={}, threshold={}, \
+            "PlanOptions(n={}, strategy={:?}, level={}, two_sided_tree={}, spacing={}, standoff={}, threshold={}, \
              spread={}, preshapes={}, thumbs={}, refine={}, refine_rounds={}, \
              refine_translation={}, refine_rotation={}, screen={}, screen_threshold={}, \
              validate={}, validate_best={}, seed={}, \
@@ -528,6 +535,7 @@ keyword_options_methods!(
             o.leaves,
             o.strategy.name(),
             py_option(self.level()),
+            py_bool(o.two_sided_tree),
             o.spacing,
             o.standoff,
             o.threshold,
