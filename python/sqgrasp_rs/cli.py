@@ -524,8 +524,8 @@ def _hand_options(parser: argparse.ArgumentParser, planned: bool = False) -> Non
 
 
 def _tree_options(parser: argparse.ArgumentParser, sampling: bool = True) -> None:
-    """Options of the tree; ``sampling=False`` leaves out --k and --points (the planner
-    samples and merges with the decomposition's defaults)."""
+    """Options of the tree; ``sampling=False`` leaves out --k, --points and --one-sided (the
+    planner samples and merges with the decomposition's defaults, and has --two-sided-tree)."""
     parser.add_argument("--units", default="auto", help="m, cm, mm, in or auto")
     defaults = DecomposeOptions()
     parser.add_argument(

@@ -89,7 +89,7 @@ pub struct DecomposeOptions {
     pub parallel: bool,
     /// Fit every region two-sided, against the free space of the whole cloud, so that no node
     /// reaches far into empty space (the default; off: the paper's one-sided fits, which
-    /// leave cut(n) a smaller radial error and take about 0.6× the time).
+    /// leave cut(n) a smaller radial error and take about half the time).
     pub two_sided: bool,
     /// λ of the two-sided fits (see [`FitOptions::surface_weight`]).
     pub surface_weight: f64,

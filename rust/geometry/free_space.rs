@@ -2,9 +2,9 @@
 //! they are from its points. Built once per cloud and shared by every fit that asks for it.
 //!
 //! A voxel grid of side `cell` is laid over the cloud along its principal axes (so that the
-//! grid, and every answer, turns and moves with the cloud); voxels within one voxel (26-neighbourhood)
-//! of a point form the shell, and the voxels a 6-connected flood fill reaches from the grid's
-//! border without crossing the shell are outside. The remaining voxels are enclosed by the
+//! grid, and every answer, turns and moves with the cloud); voxels within one voxel
+//! (26-neighbourhood) of a point form the shell, and the voxels a 6-connected flood fill reaches
+//! from the grid's border without crossing the shell are outside. The remaining voxels are enclosed by the
 //! shell: the object's interior, for a closed surface sampled more densely than the voxel size.
 //! A cloud with holes wider than a voxel (a partial scan) leaks: then nothing is interior, and
 //! the free space is simply "away from every point".
@@ -221,6 +221,9 @@ impl FreeSpace {
 
 #[cfg(test)]
 mod tests {
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
     use super::*;
 
     /// Even points on a sphere of radius `r` (Fibonacci lattice).
@@ -262,16 +265,11 @@ mod tests {
             nalgebra::Isometry3::new(Vector3::new(0.3, -0.2, 0.1), Vector3::new(0.3, -0.5, 0.9));
         let moved: Vec<_> = pts.iter().map(|p| motion * p).collect();
         let (fs, fs_moved) = (FreeSpace::new(&pts), FreeSpace::new(&moved));
-        let mut state = 7u64;
-        let mut uniform = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
         let (mut interior, mut differ) = (0, 0);
         for _ in 0..20_000 {
-            let q = Point3::new(0.12 * uniform(), 0.08 * uniform(), 0.06 * uniform());
+            let extent = Vector3::new(0.12, 0.08, 0.06);
+            let q = Point3::from(extent.map(|e| rng.random_range(-e..e)));
             let inside = fs.is_interior(&q);
             interior += usize::from(inside);
             differ += usize::from(inside != fs_moved.is_interior(&(motion * q)));
