@@ -85,7 +85,8 @@ pub struct DecomposeOptions {
     pub region_fit_points: usize,
     /// Seeds the fits' subsampling; the same seed gives the same tree.
     pub seed: u64,
-    /// Run independent fits on rayon's pool (the tree does not depend on it).
+    /// Run independent fits, and each fit's starts, on rayon's pool (the tree does not depend
+    /// on it: the same to the bit with one thread or many).
     pub parallel: bool,
     /// Fit every region two-sided, against the free space of the whole cloud, so that no node
     /// reaches far into empty space (the default; off: the paper's one-sided fits, which
@@ -227,7 +228,7 @@ fn decompose_distinct(
             screen_iterations: REGION_SCREEN_ITERATIONS,
             max_iterations: REGION_FIT_ITERATIONS,
             seed: opts.seed,
-            parallel: false,
+            parallel: opts.parallel,
             allow_flat: true,
             two_sided: opts.two_sided,
             surface_weight: opts.surface_weight,
