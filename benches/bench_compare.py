@@ -16,9 +16,11 @@ Spacing for equal time: time grows as 1 / spacing^2; two corrections from the de
 
 With --variants: the tree plan's options instead (screening, every preshape, six thumbs);
 with --budgets: refinement budgets (seeds × rounds); with --screens: the screen's threshold on
-the superquadric; mean ε10, best ε, time and the share screened out of each.
+the superquadric; with --trees: the default plan on its one-sided tree and on a two-sided one;
+mean ε10, best ε, time and the share screened out of each.
 
-Run:  python benches/bench_compare.py [--meshes DIR] [--only NAME,...] [--variants | --budgets | --screens]
+Run:  python benches/bench_compare.py [--meshes DIR] [--only NAME,...]
+          [--variants | --budgets | --screens | --trees]
 """
 
 from __future__ import annotations
@@ -77,11 +79,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--meshes", type=Path, default=DEFAULT_MESHES)
     parser.add_argument("--only", default="", help="comma-separated parts of object names")
-    sweeps = {"variants": variants, "budgets": budgets, "screens": screens}
+    sweeps = {"variants": variants, "budgets": budgets, "screens": screens, "trees": trees}
     which = parser.add_mutually_exclusive_group()
     which.add_argument("--variants", action="store_true", help="compare the tree's options")
     which.add_argument("--budgets", action="store_true", help="compare refinement budgets")
     which.add_argument("--screens", action="store_true", help="compare screening thresholds")
+    which.add_argument("--trees", action="store_true", help="one-sided against two-sided trees")
     args = parser.parse_args()
     only = [s for s in args.only.split(",") if s]
     for flag, make in sweeps.items():
@@ -160,6 +163,15 @@ def variants() -> dict[str, sg.PlanOptions]:
             screen=True, preshapes=True, thumbs=6
         ),
         "paper, screened": sg.PlanOptions.paper().replace(screen=True),
+    }
+
+
+def trees() -> dict[str, sg.PlanOptions]:
+    """The default plan on its one-sided tree and on a two-sided one (decompose's default)."""
+    default = sg.PlanOptions()
+    return {
+        "one-sided tree (default)": default,
+        "two-sided tree": default.replace(two_sided_tree=True),
     }
 
 
