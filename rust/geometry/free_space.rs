@@ -4,8 +4,9 @@
 //! A voxel grid of side `cell` is laid over the cloud along its principal axes (so that the
 //! grid, and every answer, turns and moves with the cloud); voxels within one voxel
 //! (26-neighbourhood) of a point form the shell, and the voxels a 6-connected flood fill reaches
-//! from the grid's border without crossing the shell are outside. The remaining voxels are enclosed by the
-//! shell: the object's interior, for a closed surface sampled more densely than the voxel size.
+//! from the grid's border without crossing the shell are outside. The remaining voxels are
+//! enclosed by the shell: the object's interior, for a closed surface sampled more densely than
+//! the voxel size.
 //! A cloud with holes wider than a voxel (a partial scan) leaks: then nothing is interior, and
 //! the free space is simply "away from every point".
 
