@@ -36,7 +36,9 @@ def test_decompose_command_saves_and_renders(tmp_path, capsys):
     assert isinstance(trimesh.load(mesh_path), trimesh.Trimesh)
     # The default tree is two-sided; --one-sided is the paper's.
     argv = ["decompose", str(mesh_path), "--n", "4", "--one-sided", "--out", str(tree_path)]
+    capsys.readouterr()
     assert main(argv) == 0
+    assert "one-sided (the paper's) fits" in capsys.readouterr().out
     paper = sg.DecompositionTree.load(tree_path)
     fits, points = [node.superquadric for node in paper], paper.points
     assert fits == [node.superquadric for node in sg.decompose(points, n=4, two_sided=False)]

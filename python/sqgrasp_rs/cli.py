@@ -88,9 +88,10 @@ def _decompose(args: argparse.Namespace) -> int:
     )
     seconds = time.perf_counter() - t0
     print(f"object  {source}  ({len(mesh.faces)} faces, extents {mesh.extents.round(4)} m)")
+    fits = "one-sided (the paper's)" if args.one_sided else "two-sided"
     print(
         f"tree    {len(tree)} nodes, {tree.n} leaves, from {tree.split_regions} split regions, "
-        f"{len(tree.points)} points, {seconds:.3f} s"
+        f"{len(tree.points)} points, {fits} fits, {seconds:.3f} s"
     )
     print("level  superquadrics  mean radial error")
     for m in range(1, tree.n + 1):
