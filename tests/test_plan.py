@@ -138,7 +138,7 @@ def test_save_and_load(bottle_plan, tmp_path, suffix):
 def test_a_plans_tree_is_the_papers_unless_two_sided_is_asked(barrett):
     """`decompose` fits two-sided by default, a plan's tree one-sided (PLAN_TREE_TWO_SIDED:
     plans on two-sided trees were no better); ``two_sided_tree=True`` plans on the default
-    tree, and the paper's preset never does."""
+    tree, and the paper's preset has it off until it is asked for."""
     mesh = sg.sample_object("bottle")
 
     def fits(tree):
